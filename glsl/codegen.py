@@ -1,0 +1,225 @@
+"""The GLSL generator: a Graph becomes `float map(vec3 p)` and `vec4 mapMaterial(vec3 p)`
+(distance, rgb colour), plus the library functions they use.
+
+Topology decides the text; numbers become uniforms, so moving a slider never recompiles:
+  params="block"      one std140 uniform block `SdfParams { vec4 sdf_params[N]; }` (the renderer:
+                      an edit is one buffer write; scales past the per-uniform limits)
+  params="uniforms"   one named uniform per parameter (snippets for other engines)
+  params="constants"  values folded into the text (Shadertoy, which has no custom uniforms)
+Identifiers come from the order nodes are reached, never from node ids or labels, so the same
+topology always gives the same text and user text cannot reach the code.
+"""
+import hashlib
+import math
+import re
+from array import array
+from dataclasses import dataclass, field
+
+from ._siblings import sdf_nodes
+from . import library
+
+CATALOG = sdf_nodes.catalog.CATALOG
+program_mod = sdf_nodes.program
+
+BLOCK_NAME = "SdfParams"
+BLOCK_ARRAY = "sdf_params"
+SLOTS = {"float": 1, "vec3": 1, "mat3": 3}
+_TEMPLATE_FIELD = re.compile(r"\{(\w+)\}")
+
+
+@dataclass
+class Uniform:
+    name: str          # GLSL name in "uniforms" mode
+    glsl_type: str
+    value: tuple       # floats; mat3 column-major
+    node: str
+    param: str
+    slot: int          # first vec4 of the uniform block it occupies
+
+
+@dataclass
+class Compiled:
+    source: str                      # declarations, library functions, map() and mapMaterial()
+    uniforms: list
+    params: str
+    block_size: int                  # vec4 slots in the uniform block
+    line_nodes: dict = field(default_factory=dict)  # source line (1-based) -> node id
+    nodes: list = field(default_factory=list)       # node ids in index order
+    textures: list = field(default_factory=list)    # (sampler name, node id, param name)
+
+    @property
+    def key(self):
+        return hashlib.sha1(self.source.encode()).hexdigest()
+
+    def pack(self):
+        """The uniform block's contents as float32s (std140: every entry a vec4)."""
+        data = array("f", bytes(16 * max(self.block_size, 1)))
+        for u in self.uniforms:
+            vals = u.value
+            if u.glsl_type == "mat3":
+                for col in range(3):
+                    base = 4 * (u.slot + col)
+                    data[base:base + 3] = array("f", vals[3 * col:3 * col + 3])
+            else:
+                base = 4 * u.slot
+                data[base:base + len(vals)] = array("f", vals)
+        return data
+
+    def node_at_line(self, line):
+        """The node whose code is on (or nearest above) a source line, for compiler errors."""
+        best = None
+        for ln in sorted(self.line_nodes):
+            if ln <= line:
+                best = self.line_nodes[ln]
+        return best
+
+
+def literal(glsl_type, value):
+    def f(x):
+        x = float(x)
+        s = repr(x)
+        if "e" not in s and "." not in s:
+            s += ".0"
+        return f"({s})" if x < 0 else s
+    if glsl_type == "float":
+        return f(value[0])
+    if glsl_type == "vec3":
+        return f"vec3({', '.join(f(x) for x in value)})"
+    if glsl_type == "mat3":
+        return f"mat3({', '.join(f(x) for x in value)})"
+    raise ValueError(glsl_type)
+
+
+def _as_floats(glsl_type, v):
+    if glsl_type == "float":
+        return (float(v),)
+    return tuple(float(x) for x in v)
+
+
+class _Generator:
+    def __init__(self, graph, root, params):
+        self.graph, self.params_mode = graph, params
+        self.program = program_mod.lower(graph, root)
+        self.uniforms = []
+        self.slot = 0
+        self.refs = {}  # node id -> {field: expression}
+        for idx, node_id in enumerate(self.program.nodes):
+            self.refs[node_id] = self._node_refs(idx, node_id)
+
+    def _node_refs(self, idx, node_id):
+        node = self.graph.nodes[node_id]
+        t = CATALOG[node.type]
+        P = t.resolve(node.params)
+        refs = {}
+        entries = [(p.name, p.glsl_type) for p in t.params if not p.structural]
+        entries += [(d.name, d.glsl_type) for d in t.derived]
+        for p in t.params:
+            if p.structural:
+                refs[p.name] = str(getattr(P, p.name))
+        for name, gtype in entries:
+            value = _as_floats(gtype, getattr(P, name))
+            u = Uniform(f"u{idx}_{name}", gtype, value, node_id, name, self.slot)
+            self.slot += SLOTS[gtype]
+            self.uniforms.append(u)
+            refs[name] = self._ref(u)
+        return refs
+
+    def _ref(self, u):
+        if self.params_mode == "constants":
+            return literal(u.glsl_type, u.value)
+        if self.params_mode == "uniforms":
+            return u.name
+        a, s = BLOCK_ARRAY, u.slot
+        if u.glsl_type == "float":
+            return f"{a}[{s}].x"
+        if u.glsl_type == "vec3":
+            return f"{a}[{s}].xyz"
+        return f"mat3({a}[{s}].xyz, {a}[{s + 1}].xyz, {a}[{s + 2}].xyz)"
+
+    def fill(self, template, node_id, extra):
+        refs = self.refs[node_id]
+
+        def sub(m):
+            k = m.group(1)
+            return extra[k] if k in extra else refs[k]
+        return _TEMPLATE_FIELD.sub(sub, template)
+
+    def body(self, material):
+        lines, line_nodes = [], []
+        dv = "m" if material else "d"
+        dtype = "vec4" if material else "float"
+
+        def emit(steps, indent):
+            pad = "    " * indent
+            for s in steps:
+                t = CATALOG[self.graph.nodes[s.node].type]
+                if isinstance(s, program_mod.PointStep):
+                    expr = self.fill(t.glsl_point, s.node, {"p": f"p{s.src}"})
+                    lines.append(f"{pad}vec3 p{s.out} = {expr};")
+                elif isinstance(s, program_mod.DistStep):
+                    if t.role == "primitive":
+                        expr = self.fill(t.glsl, s.node, {"p": f"p{s.point}"})
+                        if material:
+                            expr = f"vec4({expr}, {self.refs[s.node]['color']})"
+                    else:
+                        args = {name: f"{dv}{a}" for name, a in zip(t.inputs, s.args)}
+                        expr = self.fill(t.glsl_material if material else t.glsl, s.node, args)
+                    lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")
+                elif isinstance(s, program_mod.PostStep):
+                    src = f"{dv}{s.arg}.x" if material else f"{dv}{s.arg}"
+                    expr = self.fill(t.glsl_post, s.node, {"d": src, "p": f"p{s.point}"})
+                    if material:
+                        expr = f"vec4({expr}, {dv}{s.arg}.yzw)"
+                    lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")
+                elif isinstance(s, program_mod.CellLoop):
+                    init = "vec4(1e20, 0.0, 0.0, 0.0)" if material else "1e20"
+                    lines.append(f"{pad}{dtype} {dv}{s.out} = {init};")
+                    line_nodes.append((len(lines), s.node))
+                    i = f"i{s.cell}"
+                    lines.append(f"{pad}for (int {i} = 0; {i} < {t.cells}; {i}++) {{")
+                    cell = self.fill(t.glsl_cell, s.node, {"p": f"p{s.src}", "i": i})
+                    lines.append(f"{pad}    vec3 p{s.cell} = {cell};")
+                    emit(s.body, indent + 1)
+                    res = f"{dv}{s.result}"
+                    comb = f"mOpUnion({dv}{s.out}, {res})" if material else f"min({dv}{s.out}, {res})"
+                    lines.append(f"{pad}    {dv}{s.out} = {comb};")
+                    lines.append(f"{pad}}}")
+                    continue
+                line_nodes.append((len(lines), s.node))
+
+        emit(self.program.steps, 1)
+        return lines, line_nodes, f"{dv}{self.program.result}"
+
+
+def generate(graph, root=None, params="block", material=True):
+    """Compile a valid graph (call graph.check() first for readable errors)."""
+    if params not in ("block", "uniforms", "constants"):
+        raise ValueError(f"params must be block, uniforms or constants, not {params!r}")
+    gen = _Generator(graph, root, params)
+    parts = []
+    if params == "block":
+        parts.append(f"layout(std140) uniform {BLOCK_NAME} {{\n    vec4 {BLOCK_ARRAY}[{max(gen.slot, 1)}];\n}};")
+    elif params == "uniforms":
+        parts.extend(f"uniform {u.glsl_type} {u.name};" for u in gen.uniforms)
+    header = "\n".join(parts)
+
+    funcs = []
+    bodies = []
+    for mat in ((False, True) if material else (False,)):
+        lines, line_nodes, result = gen.body(mat)
+        bodies.append((mat, lines, line_nodes, result))
+        funcs.append("\n".join(lines))
+    used = library.used_in("\n".join(funcs))
+    lib = "\n\n".join(library.functions()[n] for n in used)
+
+    out = [header] if header else []
+    out.append(lib)
+    text = "\n\n".join(x for x in out if x) + "\n\n"
+    line_map = {}
+    for mat, lines, line_nodes, result in bodies:
+        sig = "vec4 mapMaterial(vec3 p0) {" if mat else "float map(vec3 p0) {"
+        start = text.count("\n") + 2  # 1-based line of the first body line
+        for idx, node_id in line_nodes:
+            line_map[start + idx - 1] = node_id
+        text += sig + "\n" + "\n".join(lines) + f"\n    return {result};\n}}\n\n"
+    return Compiled(text.rstrip() + "\n", gen.uniforms, params, gen.slot, line_map, gen.program.nodes)

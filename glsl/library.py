@@ -1,0 +1,80 @@
+"""The GLSL library: the .glsl files under glsl/lib, split into their top-level functions so a
+generated shader carries only the functions it uses (and what those call)."""
+import functools
+import os
+import re
+
+LIB_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "lib")
+# Files split into functions for code generation; the rest (the raymarcher's main) are
+# included whole by the renderer and exporters.
+CHUNKED = ("primitives.glsl", "booleans.glsl", "domain.glsl")
+
+_FUNC = re.compile(r"^(?:float|vec2|vec3|vec4|int|bool|mat2|mat3|void)\s+(\w+)\s*\(", re.M)
+_IDENT = re.compile(r"\b[A-Za-z_]\w*\b")
+
+
+def read(name):
+    with open(os.path.join(LIB_DIR, name), encoding="utf-8") as f:
+        return f.read()
+
+
+@functools.lru_cache(maxsize=None)
+def functions():
+    """{name: source} for every top-level function in the chunked files, in file order. A
+    function's source includes the comment lines directly above it."""
+    out = {}
+    for fname in CHUNKED:
+        text = read(fname)
+        lines = text.split("\n")
+        for m in _FUNC.finditer(text):
+            name = m.group(1)
+            start_line = text.count("\n", 0, m.start())
+            first = start_line
+            while first > 0 and lines[first - 1].startswith("//") and not _is_file_header(lines, first - 1):
+                first -= 1
+            depth, i = 0, text.index("{", m.end())
+            while True:
+                c = text[i]
+                if c == "{":
+                    depth += 1
+                elif c == "}":
+                    depth -= 1
+                    if depth == 0:
+                        break
+                i += 1
+            body_start = sum(len(l) + 1 for l in lines[:first])
+            assert name not in out, f"GLSL function {name} defined twice"
+            out[name] = text[body_start:i + 1]
+    return out
+
+
+def _is_file_header(lines, idx):
+    """Comment blocks that start at the top of a file describe the file, not a function."""
+    j = idx
+    while j >= 0 and lines[j].startswith("//"):
+        j -= 1
+    return j < 0
+
+
+@functools.lru_cache(maxsize=None)
+def _calls(name):
+    body = functions()[name]
+    lib = functions()
+    return tuple(sorted({w for w in _IDENT.findall(body) if w in lib and w != name}))
+
+
+def closure(names):
+    """The library functions that the given code identifiers need, in definition order."""
+    lib = functions()
+    want, stack = set(), [n for n in names if n in lib]
+    while stack:
+        n = stack.pop()
+        if n in want:
+            continue
+        want.add(n)
+        stack.extend(_calls(n))
+    return [n for n in lib if n in want]
+
+
+def used_in(code):
+    return closure(set(_IDENT.findall(code)))

@@ -1,0 +1,63 @@
+"""python -m sdf_nodes {eval,validate,catalog}: the scene graph from the command line.
+
+Every failure is one readable line on stderr and a non-zero exit, never a traceback."""
+import argparse
+import json
+import sys
+
+from .docs import catalog_markdown
+from .evaluate import Evaluator
+from .graph import Graph, SceneError
+
+
+def read_points(path):
+    try:
+        with open(path, encoding="utf-8") as f:
+            pts = json.load(f)
+    except OSError as e:
+        raise SceneError(f"{path}: cannot read ({e.strerror})") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise SceneError(f"{path}: not valid JSON ({e})") from None
+    import math
+    if not isinstance(pts, list) or not all(
+            isinstance(p, list) and len(p) == 3 and all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                        and math.isfinite(x) for x in p) for p in pts):
+        raise SceneError(f"{path}: expected a JSON list of [x, y, z] points with finite numbers")
+    return pts
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m sdf_nodes", description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    e = sub.add_parser("eval", help="print the distances of a scene at points, as a JSON list")
+    e.add_argument("scene")
+    e.add_argument("--points", required=True, help="JSON file with [[x, y, z], ...]")
+    v = sub.add_parser("validate", help="check a scene file; one line per problem")
+    v.add_argument("scene")
+    sub.add_parser("catalog", help="the node types as Markdown (docs/nodes.md)")
+    args = ap.parse_args(argv)
+    try:
+        if args.cmd == "catalog":
+            sys.stdout.write(catalog_markdown())
+            return 0
+        graph = Graph.load(args.scene)
+        if args.cmd == "validate":
+            problems = graph.validate()
+            for p in problems:
+                print(f"{args.scene}: {p}", file=sys.stderr)
+            if not problems:
+                print(f"{args.scene}: ok ({len(graph.nodes)} nodes)")
+            return 1 if problems else 0
+        pts = read_points(args.points)
+        ev = Evaluator(graph)
+        print(json.dumps(ev.distances(pts)))
+        return 0
+    except SceneError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,168 @@
+"""The node catalogue: every node type is declared here once, as data.
+
+A declaration names the type, its inputs and parameters (kind, default, valid range), whether
+its distance is exact, a bound or an approximation, a one-line doc, its Python reference
+evaluation and its GLSL templates. The validator, the CPU evaluator, the GLSL generator, the
+Blender nodes and docs/nodes.md are all derived from these declarations.
+
+Roles:
+  primitive  distance(p, P) -> d; GLSL `glsl` template with {p} and {param}s.
+  combine    distance(a, b, P) -> d and material((da, ca), (db, cb), P) -> (d, c);
+             GLSL `glsl` (floats) and `glsl_material` (vec4: distance, rgb) templates.
+  domain     one input `shape`: point(p, P) -> q moves the query point into the child's space,
+             post(d, p, P) -> d corrects the child's distance; either may be absent.
+             A domain with `cells` > 1 evaluates the child at several points (points(p, P))
+             and takes the smallest distance (GLSL: a loop over `glsl_cell` with {i}).
+"""
+from dataclasses import dataclass, field
+import math
+from types import SimpleNamespace
+from typing import Callable, Optional
+
+# Parameter kinds, with the GLSL type of the uniform that carries them. Kinds mapped to None
+# are structural: their value is part of the shader text (an enum picks a function).
+KIND_GLSL = {
+    "float": "float",
+    "int": "float",
+    "bool": "float",
+    "vec3": "vec3",
+    "color": "vec3",
+    "int3": "vec3",
+    "bool3": "vec3",
+    "enum": None,
+    "path": None,
+}
+
+EXACTNESS = ("exact", "bound", "approx")
+CATEGORIES = ("Primitives", "Booleans", "Domain", "Modifiers", "Building", "Heightfield")
+UNBOUNDED = float("inf")
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str
+    kind: str
+    default: object
+    min: Optional[float] = None
+    max: Optional[float] = None
+    choices: tuple = ()
+    doc: str = ""
+    # Blender property subtype hint: "DISTANCE", "ANGLE", "FACTOR", "COLOR_GAMMA", "XYZ", "NONE".
+    subtype: str = "NONE"
+
+    @property
+    def glsl_type(self):
+        return KIND_GLSL[self.kind]
+
+    @property
+    def structural(self):
+        return KIND_GLSL[self.kind] is None
+
+
+@dataclass(frozen=True)
+class Derived:
+    """A uniform computed from the parameters (an inverse matrix, a normalised vector), so the
+    shader does not redo per-pixel what the CPU can do once per edit."""
+    name: str
+    glsl_type: str  # "float", "vec3", "mat3"
+    compute: Callable
+
+
+@dataclass(frozen=True)
+class NodeType:
+    name: str
+    label: str
+    category: str
+    role: str
+    doc: str
+    exactness: str
+    params: tuple = ()
+    inputs: tuple = ()
+    derived: tuple = ()
+    # Python reference
+    distance: Optional[Callable] = None
+    material: Optional[Callable] = None
+    point: Optional[Callable] = None
+    points: Optional[Callable] = None
+    post: Optional[Callable] = None
+    bounds: Optional[Callable] = None
+    # GLSL templates
+    glsl: str = ""
+    glsl_material: str = ""
+    glsl_point: str = ""
+    glsl_post: str = ""
+    glsl_cell: str = ""
+    cells: int = 1
+    # A texture the node samples, named by one of its structural params (heightfields).
+    texture_param: str = ""
+    # Messages about the resolved parameters as a whole (a zero normal, a period of all zeros).
+    check: Optional[Callable] = None
+
+    def param(self, name):
+        for p in self.params:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+    @property
+    def param_names(self):
+        return tuple(p.name for p in self.params)
+
+    def resolve(self, given):
+        """Parameters with defaults filled in and derived values added, as attributes."""
+        values = {}
+        for p in self.params:
+            v = given.get(p.name, p.default)
+            values[p.name] = tuple(float(x) for x in v) if p.kind in ("vec3", "color", "int3", "bool3") else v
+        ns = SimpleNamespace(**values)
+        for d in self.derived:
+            setattr(ns, d.name, d.compute(ns))
+        return ns
+
+
+CATALOG: dict = {}
+
+# A primitive's colour is its material: carried through booleans to the shading.
+COLOR = Param("color", "color", (0.8, 0.8, 0.8), 0.0, None, doc="base colour (scene-linear)", subtype="COLOR")
+
+
+def declare(**kw):
+    t = NodeType(**kw)
+    assert t.name not in CATALOG, t.name
+    assert t.category in CATEGORIES, t.category
+    assert t.exactness in EXACTNESS, t.exactness
+    assert t.role in ("primitive", "combine", "domain"), t.role
+    CATALOG[t.name] = t
+    return t
+
+
+def primitive(name, label, doc, exactness, params, distance, glsl, bounds, derived=(),
+              category="Primitives", check=None):
+    return declare(name=name, label=label, category=category, role="primitive", doc=doc,
+                   exactness=exactness, params=tuple(params) + (COLOR,), distance=distance,
+                   glsl=glsl, bounds=bounds, derived=tuple(derived), check=check)
+
+
+def combine(name, label, doc, exactness, params, distance, material, glsl, glsl_material, bounds,
+            category="Booleans"):
+    return declare(name=name, label=label, category=category, role="combine", doc=doc,
+                   exactness=exactness, params=tuple(params), inputs=("a", "b"),
+                   distance=distance, material=material, glsl=glsl, glsl_material=glsl_material,
+                   bounds=bounds)
+
+
+def domain(name, label, doc, exactness, params, bounds, point=None, post=None, glsl_point="",
+           glsl_post="", derived=(), points=None, glsl_cell="", cells=1, category="Domain",
+           check=None):
+    return declare(name=name, label=label, category=category, role="domain", doc=doc,
+                   exactness=exactness, params=tuple(params), inputs=("shape",), point=point,
+                   post=post, glsl_point=glsl_point, glsl_post=glsl_post, derived=tuple(derived),
+                   points=points, glsl_cell=glsl_cell, cells=cells, bounds=bounds, check=check)
+
+
+def centered_bounds(center, half):
+    return (tuple(c - h for c, h in zip(center, half)), tuple(c + h for c, h in zip(center, half)))
+
+
+def finite(x):
+    return not (math.isinf(x) or math.isnan(x))

@@ -1,0 +1,367 @@
+"""The scene graph: nodes by id, their types, params and links, and one output.
+
+A Graph is plain data. `validate()` returns every problem it finds, each with the id of the node
+that causes it and a readable message; nothing here raises a bare traceback at a user.
+Scene files are JSON (docs/scene-format.md); loading keeps what was written, so load then save
+gives the same file, and defaults are filled in only when the graph is used.
+"""
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Optional
+
+from .catalog import CATALOG
+
+FORMAT = "sdf-scene"
+VERSION = 1
+SUPPORTED_VERSIONS = (1,)
+SECTIONS = ("camera", "render")  # optional top-level sections, validated by their owners
+MAX_NODES = 100000
+
+
+class SceneError(Exception):
+    """A problem with a scene that the user must fix; str() is one readable line."""
+
+
+@dataclass(frozen=True)
+class Problem:
+    node: Optional[str]
+    message: str
+
+    def __str__(self):
+        return f"node '{self.node}': {self.message}" if self.node is not None else self.message
+
+
+@dataclass
+class Node:
+    type: str
+    params: dict = field(default_factory=dict)
+    inputs: dict = field(default_factory=dict)
+    label: Optional[str] = None
+
+    def to_dict(self):
+        d = {"type": self.type}
+        if self.label is not None:
+            d["label"] = self.label
+        if self.params:
+            d["params"] = dict(self.params)
+        if self.inputs:
+            d["inputs"] = dict(self.inputs)
+        return d
+
+
+class Graph:
+    def __init__(self, nodes=None, output=None, sections=None):
+        self.nodes = dict(nodes or {})
+        self.output = output
+        self.sections = dict(sections or {})
+        self._load_problems = []
+
+    # --- building -------------------------------------------------------------------------------
+
+    def add(self, node_id, type_name, label=None, **values):
+        """Add a node; keyword arguments that name one of the type's inputs are links, the rest
+        are params. Returns node_id so calls can nest."""
+        t = CATALOG.get(type_name)
+        inputs = {k: v for k, v in values.items() if t and k in t.inputs}
+        params = {k: _plain(v) for k, v in values.items() if k not in inputs}
+        self.nodes[node_id] = Node(type_name, params, inputs, label)
+        return node_id
+
+    def copy(self):
+        g = Graph({k: Node(n.type, dict(n.params), dict(n.inputs), n.label) for k, n in self.nodes.items()},
+                  self.output, json.loads(json.dumps(self.sections)))
+        g._load_problems = list(self._load_problems)
+        return g
+
+    def subgraph(self, output):
+        """The same nodes with another output: what "preview this node" renders."""
+        g = self.copy()
+        g.output = output
+        return g
+
+    # --- files ----------------------------------------------------------------------------------
+
+    def to_dict(self):
+        d = {"format": FORMAT, "version": VERSION,
+             "nodes": {k: n.to_dict() for k, n in self.nodes.items()},
+             "output": self.output}
+        for name in SECTIONS:
+            if name in self.sections:
+                d[name] = self.sections[name]
+        return d
+
+    def dumps(self):
+        return dumps_json(self.to_dict()) + "\n"
+
+    def save(self, path):
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(self.dumps())
+
+    @classmethod
+    def loads(cls, text, source="scene"):
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as e:
+            raise SceneError(f"{source}: not valid JSON ({e.msg} at line {e.lineno} column {e.colno})") from None
+        except RecursionError:
+            raise SceneError(f"{source}: JSON nested too deeply") from None
+        return cls.from_dict(data, source)
+
+    @classmethod
+    def load(cls, path):
+        try:
+            with open(path, "rb") as f:
+                raw = f.read()
+        except OSError as e:
+            raise SceneError(f"{path}: cannot read ({e.strerror})") from None
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError:
+            raise SceneError(f"{path}: not a text file (invalid UTF-8)") from None
+        return cls.loads(text, str(path))
+
+    @classmethod
+    def from_dict(cls, data, source="scene"):
+        if not isinstance(data, dict):
+            raise SceneError(f"{source}: a scene file holds a JSON object, found {type(data).__name__}")
+        fmt = data.get("format")
+        if fmt != FORMAT:
+            raise SceneError(f"{source}: not an SDF scene (format is {fmt!r}, expected {FORMAT!r})")
+        version = data.get("version")
+        if isinstance(version, bool) or not isinstance(version, int):
+            raise SceneError(f"{source}: 'version' must be an integer, found {version!r}")
+        if version not in SUPPORTED_VERSIONS:
+            raise SceneError(f"{source}: scene format version {version} is not supported by this add-on "
+                             f"(it reads versions {', '.join(map(str, SUPPORTED_VERSIONS))}); "
+                             "a newer add-on may have written it")
+        g = cls()
+        problems = g._load_problems
+        for key in data:
+            if key not in ("format", "version", "nodes", "output") + SECTIONS:
+                problems.append(Problem(None, f"unknown top-level key {key!r}"))
+        nodes = data.get("nodes", {})
+        if not isinstance(nodes, dict):
+            problems.append(Problem(None, "'nodes' must be an object of node id to node"))
+            nodes = {}
+        if len(nodes) > MAX_NODES:
+            raise SceneError(f"{source}: {len(nodes)} nodes is more than the {MAX_NODES} this add-on handles")
+        for node_id, nd in nodes.items():
+            if not isinstance(nd, dict):
+                problems.append(Problem(node_id, "a node must be an object with a 'type'"))
+                continue
+            for key in nd:
+                if key not in ("type", "params", "inputs", "label"):
+                    problems.append(Problem(node_id, f"unknown key {key!r}"))
+            type_name = nd.get("type")
+            if not isinstance(type_name, str):
+                problems.append(Problem(node_id, "missing or non-text 'type'"))
+                type_name = ""
+            params, inputs = nd.get("params", {}), nd.get("inputs", {})
+            if not isinstance(params, dict):
+                problems.append(Problem(node_id, "'params' must be an object"))
+                params = {}
+            if not isinstance(inputs, dict):
+                problems.append(Problem(node_id, "'inputs' must be an object of input name to node id"))
+                inputs = {}
+            label = nd.get("label")
+            if label is not None and not isinstance(label, str):
+                problems.append(Problem(node_id, "'label' must be text"))
+                label = None
+            g.nodes[node_id] = Node(type_name, dict(params), dict(inputs), label)
+        output = data.get("output")
+        if output is not None and not isinstance(output, str):
+            problems.append(Problem(None, "'output' must be a node id"))
+            output = None
+        g.output = output
+        for name in SECTIONS:
+            if name in data:
+                g.sections[name] = data[name]
+        return g
+
+    # --- checks ---------------------------------------------------------------------------------
+
+    def validate(self):
+        problems = list(self._load_problems)
+        for node_id, node in self.nodes.items():
+            problems.extend(Problem(node_id, m) for m in _node_messages(node, self.nodes))
+        if self.output is None:
+            problems.append(Problem(None, "the scene has no output node"))
+        elif self.output not in self.nodes:
+            problems.append(Problem(None, f"the output names node '{self.output}', which does not exist"))
+        cycle = self.find_cycle()
+        if cycle:
+            problems.append(Problem(cycle[0], "cycle: " + " -> ".join(cycle + [cycle[0]])))
+        return problems
+
+    def check(self):
+        """Raise SceneError listing every problem, or return self when the graph is valid."""
+        problems = self.validate()
+        if problems:
+            head = str(problems[0])
+            more = f" (and {len(problems) - 1} more problem{'s' if len(problems) > 2 else ''})" if len(problems) > 1 else ""
+            err = SceneError(head + more)
+            err.problems = problems
+            raise err
+        return self
+
+    def children(self, node_id):
+        node = self.nodes[node_id]
+        t = CATALOG.get(node.type)
+        names = t.inputs if t else tuple(node.inputs)
+        return [node.inputs[n] for n in names if isinstance(node.inputs.get(n), str) and node.inputs[n] in self.nodes]
+
+    def find_cycle(self):
+        """The node ids of one cycle in link order, or [] when there is none (iterative DFS)."""
+        state = {}
+        for root in self.nodes:
+            if root in state:
+                continue
+            stack = [(root, iter(self.children(root)))]
+            path = [root]
+            state[root] = 1
+            while stack:
+                node_id, it = stack[-1]
+                nxt = next(it, None)
+                if nxt is None:
+                    state[node_id] = 2
+                    stack.pop()
+                    path.pop()
+                    continue
+                if state.get(nxt) == 1:
+                    return path[path.index(nxt):]
+                if nxt not in state:
+                    state[nxt] = 1
+                    stack.append((nxt, iter(self.children(nxt))))
+                    path.append(nxt)
+        return []
+
+    def reachable(self, root=None):
+        """Node ids reachable from root (default: the output), in post-order (children first)."""
+        root = self.output if root is None else root
+        if root not in self.nodes:
+            return []
+        order, seen = [], {root}
+        stack = [(root, iter(self.children(root)))]
+        while stack:
+            node_id, it = stack[-1]
+            nxt = next(it, None)
+            if nxt is None:
+                order.append(node_id)
+                stack.pop()
+            elif nxt not in seen:
+                seen.add(nxt)
+                stack.append((nxt, iter(self.children(nxt))))
+        return order
+
+    def resolved(self, node_id):
+        node = self.nodes[node_id]
+        return CATALOG[node.type].resolve(node.params)
+
+    def bounds(self, root=None):
+        """Axis-aligned bounds (lo, hi) of the output; infinite where the shape is unbounded."""
+        boxes = {}
+        for node_id in self.reachable(root):
+            node = self.nodes[node_id]
+            t = CATALOG[node.type]
+            boxes[node_id] = t.bounds(t.resolve(node.params), {k: boxes[v] for k, v in node.inputs.items()})
+        return boxes[self.output if root is None else root]
+
+
+def dumps_json(value, indent=0):
+    """JSON with two-space indentation that keeps short lists of numbers on one line, so a
+    scene file reads (and diffs) one parameter per line."""
+    pad, inner = "  " * indent, "  " * (indent + 1)
+    if isinstance(value, dict):
+        if not value:
+            return "{}"
+        items = [f"{inner}{json.dumps(k)}: {dumps_json(v, indent + 1)}" for k, v in value.items()]
+        return "{\n" + ",\n".join(items) + "\n" + pad + "}"
+    if isinstance(value, (list, tuple)):
+        if all(not isinstance(v, (dict, list, tuple)) for v in value):
+            return "[" + ", ".join(json.dumps(v) for v in value) + "]"
+        return "[\n" + ",\n".join(inner + dumps_json(v, indent + 1) for v in value) + "\n" + pad + "]"
+    return json.dumps(value)
+
+
+def _plain(v):
+    if isinstance(v, tuple):
+        return [_plain(x) for x in v]
+    return v
+
+
+def _is_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _value_message(p, v):
+    """What is wrong with value v for param p, or None."""
+    k = p.kind
+    if k in ("float", "int"):
+        if not _is_number(v):
+            return f"must be a number, found {json.dumps(v)}"
+        if not math.isfinite(v):
+            return f"must be finite, found {v}"
+        if k == "int" and float(v) != int(v):
+            return f"must be a whole number, found {v}"
+        return _range_message(p, v)
+    if k in ("vec3", "color", "int3"):
+        if not isinstance(v, (list, tuple)) or len(v) != 3 or not all(_is_number(x) for x in v):
+            return f"must be a list of 3 numbers, found {json.dumps(v)}"
+        for x in v:
+            if not math.isfinite(x):
+                return f"must be finite, found {json.dumps([float(c) for c in v])}"
+            if k == "int3" and float(x) != int(x):
+                return f"must be whole numbers, found {json.dumps(v)}"
+            m = _range_message(p, x)
+            if m:
+                return m
+        return None
+    if k == "bool":
+        return None if isinstance(v, bool) else f"must be true or false, found {json.dumps(v)}"
+    if k == "bool3":
+        ok = isinstance(v, (list, tuple)) and len(v) == 3 and all(isinstance(x, bool) for x in v)
+        return None if ok else f"must be a list of 3 true/false values, found {json.dumps(v)}"
+    if k == "enum":
+        return None if v in p.choices else f"must be one of {', '.join(p.choices)}; found {json.dumps(v)}"
+    if k == "path":
+        return None if isinstance(v, str) else f"must be a file path (text), found {json.dumps(v)}"
+    return f"has unknown kind {k}"
+
+
+def _range_message(p, x):
+    if p.min is not None and x < p.min:
+        return f"must be at least {p.min:g}, found {x:g}"
+    if p.max is not None and x > p.max:
+        return f"must be at most {p.max:g}, found {x:g}"
+    return None
+
+
+def _node_messages(node, nodes):
+    t = CATALOG.get(node.type)
+    if t is None:
+        yield (f"unknown node type {node.type!r} (written by a newer version of the add-on?)"
+               if node.type else "the node has no type")
+        return
+    bad = False
+    for name, v in node.params.items():
+        if name not in t.param_names:
+            yield f"{t.name} has no parameter {name!r}"
+            bad = True
+            continue
+        m = _value_message(t.param(name), v)
+        if m:
+            yield f"{name} {m}"
+            bad = True
+    for name, target in node.inputs.items():
+        if name not in t.inputs:
+            yield f"{t.name} has no input {name!r}"
+        elif not isinstance(target, str):
+            yield f"input {name} must name a node id, found {json.dumps(target)}"
+        elif target not in nodes:
+            yield f"input {name} links to node '{target}', which does not exist"
+    for name in t.inputs:
+        if name not in node.inputs:
+            yield f"input {name} is not connected"
+    if not bad and t.check:
+        yield from t.check(t.resolve(node.params))

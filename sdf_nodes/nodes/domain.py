@@ -1,0 +1,280 @@
+"""Domain operations (the query point is moved into the child's space) and distance modifiers
+(the child's distance is reshaped). GLSL twins live in glsl/lib/domain.glsl."""
+import math
+
+from ..catalog import Derived, Param, UNBOUNDED, domain
+from ..vec import (add, clamp, euler_xyz_matrix, glsl_round, length2, mat3_mul, mat3_transpose,
+                   maxcomp, sub, vabs)
+
+SHAPE_COUNT_MAX = 100000  # copies per axis for limited repetition: beyond this it is a mistake
+
+
+def _corners(b):
+    lo, hi = b
+    return [(x, y, z) for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+
+
+def _is_finite_box(b):
+    return all(math.isfinite(v) for v in b[0] + b[1])
+
+
+def _box_of(points):
+    return (tuple(min(p[i] for p in points) for i in range(3)),
+            tuple(max(p[i] for p in points) for i in range(3)))
+
+
+def _unbounded():
+    return ((-UNBOUNDED,) * 3, (UNBOUNDED,) * 3)
+
+
+def _map_bounds(b, f):
+    return _box_of([f(c) for c in _corners(b)]) if _is_finite_box(b) else _unbounded()
+
+
+def _grow(b, g):
+    g = g if isinstance(g, tuple) else (g, g, g)
+    return (tuple(v - x for v, x in zip(b[0], g)), tuple(v + x for v, x in zip(b[1], g)))
+
+
+def _shift(b, o):
+    return (add(b[0], o), add(b[1], o))
+
+
+def _radial_xy(b):
+    """Bounds of a shape spun around Z: a square that holds every corner's radius."""
+    if not _is_finite_box(b):
+        return _unbounded()
+    r = max(length2(c[0], c[1]) for c in _corners(b))
+    return ((-r, -r, b[0][2]), (r, r, b[1][2]))
+
+
+# --- translate, rotate, scale, transform -----------------------------------------------------
+
+domain("translate", "Translate", "Moves the shape by `offset`.", "exact",
+       [Param("offset", "vec3", (0.0, 0.0, 0.0), subtype="TRANSLATION")],
+       lambda P, c: _shift(c["shape"], P.offset),
+       point=lambda p, P: sub(p, P.offset), glsl_point="{p} - {offset}")
+
+
+def _rotation_matrices(P):
+    return euler_xyz_matrix(*P.rotation)
+
+
+domain("rotate", "Rotate",
+       "Rotates the shape by Euler XYZ angles in radians, as Blender rotates an object: d(R⁻¹p), R = Rz·Ry·Rx.",
+       "exact",
+       [Param("rotation", "vec3", (0.0, 0.0, 0.0), subtype="EULER")],
+       lambda P, c: _map_bounds(c["shape"], lambda v: mat3_mul(euler_xyz_matrix(*P.rotation), v)),
+       point=lambda p, P: mat3_mul(P.inverse, p), glsl_point="{inverse} * {p}",
+       derived=[Derived("inverse", "mat3", lambda P: mat3_transpose(euler_xyz_matrix(*P.rotation)))])
+
+domain("scale", "Scale", "Scales the shape uniformly: d(p / s)·s.", "exact",
+       [Param("factor", "float", 1.0, 1e-6, None)],
+       lambda P, c: _map_bounds(c["shape"], lambda v: tuple(x * P.factor for x in v)),
+       point=lambda p, P: tuple(x / P.factor for x in p), post=lambda d, p, P: d * P.factor,
+       glsl_point="{p} / {factor}", glsl_post="{d} * {factor}")
+
+
+def _transform_point(p, P):
+    q = mat3_mul(P.inverse, sub(p, P.location))
+    return tuple(q[i] / P.scale[i] for i in range(3))
+
+
+def _transform_bounds(P, c):
+    r = euler_xyz_matrix(*P.rotation)
+    return _map_bounds(c["shape"], lambda v: add(mat3_mul(r, tuple(v[i] * P.scale[i] for i in range(3))), P.location))
+
+
+domain("transform", "Transform",
+       "Location, Euler XYZ rotation and per-axis scale, as a Blender object's transform. "
+       "Non-uniform scale makes the distance a bound (scaled by the smallest factor).",
+       "bound",
+       [Param("location", "vec3", (0.0, 0.0, 0.0), subtype="TRANSLATION"),
+        Param("rotation", "vec3", (0.0, 0.0, 0.0), subtype="EULER"),
+        Param("scale", "vec3", (1.0, 1.0, 1.0), 1e-6, None, subtype="XYZ")],
+       _transform_bounds,
+       point=_transform_point, post=lambda d, p, P: d * P.min_scale,
+       glsl_point="({inverse} * ({p} - {location})) / {scale}", glsl_post="{d} * {min_scale}",
+       derived=[Derived("inverse", "mat3", lambda P: mat3_transpose(euler_xyz_matrix(*P.rotation))),
+                Derived("min_scale", "float", lambda P: min(P.scale))])
+
+
+# --- repetition ---------------------------------------------------------------------------------
+
+def repeat_point(p, period):
+    return tuple(p[i] - period[i] * glsl_round(p[i] / period[i]) if period[i] != 0.0 else p[i]
+                 for i in range(3))
+
+
+def _repeat_bounds(P, c):
+    lo, hi = c["shape"]
+    return (tuple(-UNBOUNDED if P.period[i] else lo[i] for i in range(3)),
+            tuple(UNBOUNDED if P.period[i] else hi[i] for i in range(3)))
+
+
+def _period_messages(P):
+    if not any(P.period):
+        return ["period is zero on every axis, so nothing repeats (use 0 only for axes to leave alone)"]
+    return []
+
+
+PERIOD = Param("period", "vec3", (2.0, 2.0, 0.0), 0.0, None,
+               doc="cell size per axis; 0 leaves that axis unrepeated", subtype="XYZ_LENGTH")
+
+domain("repeat", "Repeat",
+       "Infinite repetition: q = p − period·round(p/period) per axis (0 = not repeated); the "
+       "original stays in place. Exact when the shape is symmetric inside its cell.",
+       "bound", [PERIOD], _repeat_bounds,
+       point=lambda p, P: repeat_point(p, P.period), glsl_point="pRepeat({p}, {period})",
+       check=lambda P: _period_messages(P))
+
+
+def repeat_neighbor_points(p, period):
+    """The query point in its own cell and in the nearest neighbour cell on each repeated axis,
+    so shapes that are not symmetric inside their cell (or overhang it) leave no holes."""
+    base, step = [], []
+    for i in range(3):
+        s = period[i]
+        if s == 0.0:
+            base.append(p[i])
+            step.append(0.0)
+            continue
+        c = glsl_round(p[i] / s)
+        q = p[i] - s * c
+        base.append(q)
+        step.append(-s if q >= 0.0 else s)
+    return [tuple(base[i] + (step[i] if (k >> i) & 1 else 0.0) for i in range(3)) for k in range(8)]
+
+
+domain("repeat_neighbors", "Repeat (Neighbour-Checked)",
+       "Repetition that also evaluates the nearest neighbour cell on each axis (Quilez's caveat), "
+       "so shapes not symmetric inside their cell have no holes. Eight evaluations of the shape.",
+       "bound", [PERIOD], _repeat_bounds,
+       points=lambda p, P: repeat_neighbor_points(p, P.period),
+       glsl_cell="pRepeatNeighbor({p}, {period}, {i})", cells=8,
+       check=lambda P: _period_messages(P))
+
+
+def limited_point(p, period, count):
+    out = []
+    for i in range(3):
+        s, n = period[i], max(count[i], 1.0)
+        if s == 0.0:
+            out.append(p[i])
+            continue
+        o = -0.5 * (n - 1.0)
+        cell = clamp(glsl_round(p[i] / s - o), 0.0, n - 1.0)
+        out.append(p[i] - s * (cell + o))
+    return tuple(out)
+
+
+def _limited_bounds(P, c):
+    g = tuple(0.5 * P.period[i] * (max(P.count[i], 1.0) - 1.0) for i in range(3))
+    return _grow(c["shape"], g)
+
+
+domain("repeat_limited", "Repeat (Limited)",
+       "`count` copies per axis spaced by `period`, centred on the original.", "bound",
+       [Param("period", "vec3", (2.0, 2.0, 0.0), 0.0, None, subtype="XYZ_LENGTH"),
+        Param("count", "int3", (3, 3, 1), 1, SHAPE_COUNT_MAX, doc="copies per axis")],
+       _limited_bounds,
+       point=lambda p, P: limited_point(p, P.period, P.count),
+       glsl_point="pRepeatLimited({p}, {period}, {count})")
+
+
+def _mirror_bounds(P, c):
+    lo, hi = c["shape"]
+    nlo, nhi = list(lo), list(hi)
+    for i in range(3):
+        if P.axes[i]:
+            m = max(hi[i], 0.0)
+            nlo[i], nhi[i] = -m, m
+    return tuple(nlo), tuple(nhi)
+
+
+domain("mirror", "Mirror", "Mirrors the positive side of the shape across the chosen axes: q = |p|.",
+       "bound",
+       [Param("axes", "bool3", (True, False, False), doc="mirror across X, Y, Z")],
+       _mirror_bounds,
+       point=lambda p, P: tuple(abs(p[i]) if P.axes[i] else p[i] for i in range(3)),
+       glsl_point="mix({p}, abs({p}), {axes})")
+
+
+def polar_point(p, P):
+    r = length2(p[0], p[1])
+    a = math.atan2(p[1], p[0])
+    a -= P.sector * glsl_round(a / P.sector)
+    return (r * math.cos(a), r * math.sin(a), p[2])
+
+
+domain("polar_repeat", "Polar Repeat",
+       "`count` copies around the Z axis; the copy on +X is the original.", "bound",
+       [Param("count", "int", 6, 1, 10000)],
+       lambda P, c: _radial_xy(c["shape"]),
+       point=polar_point, glsl_point="pPolar({p}, {sector})",
+       derived=[Derived("sector", "float", lambda P: 2.0 * math.pi / max(P.count, 1))])
+
+
+# --- deformations -------------------------------------------------------------------------------
+
+domain("elongate", "Elongate",
+       "Stretches the shape by inserting `amount` on each side of its centre along each axis.",
+       "bound",
+       [Param("amount", "vec3", (0.5, 0.0, 0.0), 0.0, None, subtype="XYZ_LENGTH")],
+       lambda P, c: _grow(c["shape"], P.amount),
+       point=lambda p, P: tuple(p[i] - clamp(p[i], -P.amount[i], P.amount[i]) for i in range(3)),
+       post=lambda d, p, P: d + min(maxcomp(sub(vabs(p), P.amount)), 0.0),
+       glsl_point="{p} - clamp({p}, -{amount}, {amount})",
+       glsl_post="{d} + min(fMaxComp(abs({p}) - {amount}), 0.0)")
+
+
+def twist_point(p, P):
+    a = P.rate * p[2]
+    c, s = math.cos(a), math.sin(a)
+    return (c * p[0] + s * p[1], -s * p[0] + c * p[1], p[2])
+
+
+domain("twist", "Twist",
+       "Twists the shape around Z by `rate` radians per metre of height (not a bound at high rates).",
+       "approx",
+       [Param("rate", "float", 1.0, subtype="NONE")],
+       lambda P, c: _radial_xy(c["shape"]),
+       point=twist_point, glsl_point="pTwist({p}, {rate})")
+
+
+def bend_point(p, P):
+    a = P.rate * p[0]
+    c, s = math.cos(a), math.sin(a)
+    return (c * p[0] + s * p[2], p[1], -s * p[0] + c * p[2])
+
+
+def _bend_bounds(P, c):
+    b = c["shape"]
+    if not _is_finite_box(b):
+        return _unbounded()
+    r = max(length2(v[0], v[2]) for v in _corners(b))
+    return ((-r, b[0][1], -r), (r, b[1][1], r))
+
+
+domain("bend", "Bend",
+       "Bends the shape in the XZ plane by `rate` radians per metre along X (not a bound at high rates).",
+       "approx",
+       [Param("rate", "float", 0.5)],
+       _bend_bounds, point=bend_point, glsl_point="pBend({p}, {rate})")
+
+
+# --- distance modifiers -------------------------------------------------------------------------
+
+domain("unsigned", "Unsigned", "The seed's unsigned distance: max(d, 0).", "exact", [],
+       lambda P, c: c["shape"], post=lambda d, p, P: max(d, 0.0), glsl_post="max({d}, 0.0)")
+
+domain("round", "Round", "Grows the surface outward by `radius`, rounding its edges: d − r.", "exact",
+       [Param("radius", "float", 0.05, 0.0, None, subtype="DISTANCE")],
+       lambda P, c: _grow(c["shape"], P.radius),
+       post=lambda d, p, P: d - P.radius, glsl_post="{d} - {radius}")
+
+domain("onion", "Onion", "Hollows the shape into a shell of half thickness `thickness`: |d| − t.",
+       "exact",
+       [Param("thickness", "float", 0.05, 0.0, None, subtype="DISTANCE")],
+       lambda P, c: _grow(c["shape"], P.thickness),
+       post=lambda d, p, P: abs(d) - P.thickness, glsl_post="abs({d}) - {thickness}")

@@ -1,0 +1,35 @@
+import os
+import shutil
+import subprocess
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PYTHON = os.path.join(ROOT, ".venv", "bin", "python")
+
+
+def glslang():
+    return shutil.which("glslangValidator")
+
+
+def validate_glsl(source, stage="frag", tmp_path=None, extra_args=()):
+    """Run glslangValidator on source; return (ok, output)."""
+    exe = glslang()
+    if exe is None:
+        pytest.skip("glslangValidator not installed (make setup installs glslang-tools)")
+    import tempfile
+    d = tmp_path or tempfile.mkdtemp()
+    path = os.path.join(str(d), f"shader.{stage}")
+    with open(path, "w") as f:
+        f.write(source)
+    r = subprocess.run([exe, *extra_args, path], capture_output=True, text=True)
+    return r.returncode == 0, r.stdout + r.stderr
+
+
+@pytest.fixture
+def run_cli():
+    def run(*args, stdin=None):
+        r = subprocess.run([PYTHON if os.path.exists(PYTHON) else "python3", "-m", *args],
+                           cwd=ROOT, capture_output=True, text=True, input=stdin)
+        return r
+    return run

@@ -1,0 +1,112 @@
+"""Independent oracles for the primitive tests: for each exact or bound primitive an inside
+test written from the shape's geometric definition (not from its distance formula), and a
+brute-force distance to a dense sampling of the surface those inside tests imply."""
+import math
+import random
+
+
+def _ln(*c):
+    return math.sqrt(sum(x * x for x in c))
+
+
+def _seg_dist(p, a, b):
+    ab = [b[i] - a[i] for i in range(3)]
+    ap = [p[i] - a[i] for i in range(3)]
+    L = sum(x * x for x in ab)
+    t = 0.0 if L == 0 else max(0.0, min(1.0, sum(ap[i] * ab[i] for i in range(3)) / L))
+    return _ln(*(ap[i] - ab[i] * t for i in range(3)))
+
+
+def _rect_dist(x, y, w, h):
+    """Distance from (x, y) to the rectangle [-w, w] x [-h, h] (0 inside)."""
+    return _ln(max(abs(x) - w, 0.0), max(abs(y) - h, 0.0))
+
+
+# name -> (params, inside(p), sampling half extent)
+SHAPES = {
+    "sphere": ({"radius": 0.7}, lambda p: _ln(*p) < 0.7, 0.8),
+    "box": ({"half_size": [0.6, 0.4, 0.3]},
+            lambda p: abs(p[0]) < 0.6 and abs(p[1]) < 0.4 and abs(p[2]) < 0.3, 0.7),
+    "round_box": ({"half_size": [0.6, 0.4, 0.3], "radius": 0.15},
+                  lambda p: _ln(max(abs(p[0]) - 0.45, 0), max(abs(p[1]) - 0.25, 0), max(abs(p[2]) - 0.15, 0)) < 0.15,
+                  0.7),
+    "cylinder": ({"radius": 0.5, "half_height": 0.4},
+                 lambda p: _ln(p[0], p[1]) < 0.5 and abs(p[2]) < 0.4, 0.6),
+    "capsule": ({"a": [-0.3, 0.1, -0.4], "b": [0.3, -0.1, 0.4], "radius": 0.25},
+                lambda p: _seg_dist(p, (-0.3, 0.1, -0.4), (0.3, -0.1, 0.4)) < 0.25, 0.75),
+    "torus": ({"major_radius": 0.5, "minor_radius": 0.2},
+              lambda p: _ln(_ln(p[0], p[1]) - 0.5, p[2]) < 0.2, 0.75),
+    "cone": ({"half_height": 0.5, "radius_bottom": 0.6, "radius_top": 0.2},
+             lambda p: abs(p[2]) < 0.5 and _ln(p[0], p[1]) < 0.6 + (0.2 - 0.6) * (p[2] + 0.5), 0.7),
+    "ellipsoid": ({"radii": [0.7, 0.5, 0.3]},
+                  lambda p: (p[0] / 0.7) ** 2 + (p[1] / 0.5) ** 2 + (p[2] / 0.3) ** 2 < 1.0, 0.8),
+    "hex_prism": ({"radius": 0.5, "half_height": 0.3},
+                  lambda p: abs(p[2]) < 0.3 and all(abs(p[0] * math.cos(a) + p[1] * math.sin(a)) < 0.5
+                                                    for a in (math.pi / 2, math.pi / 6, 5 * math.pi / 6)), 0.7),
+    "tri_prism": ({"radius": 0.8, "half_height": 0.3},
+                  lambda p: abs(p[2]) < 0.3 and -p[1] < 0.4 and abs(p[0]) * math.sqrt(3) / 2 + p[1] / 2 < 0.4,
+                  0.9),
+    "box_frame": ({"half_size": [0.6, 0.5, 0.4], "thickness": 0.08},
+                  lambda p: (abs(p[0]) < 0.6 and abs(p[1]) < 0.5 and abs(p[2]) < 0.4 and
+                             sum(abs(p[i]) > (0.6, 0.5, 0.4)[i] - 0.16 for i in range(3)) >= 2), 0.7),
+    "octahedron": ({"size": 0.7}, lambda p: abs(p[0]) + abs(p[1]) + abs(p[2]) < 0.7, 0.8),
+    "pyramid": ({"half_size": 0.5, "height": 0.8, "center": [0, 0, -0.4]},
+                lambda p: -0.4 < p[2] < 0.4 and max(abs(p[0]), abs(p[1])) < 0.5 * (1 - (p[2] + 0.4) / 0.8), 0.7),
+    "rounded_cylinder": ({"radius": 0.5, "half_height": 0.4, "rounding": 0.12},
+                         lambda p: _rect_dist(max(_ln(p[0], p[1]), 0.0), p[2], 0.38, 0.28) < 0.12
+                         if _ln(p[0], p[1]) > 0.38 or abs(p[2]) > 0.28 else True, 0.6),
+    "capped_torus": ({"major_radius": 0.5, "minor_radius": 0.12, "aperture": 2.0},
+                     lambda p: _arc_dist(p, 0.5, 2.0) < 0.12, 0.7),
+    "link": ({"half_length": 0.25, "major_radius": 0.3, "minor_radius": 0.08},
+             lambda p: _ln(_ln(p[0], max(abs(p[1]) - 0.25, 0.0)) - 0.3, p[2]) < 0.08
+             if abs(p[1]) > 0.25 else _ln(abs(p[0]) - 0.3, p[2]) < 0.08, 0.7),
+}
+
+
+def _arc_dist(p, R, aperture):
+    """Distance from p to the arc of radius R in the XY plane within `aperture` of +Y."""
+    ang = math.atan2(p[0], p[1])  # angle from +Y
+    ang = max(-aperture, min(aperture, ang))
+    q = (R * math.sin(ang), R * math.cos(ang), 0.0)
+    return _ln(p[0] - q[0], p[1] - q[1], p[2])
+
+
+def surface_samples(inside, half, h):
+    """Points on the boundary of {inside}: grid-edge sign changes refined by bisection."""
+    n = int(math.ceil(2 * half / h)) + 1
+    coords = [-half + i * h for i in range(n)]
+    grid = {}
+    for i, x in enumerate(coords):
+        for j, y in enumerate(coords):
+            for k, z in enumerate(coords):
+                grid[i, j, k] = inside((x, y, z))
+    pts = []
+    for (i, j, k), v in grid.items():
+        a = (coords[i], coords[j], coords[k])
+        for di, dj, dk in ((1, 0, 0), (0, 1, 0), (0, 0, 1)):
+            key = (i + di, j + dj, k + dk)
+            if key in grid and grid[key] != v:
+                b = (coords[key[0]], coords[key[1]], coords[key[2]])
+                lo, hi = a, b
+                for _ in range(12):
+                    mid = tuple((lo[c] + hi[c]) / 2 for c in range(3))
+                    if inside(mid) == v:
+                        lo = mid
+                    else:
+                        hi = mid
+                pts.append(tuple((lo[c] + hi[c]) / 2 for c in range(3)))
+    return pts
+
+
+def brute_distance(p, samples):
+    return math.sqrt(min((p[0] - s[0]) ** 2 + (p[1] - s[1]) ** 2 + (p[2] - s[2]) ** 2 for s in samples))
+
+
+def random_points(rng, half, n, far=0):
+    pts = [tuple(rng.uniform(-half, half) for _ in range(3)) for _ in range(n)]
+    for _ in range(far):
+        d = [rng.gauss(0, 1) for _ in range(3)]
+        L = _ln(*d)
+        r = rng.uniform(2, 6)
+        pts.append(tuple(x / L * r for x in d))
+    return pts

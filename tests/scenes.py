@@ -1,0 +1,77 @@
+"""Small graphs used across the tests: one per node type, and random ones."""
+import random
+
+from sdf_nodes import CATALOG, Graph
+
+
+def graph_for(type_name):
+    """A graph whose output is a node of type_name over simple children."""
+    t = CATALOG[type_name]
+    g = Graph()
+    if t.role == "primitive":
+        g.output = g.add("n", type_name)
+    elif t.role == "combine":
+        g.add("a", "box", center=[0.2, 0.1, 0.0], half_size=[0.5, 0.4, 0.3], color=[0.9, 0.2, 0.1])
+        g.add("b", "sphere", center=[0.4, 0.0, 0.2], radius=0.45, color=[0.1, 0.3, 0.9])
+        g.output = g.add("n", type_name, a="a", b="b")
+    else:
+        g.add("c", "box", center=[0.3, 0.1, 0.05], half_size=[0.35, 0.25, 0.2])
+        g.output = g.add("n", type_name, shape="c")
+    return g
+
+
+def random_params(rng, t):
+    out = {}
+    for p in t.params:
+        if p.structural:
+            continue
+        if p.kind == "float":
+            lo = p.min if p.min is not None else -1.0
+            hi = p.max if p.max is not None else lo + 1.5
+            v = rng.uniform(max(lo, 0.05) if p.min is not None and p.min >= 0 else lo, min(hi, lo + 1.5))
+            out[p.name] = round(v, 3)
+        elif p.kind == "int":
+            out[p.name] = rng.randint(int(p.min or 1), int(min(p.max or 8, 8)))
+        elif p.kind in ("vec3", "color"):
+            lo = 0.05 if p.min is not None else -0.6
+            out[p.name] = [round(rng.uniform(lo, 0.8), 3) for _ in range(3)]
+        elif p.kind == "int3":
+            out[p.name] = [rng.randint(1, 3) for _ in range(3)]
+        elif p.kind == "bool3":
+            out[p.name] = [rng.random() < 0.5 for _ in range(3)]
+    if t.name in ("repeat", "repeat_neighbors", "repeat_limited"):
+        out["period"] = [round(rng.uniform(1.5, 3.0), 3), round(rng.uniform(1.5, 3.0), 3), 0.0]
+    if t.name == "plane":
+        out["normal"] = [0.1, 0.2, 1.0]
+    if t.name in ("twist", "bend"):
+        out["rate"] = round(rng.uniform(-0.5, 0.5), 3)
+    return out
+
+
+def random_graph(rng, size=8, types=None):
+    """A random valid tree of about `size` nodes using every role."""
+    names = types or list(CATALOG)
+    prims = [n for n in names if CATALOG[n].role == "primitive"]
+    ops = [n for n in names if CATALOG[n].role != "primitive"]
+    g = Graph()
+    counter = [0]
+
+    def new_id():
+        counter[0] += 1
+        return f"n{counter[0]}"
+
+    def build(budget):
+        if budget <= 1 or rng.random() < 0.25:
+            name = rng.choice(prims)
+            return g.add(new_id(), name, **random_params(rng, CATALOG[name]))
+        name = rng.choice(ops)
+        t = CATALOG[name]
+        if t.role == "combine":
+            a = build(budget // 2)
+            b = build(budget - budget // 2 - 1)
+            return g.add(new_id(), name, a=a, b=b, **random_params(rng, t))
+        child = build(budget - 1)
+        return g.add(new_id(), name, shape=child, **random_params(rng, t))
+
+    g.output = build(size)
+    return g

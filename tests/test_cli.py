@@ -1,0 +1,89 @@
+"""The command lines: outputs, and one readable line with a non-zero exit on bad input."""
+import json
+import os
+
+import pytest
+
+from sdf_nodes import Graph
+from sdf_nodes.evaluate import evaluate
+from sdf_nodes.docs import catalog_markdown
+
+from conftest import ROOT
+
+
+@pytest.fixture
+def scene(tmp_path):
+    g = Graph()
+    g.add("s", "sphere", center=[0, 0, 1], radius=0.5)
+    g.add("b", "box", half_size=[1, 1, 0.1])
+    g.output = g.add("u", "union", a="s", b="b")
+    path = tmp_path / "scene.json"
+    g.save(path)
+    return g, path
+
+
+def test_eval_prints_distances(scene, tmp_path, run_cli):
+    g, path = scene
+    pts = [[0, 0, 1], [0, 0, 3], [2, 0, 0]]
+    (tmp_path / "pts.json").write_text(json.dumps(pts))
+    r = run_cli("sdf_nodes", "eval", str(path), "--points", str(tmp_path / "pts.json"))
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout) == pytest.approx(evaluate(g, pts))
+
+
+def test_validate_ok_and_problems(scene, tmp_path, run_cli):
+    _, path = scene
+    r = run_cli("sdf_nodes", "validate", str(path))
+    assert r.returncode == 0 and "ok" in r.stdout
+    bad = json.loads(path.read_text())
+    bad["nodes"]["s"]["params"]["radius"] = -2
+    bad["nodes"]["u"]["inputs"]["b"] = "missing"
+    (tmp_path / "bad.json").write_text(json.dumps(bad))
+    r = run_cli("sdf_nodes", "validate", str(tmp_path / "bad.json"))
+    assert r.returncode != 0
+    lines = r.stderr.strip().split("\n")
+    assert len(lines) == 2 and "radius must be at least 0" in r.stderr and "'missing'" in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("content, words", [
+    ("{not json", "not valid JSON"),
+    ('{"format": "sdf-scene", "version": 99, "nodes": {}}', "version 99 is not supported"),
+    ('{"format": "sdf-scene", "version": 1, "nodes": {"a": {"type": "warp"}}, "output": "a"}', "unknown node type"),
+])
+def test_bad_scene_one_line_no_traceback(content, words, tmp_path, run_cli):
+    p = tmp_path / "s.json"
+    p.write_text(content)
+    (tmp_path / "pts.json").write_text("[[0,0,0]]")
+    for args in (("sdf_nodes", "eval", str(p), "--points", str(tmp_path / "pts.json")),
+                 ("glsl", "compile", str(p))):
+        r = run_cli(*args)
+        assert r.returncode == 1
+        assert words in r.stderr and "Traceback" not in r.stderr
+        assert len(r.stderr.strip().split("\n")) == 1
+
+
+def test_missing_file_and_bad_points(scene, tmp_path, run_cli):
+    _, path = scene
+    r = run_cli("sdf_nodes", "eval", str(tmp_path / "nope.json"), "--points", "x")
+    assert r.returncode == 1 and "cannot read" in r.stderr
+    (tmp_path / "pts.json").write_text('[[0, 0], "x"]')
+    r = run_cli("sdf_nodes", "eval", str(path), "--points", str(tmp_path / "pts.json"))
+    assert r.returncode == 1 and "[x, y, z]" in r.stderr
+
+
+def test_compile_writes_glsl(scene, tmp_path, run_cli):
+    _, path = scene
+    out = tmp_path / "scene.glsl"
+    r = run_cli("glsl", "compile", str(path), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    text = out.read_text()
+    assert "float map(vec3 p0)" in text and "uniform float u" in text
+
+
+def test_docs_nodes_md_is_current(run_cli):
+    r = run_cli("sdf_nodes", "catalog")
+    assert r.returncode == 0
+    with open(os.path.join(ROOT, "docs", "nodes.md"), encoding="utf-8") as f:
+        assert f.read() == r.stdout == catalog_markdown(), \
+            "docs/nodes.md is stale: run `python -m sdf_nodes catalog > docs/nodes.md`"

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Optional
 
+from . import settings
 from .catalog import CATALOG
 
 FORMAT = "sdf-scene"
@@ -183,6 +184,8 @@ class Graph:
 
     def validate(self):
         problems = list(self._load_problems)
+        for name, values in self.sections.items():
+            problems.extend(Problem(None, m) for m in settings.messages(name, values))
         for node_id, node in self.nodes.items():
             problems.extend(Problem(node_id, m) for m in _node_messages(node, self.nodes))
         if self.output is None:

@@ -26,7 +26,67 @@ def write_text(path, text):
         raise CliError(f"{path}: cannot write ({e.strerror})") from None
 
 
-COMMANDS = {}
+def parse_size(text):
+    try:
+        w, h = text.lower().split("x")
+        w, h = int(w), int(h)
+    except ValueError:
+        raise CliError(f"--size must look like 640x360, not {text!r}") from None
+    if not (0 < w <= 65536 and 0 < h <= 65536):
+        raise CliError(f"--size {text}: width and height must be between 1 and 65536")
+    return w, h
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr when it is a terminal; silent otherwise."""
+
+    def __init__(self, label):
+        self.label = label
+        self.active = sys.stderr.isatty()
+
+    def __call__(self, done, total):
+        if not self.active:
+            return
+        width = 30
+        filled = int(width * done / total)
+        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total} tiles")
+        if done == total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def cmd_render(args):
+    from . import image_io
+    from .renderer import Renderer, RenderError
+    graph = load_scene(args.scene)
+    section = graph.sections.get("render") or {}
+    if args.size:
+        w, h = parse_size(args.size)
+    else:
+        res = section.get("resolution", [640, 360, 0])
+        w, h = int(res[0]), int(res[1])
+    overrides = {"max_steps": args.max_steps, "max_distance": args.max_distance,
+                 "epsilon": args.epsilon, "view": args.view, "samples": args.samples}
+    if not args.output.lower().endswith((".png", ".exr")):
+        raise CliError(f"{args.output}: the output must be a .png or .exr file")
+    with Renderer() as r:
+        image = r.render(graph, w, h, progress=ProgressBar(f"rendering {w}x{h}"), tile=args.tile, **overrides)
+    for warning in image.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    image_io.write_image(args.output, image, bits=args.bits)
+    print(f"wrote {args.output} ({w}x{h}, {image.mean_steps():.1f} steps per pixel, on {r.device})")
+
+
+def cmd_probe(args):
+    import json
+    from .renderer import Renderer
+    graph = load_scene(args.scene)
+    pts = sdf_nodes.points.read_points(args.points)
+    with Renderer() as r:
+        print(json.dumps(r.probe(graph, pts)))
+
+
+COMMANDS = {"render": cmd_render, "probe": cmd_probe}
 
 
 def build_parser():
@@ -38,6 +98,20 @@ def build_parser():
     c.add_argument("--params", choices=("block", "uniforms", "constants"), default="uniforms",
                    help="parameters as a uniform block, named uniforms (default) or folded constants")
     COMMANDS["compile"] = cmd_compile
+    r = sub.add_parser("render", help="render a scene to a PNG (sRGB) or EXR (linear, with Z and N)")
+    r.add_argument("scene")
+    r.add_argument("-o", "--output", required=True, help="OUT.png or OUT.exr")
+    r.add_argument("--size", help="WxH (default: the scene's render resolution, or 640x360)")
+    r.add_argument("--max-steps", type=int)
+    r.add_argument("--max-distance", type=float)
+    r.add_argument("--epsilon", type=float)
+    r.add_argument("--view", choices=("beauty", "steps", "depth", "normal", "ao"))
+    r.add_argument("--samples", type=int, help="samples per pixel (anti-aliasing)")
+    r.add_argument("--bits", type=int, choices=(8, 16), default=8, help="PNG bit depth (EXR: 16 = half)")
+    r.add_argument("--tile", type=int, default=512, help="tile size in pixels")
+    p = sub.add_parser("probe", help="distances of the compiled GLSL map() on the GPU, as a JSON list")
+    p.add_argument("scene")
+    p.add_argument("--points", required=True, help="JSON file with [[x, y, z], ...]")
     return ap, sub
 
 
@@ -49,6 +123,12 @@ def main(argv=None):
         return 0
     except (sdf_nodes.SceneError, CliError) as err:
         return fail(err)
+    except Exception as err:  # renderer and image errors carry one readable line
+        from .image_io import ImageError
+        from .renderer import RenderError
+        if isinstance(err, (RenderError, ImageError)):
+            return fail(err)
+        raise
     except KeyboardInterrupt:
         return 130
 

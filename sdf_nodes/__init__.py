@@ -1,5 +1,5 @@
 """SDF node catalogue and scene graph: pure standard library, no bpy, no numpy."""
-from . import nodes, program, evaluate, settings  # noqa: F401  (nodes declares the node types)
+from . import nodes, program, evaluate, settings, points  # noqa: F401  (nodes declares the node types)
 from .catalog import CATALOG, CATEGORIES, NodeType, Param
 from .graph import FORMAT, VERSION, Graph, Node, Problem, SceneError
 

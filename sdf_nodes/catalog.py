@@ -123,7 +123,7 @@ class NodeType:
 CATALOG: dict = {}
 
 # A primitive's colour is its material: carried through booleans to the shading.
-COLOR = Param("color", "color", (0.8, 0.8, 0.8), 0.0, None, doc="base colour (scene-linear)", subtype="COLOR")
+COLOR = Param("color", "color", (0.6, 0.6, 0.6), 0.0, None, doc="base colour (scene-linear)", subtype="COLOR")
 
 
 def declare(**kw):

@@ -261,14 +261,42 @@ class Graph:
         node = self.nodes[node_id]
         return CATALOG[node.type].resolve(node.params)
 
-    def bounds(self, root=None):
-        """Axis-aligned bounds (lo, hi) of the output; infinite where the shape is unbounded."""
+    def node_bounds(self, root=None):
+        """Axis-aligned bounds (lo, hi) of every node reachable from root, infinite where a
+        shape is unbounded."""
         boxes = {}
         for node_id in self.reachable(root):
             node = self.nodes[node_id]
             t = CATALOG[node.type]
             boxes[node_id] = t.bounds(t.resolve(node.params), {k: boxes[v] for k, v in node.inputs.items()})
-        return boxes[self.output if root is None else root]
+        return boxes
+
+    def bounds(self, root=None):
+        """Axis-aligned bounds (lo, hi) of the output; infinite where the shape is unbounded."""
+        root = self.output if root is None else root
+        return self.node_bounds(root)[root]
+
+    def focus_bounds(self, root=None):
+        """What a camera should frame: the bounds of the output where they are finite, else
+        the hull of the finite parts below it (a shape on an infinite ground plane frames the
+        shape). None when nothing is finite."""
+        root = self.output if root is None else root
+        boxes = self.node_bounds(root)
+        found, stack, seen = [], [root], set()
+        while stack:
+            n = stack.pop()
+            if n in seen:
+                continue
+            seen.add(n)
+            lo, hi = boxes[n]
+            if all(math.isfinite(v) for v in lo + hi):
+                found.append(boxes[n])
+            else:
+                stack.extend(self.children(n))
+        if not found:
+            return None
+        return (tuple(min(b[0][i] for b in found) for i in range(3)),
+                tuple(max(b[1][i] for b in found) for i in range(3)))
 
 
 def dumps_json(value, indent=0):

@@ -27,9 +27,9 @@ RENDER_PARAMS = (
     Param("background", "color", (0.05, 0.07, 0.1), 0.0, None, doc="colour of rays that miss", subtype="COLOR"),
     Param("sun_direction", "vec3", (0.4, -0.3, 0.85), doc="direction toward the sun (normalised)", subtype="DIRECTION"),
     Param("sun_color", "color", (1.0, 0.95, 0.85), 0.0, None, subtype="COLOR"),
-    Param("sun_strength", "float", 2.5, 0.0, None, doc="sun irradiance multiplier"),
+    Param("sun_strength", "float", 1.3, 0.0, None, doc="sun irradiance multiplier"),
     Param("sky_color", "color", (0.35, 0.45, 0.6), 0.0, None, doc="ambient sky light", subtype="COLOR"),
-    Param("sky_strength", "float", 1.0, 0.0, None),
+    Param("sky_strength", "float", 0.7, 0.0, None),
     Param("resolution", "int3", (640, 360, 0), 0, 65536, doc="width, height (third value unused)"),
 )
 

@@ -33,3 +33,18 @@ def run_cli():
                            cwd=ROOT, capture_output=True, text=True, input=stdin)
         return r
     return run
+
+
+@pytest.fixture(scope="session")
+def renderer():
+    """One EGL renderer for the session. Under CI a missing context is a failure, not a skip:
+    llvmpipe is part of the machine the tests are promised."""
+    from glsl.renderer import GLUnavailable, Renderer
+    try:
+        r = Renderer()
+    except GLUnavailable as e:
+        if os.environ.get("CI"):
+            raise
+        pytest.skip(str(e))
+    yield r
+    r.release()

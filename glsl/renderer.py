@@ -251,6 +251,9 @@ class Renderer:
         lo, hi = camera_mod.finite_bounds(graph.focus_bounds())
         corners = [(a, b, c) for a in (lo[0], hi[0]) for b in (lo[1], hi[1]) for c in (lo[2], hi[2])]
         depth_range = max(-camera_mod.transform_point(cam.view, c)[2] for c in corners)
+        # The shadow feelers' longest step, 1/96 of the scene's diagonal: long steps past a rim
+        # sample the penumbra's closest miss too sparsely and band it into rings.
+        shadow_step = math.sqrt(sum((b - a) ** 2 for a, b in zip(lo, hi))) / 96.0
         values = {
             "uInvViewProj": camera_mod.flat_column_major(inv),
             "uView": camera_mod.flat_column_major(cam.view),
@@ -268,6 +271,7 @@ class Renderer:
             "uAoStrength": float(s["ao_strength"]),
             "uShadows": SHADOWS[s["shadows"]],
             "uShadowSoftness": float(s["shadow_softness"]),
+            "uShadowMaxStep": float(max(shadow_step, 1e-4)),
             "uSamples": int(s["samples"]),
             "uDebugView": VIEWS[s["view"]],
             "uBackground": tuple(float(x) for x in s["background"]),

@@ -19,6 +19,7 @@ uniform float uAoStep;
 uniform float uAoStrength;
 uniform int uShadows;          // 0 off, 1 hard, 2 soft
 uniform float uShadowSoftness;
+uniform float uShadowMaxStep;   // longest step of a shadow feeler
 uniform int uSamples;
 uniform int uDebugView;        // 0 beauty, 1 steps, 2 depth, 3 normal, 4 ao
 uniform vec3 uBackground;
@@ -127,7 +128,10 @@ float shadow(vec3 p, vec3 l, float tStart) {
             res = min(res, uShadowSoftness * d / max(t - y, 1e-6));
             previous = h;
         }
-        t += h;
+        // The penumbra is the closest miss along the ray, found only where the ray samples:
+        // capping the step keeps the samples dense enough that the minimum does not band;
+        // the floor keeps grazing rays from spending every step in one place.
+        t += clamp(h, 0.002 * (1.0 + t), uShadowMaxStep);
         if (t > uMaxDistance) break;
     }
     return clamp(res, 0.0, 1.0);

@@ -9,6 +9,7 @@ released when the Renderer is (use it as a context manager).
 """
 import math
 import re
+import time
 from array import array
 from dataclasses import dataclass, field
 
@@ -70,6 +71,7 @@ class Image:
     colorspace: str = "linear"  # "display" for debug views
     warnings: list = field(default_factory=list)
     cancelled: bool = False
+    timings: dict = field(default_factory=dict)  # seconds: "render" (GPU, to finish), "readback"
 
     def pixel(self, x, y, plane="color"):
         a = getattr(self, plane)
@@ -223,24 +225,30 @@ class Renderer:
         tiles = [(x, y) for y in range(0, height, th) for x in range(0, width, tw)]
         image = Image(width, height, planes[0], planes[1], planes[2],
                       "linear" if settings["view"] == "beauty" else "display", warnings)
+        t_render = t_read = 0.0
         for n, (x, y) in enumerate(tiles):
             if cancel is not None and cancel():
                 image.cancelled = True
                 break
             w, h = min(tw, width - x), min(th, height - y)
+            t0 = time.perf_counter()
             fbo.use()
             self.ctx.viewport = (0, 0, w, h)
             prog["uTileOffset"].value = (float(x), float(y))
             vao.render(mode=self._moderngl.TRIANGLES, vertices=3)
             self.ctx.finish()  # one tile at a time: no GPU watchdog sees a whole 8K frame
+            t1 = time.perf_counter()
             for i, plane in enumerate(planes):
                 data = array("f")
                 data.frombytes(fbo.read(viewport=(0, 0, w, h), components=4, dtype="f4", attachment=i))
                 for row in range(h):
                     dst = 4 * ((y + row) * width + x)
                     plane[dst:dst + 4 * w] = data[4 * row * w:4 * (row + 1) * w]
+            t_render += t1 - t0
+            t_read += time.perf_counter() - t1
             if progress is not None:
                 progress(n + 1, len(tiles))
+        image.timings = {"render": t_render, "readback": t_read}
         return image
 
     def _set_uniforms(self, prog, s, cam, width, height, graph):

@@ -5,8 +5,8 @@ import os
 import re
 
 LIB_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "lib")
-# Files split into functions for code generation; the rest (the raymarcher's main) are
-# included whole by the renderer and exporters.
+# Files split into functions for code generation; the rest (the shared sphere tracer, the
+# settings it reads, the entry points) are included whole by the renderer and exporters.
 CHUNKED = ("primitives.glsl", "booleans.glsl", "domain.glsl")
 
 _FUNC = re.compile(r"^(?:float|vec2|vec3|vec4|int|bool|mat2|mat3|void)\s+(\w+)\s*\(", re.M)

@@ -22,6 +22,9 @@ VIEWS = {"beauty": 0, "steps": 1, "depth": 2, "normal": 3, "ao": 4}
 SHADOWS = {"off": 0, "hard": 1, "soft": 2}
 DEFAULT_TILE = 512
 GLSL_VERSION = "#version 330 core"
+# The fragment shader after the scene code: the settings, the shading shared with the exports
+# (glsl/export.py), and the renderer's own entry point with its three outputs.
+SHADING_FILES = ("render_settings.glsl", "raymarch.glsl", "main_renderer.glsl")
 
 VERTEX_SHADER = """#version 330 core
 // One triangle that covers the viewport; no vertex buffer needed.
@@ -107,6 +110,38 @@ def scene_camera(graph, width, height):
         if problems:
             raise RenderError(problems[0])
     return camera_mod.from_section(section, width, height, graph.focus_bounds())
+
+
+def shading_uniforms(s, graph, cam):
+    """The values of render_settings.glsl's uniforms for resolved settings s, a graph and the
+    camera whose depth the depth view shows: the renderer sets them as uniforms, the exports
+    as uniforms or constants, so every view shades from the same numbers."""
+    sun = s["sun_direction"]
+    sun_len = math.sqrt(sum(x * x for x in sun)) or 1.0
+    lo, hi = camera_mod.finite_bounds(graph.focus_bounds())
+    corners = [(a, b, c) for a in (lo[0], hi[0]) for b in (lo[1], hi[1]) for c in (lo[2], hi[2])]
+    depth_range = max(-camera_mod.transform_point(cam.view, c)[2] for c in corners)
+    return {
+        "uMaxSteps": int(s["max_steps"]),
+        "uMaxDistance": float(s["max_distance"]),
+        "uEpsilon": float(s["epsilon"]),
+        "uEpsilonRelative": int(bool(s["epsilon_relative"])),
+        "uNear": float(s["near"]),
+        "uOverRelax": float(s["over_relax"]),
+        "uAo": int(bool(s["ao"])),
+        "uAoSamples": int(s["ao_samples"]),
+        "uAoStep": float(s["ao_step"]),
+        "uAoStrength": float(s["ao_strength"]),
+        "uShadows": SHADOWS[s["shadows"]],
+        "uShadowSoftness": float(s["shadow_softness"]),
+        "uSamples": int(s["samples"]),
+        "uDebugView": VIEWS[s["view"]],
+        "uBackground": tuple(float(x) for x in s["background"]),
+        "uSunDirection": tuple(x / sun_len for x in sun),
+        "uSunColor": tuple(float(c) * s["sun_strength"] for c in s["sun_color"]),
+        "uSkyColor": tuple(float(c) * s["sky_strength"] for c in s["sky_color"]),
+        "uDepthRange": float(max(depth_range, 1e-3)),
+    }
 
 
 class Renderer:
@@ -195,7 +230,7 @@ class Renderer:
     def compile(self, graph, root=None):
         graph.check()
         compiled = codegen.generate(graph, root, params="block")
-        source = "\n".join([GLSL_VERSION, compiled.source, library.read("raymarch.glsl")])
+        source = "\n".join([GLSL_VERSION, compiled.source, *(library.read(f) for f in SHADING_FILES)])
         self._program(source, compiled)
         return compiled, source
 
@@ -244,38 +279,13 @@ class Renderer:
         return image
 
     def _set_uniforms(self, prog, s, cam, width, height, graph):
-        vp = cam.view_projection
-        inv = camera_mod.invert(vp)
-        sun = s["sun_direction"]
-        sun_len = math.sqrt(sum(x * x for x in sun)) or 1.0
-        lo, hi = camera_mod.finite_bounds(graph.focus_bounds())
-        corners = [(a, b, c) for a in (lo[0], hi[0]) for b in (lo[1], hi[1]) for c in (lo[2], hi[2])]
-        depth_range = max(-camera_mod.transform_point(cam.view, c)[2] for c in corners)
-        values = {
-            "uInvViewProj": camera_mod.flat_column_major(inv),
+        values = shading_uniforms(s, graph, cam)
+        values.update({
+            "uInvViewProj": camera_mod.flat_column_major(camera_mod.invert(cam.view_projection)),
             "uView": camera_mod.flat_column_major(cam.view),
             "uResolution": (float(width), float(height)),
             "uTileOffset": (0.0, 0.0),
-            "uMaxSteps": int(s["max_steps"]),
-            "uMaxDistance": float(s["max_distance"]),
-            "uEpsilon": float(s["epsilon"]),
-            "uEpsilonRelative": int(bool(s["epsilon_relative"])),
-            "uNear": float(s["near"]),
-            "uOverRelax": float(s["over_relax"]),
-            "uAo": int(bool(s["ao"])),
-            "uAoSamples": int(s["ao_samples"]),
-            "uAoStep": float(s["ao_step"]),
-            "uAoStrength": float(s["ao_strength"]),
-            "uShadows": SHADOWS[s["shadows"]],
-            "uShadowSoftness": float(s["shadow_softness"]),
-            "uSamples": int(s["samples"]),
-            "uDebugView": VIEWS[s["view"]],
-            "uBackground": tuple(float(x) for x in s["background"]),
-            "uSunDirection": tuple(x / sun_len for x in sun),
-            "uSunColor": tuple(float(c) * s["sun_strength"] for c in s["sun_color"]),
-            "uSkyColor": tuple(float(c) * s["sky_strength"] for c in s["sky_color"]),
-            "uDepthRange": float(max(depth_range, 1e-3)),
-        }
+        })
         for name, value in values.items():
             if name in prog:
                 prog[name].value = value

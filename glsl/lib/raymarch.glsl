@@ -1,35 +1,11 @@
-// The sphere tracer and its shading: the fragment shader every view renders with.
-// The generated scene code (map, mapMaterial) is inserted before this file; the renderer
-// prepends the #version line. Camera rays come from the inverse view-projection matrix, so
-// Blender cameras (perspective, orthographic, shift), the viewport and tiles all share one path.
-
-uniform mat4 uInvViewProj;     // clip space -> world
-uniform mat4 uView;            // world -> camera (planar depth)
-uniform vec2 uResolution;      // the whole image, in pixels
-uniform vec2 uTileOffset;      // this tile's lower-left pixel within the image
-uniform int uMaxSteps;
-uniform float uMaxDistance;
-uniform float uEpsilon;
-uniform int uEpsilonRelative;
-uniform float uNear;
-uniform float uOverRelax;      // omega of Keinert et al. 2014; 1.0 is the seed's plain loop
-uniform int uAo;
-uniform int uAoSamples;
-uniform float uAoStep;
-uniform float uAoStrength;
-uniform int uShadows;          // 0 off, 1 hard, 2 soft
-uniform float uShadowSoftness;
-uniform int uSamples;
-uniform int uDebugView;        // 0 beauty, 1 steps, 2 depth, 3 normal, 4 ao
-uniform vec3 uBackground;
-uniform vec3 uSunDirection;    // toward the sun, normalised
-uniform vec3 uSunColor;        // colour times strength
-uniform vec3 uSkyColor;        // colour times strength
-uniform float uDepthRange;     // depth view: the depth shown black
-
-layout(location = 0) out vec4 outColor;
-layout(location = 1) out vec4 outNormalDepth;  // world normal, planar depth (1e10 on a miss)
-layout(location = 2) out vec4 outStats;        // steps, ray distance, hit, ambient occlusion
+// The sphere tracer and its shading, shared by every view: the renderer (GLSL 330 core) and
+// the exports (WebGL 2 and Shadertoy, GLSL ES 3.00). Kept to what both languages accept: no
+// declarations of its own beyond types and functions, explicit int/float conversions, no
+// recursion, no layout qualifiers. What differs lives around it:
+//   before it: the scene's map() and mapMaterial() (glsl/codegen.py) and the settings it reads
+//              (render_settings.glsl, as uniforms or as constants);
+//   after it:  an entry point (main_renderer.glsl, main_webgl.glsl, main_shadertoy.glsl) that
+//              defines the two prototypes below and calls shade() per sample.
 
 struct Ray {
     vec3 origin;
@@ -37,18 +13,10 @@ struct Ray {
     float tMax;
 };
 
-Ray cameraRay(vec2 pixel) {
-    vec2 ndc = pixel / uResolution * 2.0 - 1.0;
-    vec4 nearH = uInvViewProj * vec4(ndc, -1.0, 1.0);
-    vec4 farH = uInvViewProj * vec4(ndc, 1.0, 1.0);
-    vec3 nearP = nearH.xyz / nearH.w;
-    vec3 farP = farH.xyz / farH.w;
-    Ray r;
-    r.dir = normalize(farP - nearP);
-    r.origin = nearP + r.dir * uNear;
-    r.tMax = min(length(farP - nearP) - uNear, uMaxDistance);
-    return r;
-}
+// The camera's ray through a pixel position (in pixels from the image's lower-left corner),
+// and the planar depth of a world point in front of that camera: defined by the entry point.
+Ray cameraRay(vec2 pixel);
+float viewDepth(vec3 p);
 
 float hitEpsilon(float t) {
     return uEpsilonRelative != 0 ? uEpsilon * max(t, 1e-3) : uEpsilon;
@@ -165,7 +133,7 @@ Sample shade(vec2 pixel) {
         float eps = hitEpsilon(m.x);
         vec3 n = sceneNormal(p, max(eps, 1e-4));
         s.normal = n;
-        s.depth = -(uView * vec4(p, 1.0)).z;
+        s.depth = viewDepth(p);
         s.ao = uAo != 0 ? ambientOcclusion(p, n) : 1.0;
         vec3 albedo = mapMaterial(p).yzw;
         float sun = max(dot(n, uSunDirection), 0.0);
@@ -184,16 +152,4 @@ Sample shade(vec2 pixel) {
 vec2 sampleOffset(int k) {
     if (k == 0) return vec2(0.5);
     return fract(vec2(0.5) + float(k) * vec2(0.7548776662466927, 0.5698402909980532));
-}
-
-void main() {
-    vec2 base = floor(gl_FragCoord.xy) + uTileOffset;
-    Sample first = shade(base + sampleOffset(0));
-    vec3 color = first.color;
-    for (int k = 1; k < uSamples; k++) color += shade(base + sampleOffset(k)).color;
-    outColor = vec4(color / float(max(uSamples, 1)), 1.0);
-    // Depth, normal and statistics are those of the pixel centre: averaging them across an
-    // edge would describe no surface at all.
-    outNormalDepth = vec4(first.normal, first.depth);
-    outStats = vec4(first.steps, first.t, first.hit, first.ao);
 }

@@ -26,3 +26,7 @@ docs: setup  ## regenerate docs/nodes.md from the node catalogue
 
 clean:  ## remove build outputs (keeps .venv)
 	rm -rf build out .pytest_cache
+
+.PHONY: bench
+bench: setup  ## performance figures as side-by-side ratios; writes out/bench.json
+	$(PY) -m bench -o out/bench.json

@@ -21,6 +21,7 @@ settings_mod = sdf_nodes.settings
 
 VIEWS = {"beauty": 0, "steps": 1, "depth": 2, "normal": 3, "ao": 4}
 SHADOWS = {"off": 0, "hard": 1, "soft": 2}
+RELAXATION = {"fixed": 0, "auto": 1}
 DEFAULT_TILE = 512
 GLSL_VERSION = "#version 330 core"
 # The fragment shader after the scene code: the settings, the shading shared with the exports
@@ -133,6 +134,7 @@ def shading_uniforms(s, graph, cam):
         "uEpsilonRelative": int(bool(s["epsilon_relative"])),
         "uNear": float(s["near"]),
         "uOverRelax": float(s["over_relax"]),
+        "uRelaxation": RELAXATION[s["relaxation"]],
         "uAo": int(bool(s["ao"])),
         "uAoSamples": int(s["ao_samples"]),
         "uAoStep": float(s["ao_step"]),

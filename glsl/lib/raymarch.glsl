@@ -22,45 +22,62 @@ float hitEpsilon(float t) {
     return uEpsilonRelative != 0 ? uEpsilon * max(t, 1e-3) : uEpsilon;
 }
 
-// The seed's loop, over-relaxed as in Keinert et al. 2014 "Enhanced Sphere Tracing": each
-// step is omega times the distance; when the unbounding spheres of two steps no longer
-// overlap the step overshot, so it is taken back and the ray goes on with omega = 1.
-// Returns (t, steps, hit).
+// The seed's loop, with over-relaxation as an option. A step of omega times the distance is
+// tried; if its sphere does not overlap the sphere around the point it came from
+// (d > r_here + r_there), the step overshot and is redone as a plain step of r_here.
+//   uRelaxation 0, fixed: Keinert et al. 2014, "Enhanced Sphere Tracing": a fixed omega,
+//                         and after the first overshoot the ray goes on with omega = 1.
+//   uRelaxation 1, auto:  Balint and Valasek 2018, "Accelerating Sphere Tracing": omega from
+//                         the running slope m of the distance along the ray, 2 / (1 - m)
+//                         capped at uOverRelax, re-estimated after an overshoot.
+// omega = 1 is the seed's plain loop. One map() call per iteration keeps the compiled code
+// small (drivers inline every call site). Returns (t, steps, hit).
 vec3 march(Ray r) {
-    float omega = uOverRelax;
     float t = 0.0;
-    float stepLength = 0.0;
-    float previousRadius = 0.0;
-    float fsign = map(r.origin) < 0.0 ? -1.0 : 1.0;
+    float d = 0.0;          // the step being tried from t
+    float here = 0.0;       // |distance| at t
+    float fsign = 1.0;      // rays that start inside a shape march on -map()
+    float slope = -1.0;
+    float omega = 1.0;
+    bool relax = uOverRelax > 1.0;
     int steps = 0;
     bool hit = false;
     for (int i = 0; i < uMaxSteps; i++) {
         steps = i + 1;
-        float signedRadius = fsign * map(r.origin + r.dir * t);
-        float radius = abs(signedRadius);
-        bool overshot = omega > 1.0 && (radius + previousRadius) < stepLength;
-        if (overshot) {
-            stepLength -= omega * stepLength;
+        float raw = map(r.origin + r.dir * (t + d));
+        if (i == 0) fsign = raw < 0.0 ? -1.0 : 1.0;
+        float there = fsign * raw;
+        if (omega > 1.0 && d > here + abs(there)) {
             omega = 1.0;
-        } else {
-            stepLength = signedRadius * omega;
-            if (radius < hitEpsilon(t)) {
-                hit = true;
-                break;
-            }
+            slope = -1.0;
+            if (uRelaxation == 0) relax = false;
+            d = here;
+            continue;
         }
-        previousRadius = radius;
-        t += stepLength;
+        if (i > 0) slope = mix(slope, (there - here) / max(d, 1e-9), 0.3);
+        t += d;
+        here = there;
+        if (abs(here) < hitEpsilon(t)) {
+            hit = true;
+            break;
+        }
         if (t > r.tMax) break;
+        if (relax) omega = uRelaxation == 0 ? uOverRelax : clamp(2.0 / (1.0 - slope), 1.0, uOverRelax);
+        d = here * omega;
     }
     return vec3(t, float(steps), hit ? 1.0 : 0.0);
 }
 
-// Tetrahedral central differences: four map() calls, no bias toward an axis.
+// Tetrahedral central differences (Quilez): four samples at the corners of a tetrahedron, no
+// bias toward an axis. Written as a loop the compiler cannot unroll (its start is a uniform
+// that is always 0) so the scene's code is inlined once here, not four times.
 vec3 sceneNormal(vec3 p, float h) {
-    const vec2 k = vec2(1.0, -1.0);
-    return normalize(k.xyy * map(p + k.xyy * h) + k.yyx * map(p + k.yyx * h) +
-                     k.yxy * map(p + k.yxy * h) + k.xxx * map(p + k.xxx * h));
+    vec3 n = vec3(0.0);
+    for (int i = min(uMaxSteps, 0); i < 4; i++) {
+        vec3 e = 0.5773 * (2.0 * vec3(float(((i + 3) >> 1) & 1), float((i >> 1) & 1), float(i & 1)) - 1.0);
+        n += e * map(p + e * h);
+    }
+    return normalize(n);
 }
 
 // The seed's AO: sample the field along the normal; where dist(P + t n) < t something is in

@@ -8,7 +8,8 @@ uniform float uMaxDistance;
 uniform float uEpsilon;
 uniform int uEpsilonRelative;
 uniform float uNear;
-uniform float uOverRelax;      // omega of Keinert et al. 2014; 1.0 is the seed's plain loop
+uniform float uOverRelax;      // omega (fixed) or its cap (auto); 1.0 is the seed's plain loop
+uniform int uRelaxation;       // 0 fixed (Keinert et al. 2014), 1 auto (Balint and Valasek 2018)
 uniform int uAo;
 uniform int uAoSamples;
 uniform float uAoStep;

@@ -4,7 +4,7 @@ PY := .venv/bin/python
 SETUP_STAMP := .venv/.requirements.sha
 
 .DEFAULT_GOAL := help
-.PHONY: help setup test test-unit docs clean
+.PHONY: help setup build test test-unit docs clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | awk -F'\t' '{printf "  make %-12s %s\n", $$1, $$2}'
@@ -14,6 +14,9 @@ setup: $(SETUP_STAMP)  ## .venv with pinned packages, and the Debian tools the t
 
 $(SETUP_STAMP): requirements.txt
 	@bash tools/setup.sh
+
+build: setup  ## the extension zip build/sdf_raymarch-VERSION.zip, wheels bundled and validated
+	$(PY) tools/build_extension.py
 
 test: setup  ## run every test
 	$(PY) -m pytest -q
@@ -25,4 +28,4 @@ docs: setup  ## regenerate docs/nodes.md from the node catalogue
 	$(PY) -m sdf_nodes catalog > docs/nodes.md
 
 clean:  ## remove build outputs (keeps .venv)
-	rm -rf build out .pytest_cache
+	rm -rf build out wheels .pytest_cache

@@ -4,7 +4,7 @@ PY := .venv/bin/python
 SETUP_STAMP := .venv/.requirements.sha
 
 .DEFAULT_GOAL := help
-.PHONY: help setup build test test-unit docs clean
+.PHONY: help setup build test test-gui test-unit docs clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | awk -F'\t' '{printf "  make %-12s %s\n", $$1, $$2}'
@@ -18,14 +18,23 @@ $(SETUP_STAMP): requirements.txt
 build: setup  ## the extension zip build/sdf_raymarch-VERSION.zip, wheels bundled and validated
 	$(PY) tools/build_extension.py
 
-test: setup  ## run every test
-	$(PY) -m pytest -q
+# The GUI tests run once, in their own step: they need root and the chroot, and a machine that
+# cannot run them says so and goes on (unless CI is set, see tests/gui_harness.py).
+test: setup  ## run every test: the pytest suite, then the real-window tests (test-gui)
+	$(PY) -m pytest -q -m "not gui"
+	@$(MAKE) --no-print-directory test-gui
+
+# chroot.sh runs first, outside pytest, so its one-time build (about 1.5 minutes) shows progress;
+# exit 77 (cannot run here) is left for the tests to skip or, under CI, fail.
+test-gui: build  ## real Blender 4.3.2 window tests under Xvfb (root; a cached trixie chroot)
+	@bash tools/gui/chroot.sh ensure || [ $$? = 77 ]
+	$(PY) -m pytest -q -m gui -rs
 
 test-unit: setup  ## the pure-Python tests only (no GPU, no Blender)
-	$(PY) -m pytest -q -m "not gpu and not blender"
+	$(PY) -m pytest -q -m "not gpu and not blender and not gui"
 
 docs: setup  ## regenerate docs/nodes.md from the node catalogue
 	$(PY) -m sdf_nodes catalog > docs/nodes.md
 
-clean:  ## remove build outputs (keeps .venv)
+clean:  ## remove build outputs (keeps .venv and the cached GUI chroot)
 	rm -rf build out wheels .pytest_cache

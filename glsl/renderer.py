@@ -235,9 +235,21 @@ class Renderer:
 
     # --- rendering ------------------------------------------------------------------------------
 
+    def _check_limits(self, compiled):
+        """A scene whose parameters outgrow the driver's uniform block is reported as too
+        large for the driver, before the driver is asked to compile it."""
+        limit = int(self.ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384))
+        need = 16 * compiled.block_size
+        if need > limit:
+            raise ShaderError(f"the scene is too large for this GPU driver: its {len(compiled.nodes)} nodes "
+                              f"need {need // 1024} KiB of parameters and {self.device} allows "
+                              f"{limit // 1024} KiB (GL_MAX_UNIFORM_BLOCK_SIZE); use repetition instead of "
+                              "copies, or group shapes")
+
     def compile(self, graph, root=None):
         graph.check()
         compiled = codegen.generate(graph, root, params="block")
+        self._check_limits(compiled)
         source = "\n".join([GLSL_VERSION, compiled.source, *(library.read(f) for f in SHADING_FILES)])
         self._program(source, compiled)
         return compiled, source
@@ -311,6 +323,7 @@ class Renderer:
         with_material also returns mapMaterial's (distance, r, g, b) per point."""
         graph.check()
         compiled = codegen.generate(graph, root, params="block")
+        self._check_limits(compiled)
         source = "\n".join([GLSL_VERSION, compiled.source, PROBE_MAIN])
         prog, vao = self._program(source, compiled)
         n = len(points)

@@ -360,7 +360,12 @@ def _value_message(p, v):
     return f"has unknown kind {k}"
 
 
+MAX_MAGNITUDE = 1e15  # past this a value is no longer meaningful in the GPU's float32
+
+
 def _range_message(p, x):
+    if abs(x) > MAX_MAGNITUDE:
+        return f"is too large ({x:g}; at most {MAX_MAGNITUDE:g} in magnitude)"
     if p.min is not None and x < p.min:
         return f"must be at least {p.min:g}, found {x:g}"
     if p.max is not None and x > p.max:

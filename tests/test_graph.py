@@ -112,6 +112,10 @@ def test_period_rules():
     assert any("period is zero on every axis" in m for m in messages(g))
     g.nodes["r"].params["period"] = [-1, 2, 0]
     assert any("period must be at least 0" in m for m in messages(g))
+    g.nodes["r"].params["period"] = [1e-9, 0, 0]
+    assert any("too small to repeat" in m for m in messages(g))
+    g.nodes["r"].params["period"] = [1e300, 0, 0]
+    assert any("too large" in m for m in messages(g))
     g.nodes["r"].params["period"] = [2, 0, 0]
     assert messages(g) == []
 

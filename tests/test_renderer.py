@@ -306,3 +306,14 @@ def test_default_camera_frames_the_scene(renderer):
     assert len(box_pixels) > 0.1 * 64 * 48
     cx = sum(p[0] for p in box_pixels) / len(box_pixels)
     assert 20 < cx < 44
+
+
+def test_ten_thousand_node_chain_is_reported_too_large_for_the_driver(renderer):
+    g = Graph()
+    prev = g.add("s0", "sphere")
+    for i in range(1, 10000):
+        prev = g.add(f"t{i}", "translate", shape=prev, offset=[0.0001, 0, 0])
+    g.output = prev
+    with pytest.raises(ShaderError, match="too large for this GPU driver") as e:
+        renderer.render(g, 8, 8)
+    assert "\n" not in str(e.value)

@@ -112,9 +112,15 @@ def _repeat_bounds(P, c):
             tuple(UNBOUNDED if P.period[i] else hi[i] for i in range(3)))
 
 
+MIN_PERIOD = 1e-4  # a tenth of a millimetre: finer repetition is a typo, and float32 loses it
+
+
 def _period_messages(P):
     if not any(P.period):
         return ["period is zero on every axis, so nothing repeats (use 0 only for axes to leave alone)"]
+    tiny = [x for x in P.period if 0.0 < x < MIN_PERIOD]
+    if tiny:
+        return [f"period {tiny[0]:g} is too small to repeat (at least {MIN_PERIOD:g} m, or 0 to leave the axis alone)"]
     return []
 
 
@@ -179,7 +185,8 @@ domain("repeat_limited", "Repeat (Limited)",
         Param("count", "int3", (3, 3, 1), 1, SHAPE_COUNT_MAX, doc="copies per axis")],
        _limited_bounds,
        point=lambda p, P: limited_point(p, P.period, P.count),
-       glsl_point="pRepeatLimited({p}, {period}, {count})")
+       glsl_point="pRepeatLimited({p}, {period}, {count})",
+       check=lambda P: _period_messages(P) if any(P.period) else [])
 
 
 def _mirror_bounds(P, c):

@@ -29,7 +29,7 @@ def run(renderer):
     for n, g in graphs.items():
         row = {"nodes": len(g.nodes), "generate_ms": 1000 * times[n]}
         if renderer is not None:
-            renderer._programs.clear()  # measure a cold compile and link
+            renderer.clear_programs()  # measure a cold compile and link
             seconds, _ = once(lambda g=g: renderer.compile(g))
             row["driver_compile_link_ms"] = 1000 * seconds
         rows.append(row)

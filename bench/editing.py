@@ -16,7 +16,7 @@ def run(renderer, graph, node, param, values):
         renderer.render(graph, w, h)
 
     def recompile():
-        renderer._programs.clear()
+        renderer.clear_programs()
         renderer.render(graph, w, h)
 
     before = renderer.compiles

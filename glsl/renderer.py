@@ -49,6 +49,41 @@ void main() {
 """
 
 
+PROGRAM_CACHE = 32      # compiled scenes kept per renderer
+FRAMEBUFFER_CACHE = 3   # framebuffer sizes kept (a viewport's full and reduced sizes, a probe)
+
+
+class LRU:
+    """A small least-recently-used map that releases what it drops."""
+
+    def __init__(self, size, release):
+        from collections import OrderedDict
+        self._d = OrderedDict()
+        self._size, self._release = size, release
+
+    def get(self, key):
+        v = self._d.get(key)
+        if v is not None:
+            self._d.move_to_end(key)
+        return v
+
+    def put(self, key, value):
+        self._d[key] = value
+        self._d.move_to_end(key)
+        while len(self._d) > self._size:
+            self._release(self._d.popitem(last=False)[1])
+
+    def values(self):
+        return self._d.values()
+
+    def __len__(self):
+        return len(self._d)
+
+    def clear(self):
+        while self._d:
+            self._release(self._d.popitem(last=False)[1])
+
+
 class RenderError(Exception):
     """A rendering problem for the user: str() is one readable line."""
 
@@ -167,8 +202,10 @@ class Renderer:
                 raise GLUnavailable(f"no OpenGL 3.3 context available through {backend.upper()}: "
                                     f"{str(e).strip().splitlines()[-1] if str(e).strip() else type(e).__name__}") from None
         self.ctx = ctx
-        self._programs = {}      # GLSL hash -> (program, vertex array)
-        self._framebuffers = {}  # (width, height, attachments) -> (framebuffer, textures)
+        # Bounded caches: switching between many scenes or resizing a viewport must not pile
+        # up GL objects; the least recently used entries are released.
+        self._programs = LRU(PROGRAM_CACHE, lambda entry: [o.release() for o in entry])
+        self._framebuffers = LRU(FRAMEBUFFER_CACHE, lambda entry: [o.release() for o in (entry[0], *entry[1])])
         self._ubo = None
         self.compiles = 0        # shader programs linked by this renderer (benchmarks count them)
         self.device = ctx.info.get("GL_RENDERER", "unknown")
@@ -176,14 +213,7 @@ class Renderer:
     # --- resources ------------------------------------------------------------------------------
 
     def release(self):
-        for prog, vao in self._programs.values():
-            vao.release()
-            prog.release()
         self._programs.clear()
-        for fbo, textures in self._framebuffers.values():
-            fbo.release()
-            for t in textures:
-                t.release()
         self._framebuffers.clear()
         if self._ubo is not None:
             self._ubo.release()
@@ -202,7 +232,7 @@ class Renderer:
         key = codegen.hashlib.sha1(fragment_source.encode()).hexdigest()
         cached = self._programs.get(key)
         if cached:
-            return cached
+            return cached[1], cached[0]
         try:
             prog = self.ctx.program(vertex_shader=VERTEX_SHADER, fragment_shader=fragment_source)
         except self._moderngl.Error as e:
@@ -211,18 +241,29 @@ class Renderer:
         if "SdfParams" in prog:
             prog["SdfParams"].binding = 0
         vao = self.ctx.vertex_array(prog, [])
-        self._programs[key] = (prog, vao)
+        self._programs.put(key, (vao, prog))
         return prog, vao
 
     def _framebuffer(self, width, height, attachments):
         key = (width, height, attachments)
-        if key not in self._framebuffers:
+        entry = self._framebuffers.get(key)
+        if entry is None:
             textures = [self.ctx.texture((width, height), 4, dtype="f4") for _ in range(attachments)]
             for t in textures:
                 t.filter = (self._moderngl.NEAREST, self._moderngl.NEAREST)
-            fbo = self.ctx.framebuffer(color_attachments=textures)
-            self._framebuffers[key] = (fbo, textures)
-        return self._framebuffers[key][0]
+            entry = (self.ctx.framebuffer(color_attachments=textures), textures)
+            self._framebuffers.put(key, entry)
+        return entry[0]
+
+    def clear_programs(self):
+        """Drop every compiled program (benchmarks measure cold compiles with this)."""
+        self._programs.clear()
+
+    def live_objects(self):
+        """GL objects this renderer holds now (programs, vertex arrays, framebuffers and their
+        textures, the uniform buffer): what a leak would make grow."""
+        n = 2 * len(self._programs) + sum(1 + len(e[1]) for e in self._framebuffers.values())
+        return n + (self._ubo is not None)
 
     def _upload_params(self, compiled):
         data = compiled.pack().tobytes()

@@ -157,7 +157,9 @@ class _Generator:
                     expr = self.fill(t.glsl_point, s.node, {"p": f"p{s.src}"})
                     lines.append(f"{pad}vec3 p{s.out} = {expr};")
                 elif isinstance(s, program_mod.DistStep):
-                    if t.role == "primitive":
+                    if t.role == "primitive" and material and t.glsl_material:
+                        expr = self.fill(t.glsl_material, s.node, {"p": f"p{s.point}"})
+                    elif t.role == "primitive":
                         expr = self.fill(t.glsl, s.node, {"p": f"p{s.point}"})
                         if material:
                             expr = f"vec4({expr}, {self.refs[s.node]['color']})"

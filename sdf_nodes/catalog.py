@@ -6,7 +6,9 @@ evaluation and its GLSL templates. The validator, the CPU evaluator, the GLSL ge
 Blender nodes and docs/nodes.md are all derived from these declarations.
 
 Roles:
-  primitive  distance(p, P) -> d; GLSL `glsl` template with {p} and {param}s.
+  primitive  distance(p, P) -> d; GLSL `glsl` template with {p} and {param}s. Its colour is its
+             `color` param, unless it declares material(p, P) -> (d, colour) and a
+             `glsl_material` template returning vec4(distance, rgb) (a shape of several colours).
   combine    distance(a, b, P) -> d and material((da, ca), (db, cb), P) -> (d, c);
              GLSL `glsl` (floats) and `glsl_material` (vec4: distance, rgb) templates.
   domain     one input `shape`: point(p, P) -> q moves the query point into the child's space,
@@ -137,10 +139,12 @@ def declare(**kw):
 
 
 def primitive(name, label, doc, exactness, params, distance, glsl, bounds, derived=(),
-              category="Primitives", check=None):
+              category="Primitives", check=None, material=None, glsl_material=""):
+    assert (material is None) == (not glsl_material), name  # both twins or neither
     return declare(name=name, label=label, category=category, role="primitive", doc=doc,
                    exactness=exactness, params=tuple(params) + (COLOR,), distance=distance,
-                   glsl=glsl, bounds=bounds, derived=tuple(derived), check=check)
+                   glsl=glsl, bounds=bounds, derived=tuple(derived), check=check,
+                   material=material, glsl_material=glsl_material)
 
 
 def combine(name, label, doc, exactness, params, distance, material, glsl, glsl_material, bounds,

@@ -39,8 +39,11 @@ class Evaluator:
                 pts[s.out] = t.point(pts[s.src], P)
             elif isinstance(s, DistStep):
                 if t.role == "primitive":
-                    d = t.distance(pts[s.point], P)
-                    ds[s.out] = (d, P.color) if mat else d
+                    if mat and t.material:
+                        ds[s.out] = t.material(pts[s.point], P)
+                    else:
+                        d = t.distance(pts[s.point], P)
+                        ds[s.out] = (d, P.color) if mat else d
                 elif mat:
                     ds[s.out] = t.material(ds[s.args[0]], ds[s.args[1]], P)
                 else:

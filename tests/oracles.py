@@ -62,6 +62,11 @@ SHAPES = {
              if abs(p[1]) > 0.25 else _ln(abs(p[0]) - 0.3, p[2]) < 0.08, 0.7),
 }
 
+# The building node types, whose inside tests are longer: tests/building_oracles.py.
+from building_oracles import SHAPES as _BUILDING_SHAPES  # noqa: E402
+
+SHAPES.update(_BUILDING_SHAPES)
+
 
 def _arc_dist(p, R, aperture):
     """Distance from p to the arc of radius R in the XY plane within `aperture` of +Y."""

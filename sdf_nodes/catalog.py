@@ -6,7 +6,9 @@ evaluation and its GLSL templates. The validator, the CPU evaluator, the GLSL ge
 Blender nodes and docs/nodes.md are all derived from these declarations.
 
 Roles:
-  primitive  distance(p, P) -> d; GLSL `glsl` template with {p} and {param}s.
+  primitive  distance(p, P) -> d; GLSL `glsl` template with {p} and {param}s. Its colour is its
+             `color` param, unless it declares material(p, P) -> (d, colour) and a
+             `glsl_material` template returning vec4(distance, rgb) (a shape of several colours).
   combine    distance(a, b, P) -> d and material((da, ca), (db, cb), P) -> (d, c);
              GLSL `glsl` (floats) and `glsl_material` (vec4: distance, rgb) templates.
   domain     one input `shape`: point(p, P) -> q moves the query point into the child's space,
@@ -109,15 +111,30 @@ class NodeType:
         return tuple(p.name for p in self.params)
 
     def resolve(self, given):
-        """Parameters with defaults filled in and derived values added, as attributes."""
+        """Parameters with defaults filled in and derived values added, as attributes.
+        Magnitudes below FLUSH become 0, as they do in the GPU's float32, so the reference
+        evaluator and the shader see the same shape."""
         values = {}
         for p in self.params:
             v = given.get(p.name, p.default)
-            values[p.name] = tuple(float(x) for x in v) if p.kind in ("vec3", "color", "int3", "bool3") else v
+            if p.kind in ("vec3", "color", "int3"):
+                v = tuple(_flush(float(x)) for x in v)
+            elif p.kind == "bool3":
+                v = tuple(float(x) for x in v)
+            elif p.kind == "float":
+                v = _flush(float(v))
+            values[p.name] = v
         ns = SimpleNamespace(**values)
         for d in self.derived:
             setattr(ns, d.name, d.compute(ns))
         return ns
+
+
+FLUSH = 1e-30
+
+
+def _flush(x):
+    return 0.0 if abs(x) < FLUSH else x
 
 
 CATALOG: dict = {}
@@ -137,10 +154,12 @@ def declare(**kw):
 
 
 def primitive(name, label, doc, exactness, params, distance, glsl, bounds, derived=(),
-              category="Primitives", check=None):
+              category="Primitives", check=None, material=None, glsl_material=""):
+    assert (material is None) == (not glsl_material), name  # both twins or neither
     return declare(name=name, label=label, category=category, role="primitive", doc=doc,
                    exactness=exactness, params=tuple(params) + (COLOR,), distance=distance,
-                   glsl=glsl, bounds=bounds, derived=tuple(derived), check=check)
+                   glsl=glsl, bounds=bounds, derived=tuple(derived), check=check,
+                   material=material, glsl_material=glsl_material)
 
 
 def combine(name, label, doc, exactness, params, distance, material, glsl, glsl_material, bounds,

@@ -101,7 +101,7 @@ def test_gpu_probe_agrees_with_cpu_on_generated_graphs(renderer, g, rnd):
     gpu = renderer.probe(g, pts)
     bad = [(p, a, b) for p, a, b in zip(pts, gpu, cpu) if abs(a - b) > 2e-4 + 1e-4 * abs(b)]
     # float32 may round a point on a repetition cell boundary into the other cell: rare
-    assert len(bad) <= 1, (g.dumps(), bad)
+    assert len(bad) <= 1, (g.to_dict(), bad)
 
 
 BASE = {

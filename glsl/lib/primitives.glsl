@@ -99,7 +99,7 @@ float fOctahedron(vec3 p, float s) {
 // Unit square base in the XY plane, apex at z = h. Quilez's formula measures to the four
 // sloping faces only; below and inside, the base face is added.
 float fPyramidUnit(vec3 p, float h) {
-    if (p.z < 0.0) return length(vec3(max(abs(p.xy) - 0.5, vec2(0.0)), p.z));
+    if (p.z <= 0.0) return length(vec3(max(abs(p.xy) - 0.5, vec2(0.0)), p.z));
     float m2 = h * h + 0.25;
     p.xy = abs(p.xy);
     p.xy = (p.y > p.x) ? p.yx : p.xy;

@@ -286,7 +286,7 @@ primitive(
 def pyramid_unit(px, py, pz, h):
     """Quilez's pyramid with a unit square base in the XY plane and apex at z = h. His formula
     measures to the four sloping faces only; below and inside, the base face is added."""
-    if pz < 0.0:
+    if pz <= 0.0:
         return length2(length2(max(abs(px) - 0.5, 0.0), max(abs(py) - 0.5, 0.0)), pz)
     m2 = h * h + 0.25
     px, py = abs(px), abs(py)

@@ -119,14 +119,65 @@ def from_section(section, width, height, bounds=None):
     """The camera of a scene file's `camera` section; None frames `bounds`."""
     if section is None:
         return framing(bounds, width, height)
+    cam, location, rot = _section_camera(section, width, height)
+    to_world = world_matrix(location, rot)
+    return Camera(invert(to_world), projection_matrix(cam, width, height), tuple(location),
+                  cam["type"] == "orthographic")
+
+
+def _section_camera(section, width, height):
     cam = settings.resolve("camera", section)
     if "rotation" in section:
         rot = vec.euler_xyz_matrix(*cam["rotation"])
     else:
         rot = look_at_rotation(cam["location"], cam["look_at"])
-    to_world = world_matrix(cam["location"], rot)
-    return Camera(invert(to_world), projection_matrix(cam, width, height), tuple(cam["location"]),
-                  cam["type"] == "orthographic")
+    return cam, cam["location"], rot
+
+
+@dataclass
+class Lens:
+    """A camera as the export shaders take it (glsl/lib/export_camera.glsl): Blender's
+    parameters rather than matrices, so the shader fits the view to whatever canvas it is
+    given, as Blender fits a camera to any resolution."""
+    location: tuple
+    rotation: tuple      # camera -> world, column-major 3x3 (columns: right, up, back)
+    pivot: tuple         # the point mouse orbits turn around
+    ortho: bool
+    scale: float         # sensor / lens (perspective) or ortho_scale: the fitted side's extent
+    fit: int             # 0 AUTO (the larger side), 1 HORIZONTAL, 2 VERTICAL
+    shift: tuple
+    clip: tuple          # clip_start, clip_end
+
+
+_FITS = {"AUTO": 0, "HORIZONTAL": 1, "VERTICAL": 2}
+
+
+def lens(section, width, height, bounds=None):
+    """The Lens of a scene file's camera section, or of the framing camera (which frames the
+    bounds for a width x height image). The pivot is the look_at point, the framed centre, or
+    for a camera given by rotation the point on its axis nearest the scene's centre."""
+    lo, hi = finite_bounds(bounds)
+    center = tuple((a + b) / 2 for a, b in zip(lo, hi))
+    if section is None:
+        cam, location, rot, pivot = _framing_camera(bounds, width, height)
+    else:
+        cam, location, rot = _section_camera(section, width, height)
+        if "rotation" in section:
+            forward = (-rot[6], -rot[7], -rot[8])
+            along = max(sum(f * (c - l) for f, c, l in zip(forward, center, location)), 1.0)
+            pivot = vec.add(location, vec.mul(forward, along))
+        else:
+            pivot = tuple(cam["look_at"])
+    ortho = cam["type"] == "orthographic"
+    if ortho:
+        scale = cam["ortho_scale"]
+    else:
+        sensor = cam["sensor_height"] if cam["sensor_fit"] == "VERTICAL" else cam["sensor_width"]
+        scale = sensor / cam["lens"]
+    return Lens(tuple(float(x) for x in location), tuple(float(x) for x in rot),
+                tuple(float(x) for x in pivot), ortho, float(scale), _FITS[cam["sensor_fit"]],
+                (float(cam["shift_x"]), float(cam["shift_y"])),
+                (float(cam["clip_start"]), float(cam["clip_end"])))
 
 
 def finite_bounds(bounds, fallback=5.0):
@@ -153,6 +204,12 @@ def finite_bounds(bounds, fallback=5.0):
 def framing(bounds, width, height, lens=50.0):
     """A perspective camera looking at the bounds from the front right, above, as Blender's
     default camera looks at the default cube, at a distance where the bounding sphere fits."""
+    cam, location, rot, _ = _framing_camera(bounds, width, height, lens)
+    to_world = world_matrix(location, rot)
+    return Camera(invert(to_world), projection_matrix(cam, width, height), location)
+
+
+def _framing_camera(bounds, width, height, lens=50.0):
     lo, hi = finite_bounds(bounds)
     center = tuple((a + b) / 2 for a, b in zip(lo, hi))
     radius = max(0.5 * vec.length(vec.sub(hi, lo)), 1e-3)
@@ -165,5 +222,4 @@ def framing(bounds, width, height, lens=50.0):
     location = vec.add(center, vec.mul(direction, dist))
     cam["clip_start"] = max(dist - radius * 2.0, dist * 1e-3)
     cam["clip_end"] = dist + radius * 4.0
-    to_world = world_matrix(location, look_at_rotation(location, center))
-    return Camera(invert(to_world), projection_matrix(cam, width, height), location)
+    return cam, location, look_at_rotation(location, center), center

@@ -86,7 +86,40 @@ def cmd_probe(args):
         print(json.dumps(r.probe(graph, pts)))
 
 
-COMMANDS = {"render": cmd_render, "probe": cmd_probe}
+def cmd_export(args):
+    import os
+    from . import export as export_mod
+    fmt = args.format
+    if fmt not in export_mod.FORMATS:
+        raise CliError(f"unknown export format {fmt!r}: choose {', '.join(export_mod.FORMATS)}")
+    graph = load_scene(args.scene)
+    options = {}
+    if args.params is not None:
+        if fmt == "shadertoy":
+            if args.params != "constants":
+                raise CliError("--params uniforms: Shadertoy has no custom uniforms, its parameters are always constants")
+        else:
+            options["params"] = args.params
+    if args.no_material:
+        if fmt != "snippet":
+            raise CliError("--no-material applies to the snippet export only")
+        options["material"] = False
+    if fmt != "snippet":
+        options["base_dir"] = os.path.dirname(os.path.abspath(args.scene))
+        if args.size:
+            options["width"], options["height"] = parse_size(args.size)
+    elif args.size:
+        raise CliError("--size applies to the formats that render (shadertoy, webgl, html)")
+    if fmt == "html":
+        options["title"] = args.title or os.path.splitext(os.path.basename(args.scene))[0]
+    elif args.title:
+        raise CliError("--title applies to the html export only")
+    write_text(args.output, export_mod.export(graph, fmt, **options))
+    if args.output and args.output != "-":
+        print(f"wrote {args.output} ({fmt})")
+
+
+COMMANDS = {"render": cmd_render, "probe": cmd_probe, "export": cmd_export}
 
 
 def build_parser():
@@ -112,6 +145,21 @@ def build_parser():
     p = sub.add_parser("probe", help="distances of the compiled GLSL map() on the GPU, as a JSON list")
     p.add_argument("scene")
     p.add_argument("--points", required=True, help="JSON file with [[x, y, z], ...]")
+    e = sub.add_parser("export", help="the scene as a GLSL snippet, a Shadertoy shader, a WebGL 2 shader or an HTML viewer")
+    e.add_argument("scene")
+    # Checked by cmd_export rather than argparse's choices, so a wrong name is one line.
+    e.add_argument("--format", required=True, metavar="snippet|shadertoy|webgl|html",
+                   help="snippet: map() and mapMaterial() to paste into a shader; shadertoy: an "
+                        "Image tab shader; webgl: a GLSL ES 3.00 fragment shader; html: a page "
+                        "that draws the scene with mouse orbit, needing nothing else")
+    e.add_argument("-o", "--output", help="write to FILE instead of standard output")
+    e.add_argument("--params", choices=("uniforms", "constants"),
+                   help="scene parameters as named uniforms (default) or folded constants "
+                        "(snippet, webgl, html; Shadertoy always uses constants)")
+    e.add_argument("--no-material", action="store_true", help="snippet: leave out mapMaterial()")
+    e.add_argument("--size", help="WxH the default camera frames when the scene has none "
+                                  "(default: the scene's render resolution)")
+    e.add_argument("--title", help="html: the page title (default: the scene file's name)")
     return ap, sub
 
 
@@ -124,9 +172,10 @@ def main(argv=None):
     except (sdf_nodes.SceneError, CliError) as err:
         return fail(err)
     except Exception as err:  # renderer and image errors carry one readable line
+        from .export import ExportError
         from .image_io import ImageError
         from .renderer import RenderError
-        if isinstance(err, (RenderError, ImageError)):
+        if isinstance(err, (RenderError, ImageError, ExportError)):
             return fail(err)
         raise
     except KeyboardInterrupt:

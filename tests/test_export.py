@@ -1,0 +1,517 @@
+"""The GLSL exports: every format compiles for its stage and version, the Shadertoy and WebGL
+shaders draw the renderer's picture, the HTML page does so in a real browser, user text stays
+in comments, and the CLI fails in one line.
+
+Tolerances. The exports trace the renderer's own shading code (raymarch.glsl); what differs is
+the camera ray: the renderer unprojects pixels through float32 inverse view-projection
+matrices, the exports evaluate Blender's camera model from its parameters (so they fit any
+canvas). Both give the same rays to about 1e-7 relative, which moves no shaded pixel by a
+visible amount but can flip a pixel whose ray grazes a silhouette or a shadow edge from hit to
+miss: a whole-pixel jump of up to ~170 levels, on a handful of pixels (measured: 2 of 19200
+channel values at 160x120, mean |diff| 0.013/255). So the pictures must agree to a mean
+absolute difference under 1/255, with 99.5% of channel values within 8/255 (leaving room for
+~0.5% of pixels to flip). Software WebGL in Chromium (SwiftShader, its own shader compiler and
+transcendental functions) is held to the issue's mean < 2/255 and 99% within 8/255 (measured:
+mean 0.003/255 at 640x480).
+"""
+import base64
+import json
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+from array import array
+
+import pytest
+
+from conftest import validate_glsl, ROOT
+from glsl import export as export_mod
+from glsl import codegen, library
+from glsl.export import ExportError, comment_text, export, webgl_program
+from scenes import graph_for, random_graph
+from sdf_nodes import CATALOG, Graph, SceneError
+
+# Shadertoy's WebGL 2 prelude as shadertoy.com puts it around the Image tab (the inputs it
+# declares, the prototype of mainImage, its output and main), so the export is checked
+# against what it will really be pasted into.
+SHADERTOY_PRELUDE = """#version 300 es
+#ifdef GL_ES
+precision highp float;
+precision highp int;
+precision mediump sampler3D;
+#endif
+uniform vec3 iResolution;
+uniform float iTime;
+uniform float iChannelTime[4];
+uniform vec4 iMouse;
+uniform vec4 iDate;
+uniform float iSampleRate;
+uniform vec3 iChannelResolution[4];
+uniform int iFrame;
+uniform float iTimeDelta;
+uniform float iFrameRate;
+uniform sampler2D iChannel0;
+uniform sampler2D iChannel1;
+uniform sampler2D iChannel2;
+uniform sampler2D iChannel3;
+void mainImage(out vec4 c, in vec2 f);
+"""
+SHADERTOY_POSTLUDE = """
+out vec4 fragColor_out;
+void main() {
+    vec4 color = vec4(1e20);
+    mainImage(color, gl_FragCoord.xy);
+    fragColor_out = vec4(color.xyz, 1.0);
+}
+"""
+SNIPPET_MAIN = """
+out vec4 outColor;
+void main() {
+    vec3 p = vec3(gl_FragCoord.xy * 0.01, 0.5);
+    outColor = vec4(map(p), mapMaterial(p).yzw);
+}
+"""
+SNIPPET_MAIN_NO_MATERIAL = """
+out vec4 outColor;
+void main() { outColor = vec4(map(vec3(gl_FragCoord.xy * 0.01, 0.5))); }
+"""
+
+
+def shadertoy_wrapped(source):
+    return SHADERTOY_PRELUDE + source + SHADERTOY_POSTLUDE
+
+
+def check(source, stage="frag"):
+    ok, log = validate_glsl(source, stage)
+    assert ok, log + "\n" + "\n".join(f"{i + 1:4} {l}" for i, l in enumerate(source.split("\n")))
+
+
+def check_all_formats(g):
+    for params in ("uniforms", "constants"):
+        check("#version 330 core\n" + export(g, "snippet", params=params) + SNIPPET_MAIN)
+        check(export(g, "webgl", params=params))
+    check("#version 330 core\n" + export(g, "snippet", material=False) + SNIPPET_MAIN_NO_MATERIAL)
+    check(shadertoy_wrapped(export(g, "shadertoy")))
+
+
+# --- every format compiles ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("type_name", sorted(CATALOG))
+def test_every_node_type_exports_valid_glsl(type_name):
+    check_all_formats(graph_for(type_name))
+
+
+def test_random_scenes_export_valid_glsl():
+    import random
+    rng = random.Random(77)
+    for _ in range(8):
+        check_all_formats(random_graph(rng, 10))
+
+
+def test_shadertoy_export_keeps_shadertoy_rules():
+    g = sphere_on_plane()
+    text = re.sub(r"//[^\n]*", "", export(g, "shadertoy"))  # the code, without its comments
+    assert "#version" not in text and "precision" not in text  # Shadertoy writes its own
+    assert not re.search(r"^\s*uniform\b", text, re.M)            # no custom uniforms
+    assert "layout" not in text and not re.search(r"^\s*out\s", text, re.M)
+    assert "void mainImage(out vec4 fragColor, in vec2 fragCoord)" in text
+    assert "iMouse" in text and "iResolution" in text
+    assert "void main(" not in text
+    # loop counts are guarded against unrolling, the other settings are plain constants
+    assert "#define uMaxSteps (256 + min(iFrame, 0))" in text
+    assert "const float uEpsilon = 0.0005;" in text
+
+
+def test_webgl_export_is_es300_with_precision():
+    text = export(sphere_on_plane(), "webgl")
+    assert text.startswith("#version 300 es\n")
+    assert "precision highp float;" in text
+    # its header says which uniforms to set, with the scene's values
+    assert "//   int uMaxSteps = 256;" in text and "uniform vec2 uDrag;" in text
+
+
+def test_snippet_header_lists_uniforms_and_constants_mode_has_none():
+    g = sphere_on_plane()
+    text = export(g, "snippet")
+    assert "float map(vec3 p0)" in text and "vec4 mapMaterial(vec3 p0)" in text
+    compiled = codegen.generate(g, params="uniforms")
+    for u in compiled.uniforms:
+        assert f"uniform {u.glsl_type} {u.name};" in text
+        assert f"//   {u.glsl_type} {u.name} = " in text
+    assert "float u1_radius = 1.0;  node ball, radius" in text
+    assert "raymarch" not in text and "march(" not in text  # the scene only, not the renderer
+    const = export(g, "snippet", params="constants")
+    assert "uniform" not in const.replace("Uniforms", "")
+    assert "fSphere(p0 - vec3(0.0, 0.0, 1.0), 1.0)" in const
+    assert "mapMaterial" not in export(g, "snippet", material=False)
+
+
+def test_user_text_reaches_only_sanitised_comments():
+    evil = 'x*/ #error injected\n#define map nope \\\x07</script><!--'
+    g = Graph()
+    g.add(evil, "sphere", label=evil, center=[0, 0, 1])
+    g.add("ground", "plane", label="*/\n}")
+    g.output = g.add("u\nu", "union", a=evil, b="ground")
+    for fmt in export_mod.FORMATS:
+        text = export(g, fmt, title=evil) if fmt == "html" else export(g, fmt)
+        if fmt == "html":
+            head, script = text.split("<script>", 1)
+            assert script.count("</script>") == 1 and "<!--" not in script
+            assert "<title>x*/ #error injected#define map nope \\&lt;/script&gt;&lt;!--</title>" in head
+            text = _scene_of(text)["fragment"]
+        assert "\x07" not in text and "\\" not in text
+        for line in text.split("\n"):
+            if "injected" in line or "nope" in line or "script" in line:
+                assert line.lstrip().startswith("//"), (fmt, line)
+    check_all_formats(g)
+    assert comment_text("a*/b\nc\\d\x00e") == "a*?b?c?d?e"
+
+
+def test_export_api_errors():
+    g = sphere_on_plane()
+    with pytest.raises(ExportError, match="unknown export format 'png'"):
+        export(g, "png")
+    with pytest.raises(ExportError, match="option 'title' does not apply to the snippet export"):
+        export(g, "snippet", title="x")
+    with pytest.raises(ExportError, match="Shadertoy has no custom uniforms"):
+        export(g, "shadertoy", params="uniforms")
+    with pytest.raises(ExportError, match="params must be uniforms or constants"):
+        export(g, "webgl", params="block")
+    g.sections["render"] = {"max_distance": -1}  # an invalid scene is the graph's own error
+    with pytest.raises(SceneError, match="max_distance must be at least"):
+        export(g, "shadertoy")
+
+
+# --- the texture hook (heightfields) --------------------------------------------------------------
+
+
+@pytest.fixture
+def textured(monkeypatch, tmp_path):
+    """A stand-in for the heightfield node to come: a node type with an image path parameter
+    (texture_param), for which codegen would declare `uniform sampler2D NAME;` and list the
+    image in Compiled.textures; the exports bind it."""
+    import dataclasses
+    from sdf_nodes.catalog import Param
+    sphere = CATALOG["sphere"]
+    monkeypatch.setitem(CATALOG, "image_sphere", dataclasses.replace(
+        sphere, name="image_sphere", params=sphere.params + (Param("image", "path", ""),),
+        texture_param="image"))
+    png = tmp_path / "terrain.png"
+    png.write_bytes(b"\x89PNG\r\n\x1a\nnot really")
+    g = sphere_on_plane()
+    g.nodes["ball"].type = "image_sphere"
+    g.nodes["ball"].params["image"] = "terrain.png"
+    real = codegen.generate
+
+    def generate(graph, root=None, params="block", material=True):
+        c = real(graph, root, params, material)
+        c.source = "uniform sampler2D tex0;\n" + c.source.replace(
+            "float map(vec3 p0) {\n", "float map(vec3 p0) {\n    float h = texture(tex0, p0.xy).r;\n")
+        c.textures = [("tex0", "ball", "image")]
+        return c
+    monkeypatch.setattr(export_mod.codegen, "generate", generate)
+    return g, tmp_path
+
+
+def test_textures_become_channels_and_data_uris(textured):
+    g, base = textured
+    st = export(g, "shadertoy", base_dir=str(base))
+    assert "#define tex0 iChannel0" in st and "uniform sampler2D tex0" not in st
+    assert re.search(r"// iChannel0: load the image terrain\.png \(node ball\)", st)
+    check(shadertoy_wrapped(st))
+    wg = export(g, "webgl")
+    assert "uniform sampler2D tex0;" in wg and "// uniform sampler2D tex0: the image terrain.png" in wg
+    check(wg)
+    page = export(g, "html", base_dir=str(base))
+    scene = _scene_of(page)
+    data = base64.b64encode((base / "terrain.png").read_bytes()).decode()
+    assert scene["textures"] == [["tex0", "data:image/png;base64," + data]]
+    g.nodes["ball"].params["image"] = "terrain.exr"
+    with pytest.raises(ExportError, match="browsers cannot show .exr images"):
+        export(g, "html", base_dir=str(base))
+    g.nodes["ball"].params["image"] = "missing.png"
+    with pytest.raises(ExportError, match="missing.png: cannot read the image of node ball"):
+        export(g, "html", base_dir=str(base))
+
+
+def _scene_of(page):
+    m = re.search(r"const SCENE = (.*);\n", page)
+    return json.loads(m.group(1))
+
+
+def test_html_is_self_contained():
+    page = export(boolean_scene(), "html")
+    assert not re.search(r"<[a-z]+[^>]*\s(src|href)\s*=", page)  # no tag fetches anything
+    assert "fetch(" not in page and "XMLHttpRequest" not in page and "import(" not in page
+    assert "http://" not in page and "https://" not in page
+    scene = _scene_of(page)
+    assert scene["vertex"].startswith("#version 300 es") and scene["fragment"].startswith("#version 300 es")
+    names = {u[0] for u in scene["uniforms"]}
+    assert {"uMaxSteps", "uCamLocation", "uCamRotation", "u1_k", "u3_center"} <= names
+
+
+# --- pictures -----------------------------------------------------------------------------------
+
+
+def sphere_on_plane():
+    g = Graph()
+    g.add("ball", "sphere", center=[0, 0, 1], radius=1.0, color=[0.8, 0.3, 0.2])
+    g.add("ground", "plane", color=[0.5, 0.5, 0.5])
+    g.output = g.add("u", "union", a="ball", b="ground")
+    g.sections["camera"] = {"location": [0, -8, 3], "look_at": [0, 0, 0.8], "lens": 50}
+    return g
+
+
+def boolean_scene():
+    """Booleans, soft shadows and AO, framed by the default camera (no camera section)."""
+    g = Graph()
+    g.add("box", "box", center=[0, 0, 0.8], half_size=[0.8, 0.8, 0.8], color=[0.2, 0.5, 0.9])
+    g.add("hole", "sphere", center=[0, 0, 0.8], radius=1.0)
+    g.add("cut", "subtraction", a="box", b="hole")
+    g.add("ring", "torus", center=[1.8, 0.5, 0.3])
+    g.add("blend", "smooth_union", a="cut", b="ring", k=0.2)
+    g.add("ground", "plane", color=[0.6, 0.6, 0.55])
+    g.output = g.add("u", "union", a="blend", b="ground")
+    g.sections["render"] = {"shadows": "soft", "ao": True, "ao_strength": 1.5,
+                            "sun_direction": [0.6, -0.2, 0.7]}
+    return g
+
+
+def camera_variants_scene():
+    """An orthographic camera given by rotation, with shift and a vertical sensor fit."""
+    g = boolean_scene()
+    g.sections["camera"] = {"type": "orthographic", "ortho_scale": 5.0, "location": [4, -6, 5],
+                            "rotation": [0.95, 0.0, 0.6], "shift_x": 0.1, "shift_y": -0.05,
+                            "sensor_fit": "VERTICAL"}
+    g.sections["render"]["samples"] = 2
+    return g
+
+
+def srgb(c):
+    c = max(c, 0.0)
+    v = 12.92 * c if c <= 0.0031308 else 1.055 * c ** (1 / 2.4) - 0.055
+    return min(max(v, 0.0), 1.0)
+
+
+def compare(values, channels, ref):
+    """(mean |diff| in 1/255 levels, fraction of channel values within 8/255) between display
+    values (0..1, bottom row first) and the renderer's linear image, sRGB-encoded and quantised
+    as an 8-bit display would show it."""
+    diffs = []
+    for p in range(ref.width * ref.height):
+        for c in range(3):
+            want = round(srgb(ref.color[4 * p + c]) * 255)
+            diffs.append(abs(values[channels * p + c] * 255 - want))
+    return sum(diffs) / len(diffs), sum(d <= 8 for d in diffs) / len(diffs)
+
+
+def draw_es(ctx, fragment, size, uniforms):
+    """Draw a GLSL ES 3.00 fragment shader over a size[0] x size[1] 8-bit target (llvmpipe
+    compiles ES 3.00 through ARB_ES3_compatibility) and read it back as 0..1 floats."""
+    import moderngl
+    prog = ctx.program(vertex_shader=library.read("vertex_webgl.glsl"), fragment_shader=fragment)
+    tex = ctx.texture(size, 4, dtype="f1")
+    fbo = ctx.framebuffer(color_attachments=[tex])
+    vao = ctx.vertex_array(prog, [])
+    try:
+        for name, value in uniforms.items():
+            if name in prog:
+                prog[name].value = value
+        fbo.use()
+        ctx.viewport = (0, 0) + tuple(size)
+        vao.render(mode=moderngl.TRIANGLES, vertices=3)
+        return array("f", (b / 255.0 for b in fbo.read(components=4, dtype="f1"))), prog
+    finally:
+        vao.release()
+        fbo.release()
+        tex.release()
+        prog.release()
+
+
+def shadertoy_image(ctx, g, w, h, mouse=(0.0, 0.0, 0.0, 0.0)):
+    source = shadertoy_wrapped(export(g, "shadertoy", width=w, height=h))
+    pixels, _ = draw_es(ctx, source, (w, h), {"iResolution": (float(w), float(h), 1.0), "iMouse": mouse,
+                                              "iTime": 3.0, "iFrame": 7})
+    return pixels
+
+
+SCENES = {"sphere_on_plane": sphere_on_plane, "boolean_shadows_ao": boolean_scene,
+          "ortho_shift_vertical_fit": camera_variants_scene}
+
+
+@pytest.mark.gpu
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_shadertoy_export_draws_the_renderers_picture(renderer, name, tmp_path):
+    g = SCENES[name]()
+    w, h = 160, 120
+    ref = renderer.render(g, w, h)
+    got = shadertoy_image(renderer.ctx, g, w, h)
+    save_png(tmp_path / "shadertoy.png", got, w, h)
+    mean, within = compare(got, 4, ref)
+    assert mean < 1.0 and within >= 0.995, (mean, within, str(tmp_path))
+
+
+@pytest.mark.gpu
+def test_shadertoy_mouse_orbits_and_release_returns_to_the_scene_camera(renderer):
+    g = sphere_on_plane()
+    w, h = 96, 72
+    still = shadertoy_image(renderer.ctx, g, w, h)
+    # dragging from (40, 30) to (70, 30) with the button down: the view turns
+    dragged = shadertoy_image(renderer.ctx, g, w, h, (70.0, 30.0, 40.0, -30.0))
+    # a one-pixel drag turns it a little: no jump when a drag begins
+    nudged = shadertoy_image(renderer.ctx, g, w, h, (41.0, 30.0, 40.0, 30.0))
+    # released (z < 0): the scene's camera again, whatever the last position was
+    released = shadertoy_image(renderer.ctx, g, w, h, (70.0, 30.0, -40.0, -30.0))
+    assert released == still
+
+    def mean_diff(a, b):
+        return sum(abs(x - y) for x, y in zip(a, b)) / len(a)
+    assert mean_diff(dragged, still) > 0.02
+    assert 0 < mean_diff(nudged, still) < 0.2 * mean_diff(dragged, still)
+    # a vertical drag far past the pole stops there instead of flipping the camera over: two
+    # drags beyond it show the same view, and not the scene's
+    far = shadertoy_image(renderer.ctx, g, w, h, (40.0, 30.0 + 3 * h, 40.0, 30.0))
+    farther = shadertoy_image(renderer.ctx, g, w, h, (40.0, 30.0 + 6 * h, 40.0, 30.0))
+    assert far == farther and mean_diff(far, still) > 0.02
+
+
+@pytest.mark.gpu
+def test_webgl_export_draws_the_renderers_picture_with_its_uniform_table(renderer):
+    g = boolean_scene()
+    w, h = 128, 96
+    source, table, _ = webgl_program(g, width=w, height=h)
+    uniforms = {name: (value[0] if len(value) == 1 else tuple(value)) for name, _, value in table}
+    uniforms.update({"uResolution": (float(w), float(h)), "uDrag": (0.0, 0.0)})
+    got, prog = draw_es(renderer.ctx, source, (w, h), uniforms)
+    mean, within = compare(got, 4, renderer.render(g, w, h))
+    assert mean < 1.0 and within >= 0.995, (mean, within)
+    # the table the page sets covers every uniform the shader uses, but the page's own two
+    active = _active_uniforms(renderer.ctx, source)
+    assert active - {name for name, _, _ in table} == {"uResolution", "uDrag"}
+
+
+def _active_uniforms(ctx, source):
+    prog = ctx.program(vertex_shader=library.read("vertex_webgl.glsl"), fragment_shader=source)
+    try:
+        return {name for name in prog if not name.startswith("gl_")}
+    finally:
+        prog.release()
+
+
+def save_png(path, values, w, h):
+    """Keep what a picture test drew, for a person to look at when it fails."""
+    from glsl import image_io
+    if image_io.oiio is None:
+        return
+    oiio = image_io.oiio
+    buf = oiio.ImageBuf(oiio.ImageSpec(w, h, 4, "float"))
+    buf.set_pixels(oiio.ROI(0, w, 0, h, 0, 1, 0, 4), values)
+    oiio.ImageBufAlgo.flip(buf).write(str(path), "uint8")
+
+
+# --- the HTML page in a browser ------------------------------------------------------------------
+
+# Headless Chromium with software WebGL 2 (SwiftShader through ANGLE); nothing outside the
+# machine is contacted. Its window is at least 500 px wide, so pages are shot at 640x480.
+CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                  "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                  "--force-device-scale-factor=1", "--hide-scrollbars", "--virtual-time-budget=30000")
+
+
+def chromium():
+    exe = os.environ.get("CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
+    if exe is None:
+        if os.environ.get("CI"):
+            pytest.fail("chromium is not installed (tools/setup.sh installs it); under CI this test must run")
+        pytest.skip("chromium is not installed (make setup installs it)")
+    return exe
+
+
+def chromium_run(exe, page, w, h, *args):
+    profile = tempfile.mkdtemp(prefix="sdf-chromium-")
+    try:
+        return subprocess.run([exe, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", f"--window-size={w},{h}",
+                               *args, page.as_uri()], capture_output=True, text=True, timeout=120)
+    finally:
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+@pytest.mark.gpu
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["sphere_on_plane", "boolean_shadows_ao"])
+def test_html_export_draws_the_scene_in_chromium(renderer, name, tmp_path):
+    from glsl.image_io import read_pixels
+    exe = chromium()
+    g = SCENES[name]()
+    w, h = 640, 480
+    page = tmp_path / "scene.html"
+    page.write_text(export(g, "html", width=w, height=h), encoding="utf-8")
+    dom = chromium_run(exe, page, w, h, "--dump-dom")
+    assert 'data-state="drawn"' in dom.stdout, (dom.stdout[-2000:], dom.stderr[-2000:])
+    shot = tmp_path / "shot.png"
+    r = chromium_run(exe, page, w, h, f"--screenshot={shot}")
+    assert shot.exists(), r.stderr[-2000:]
+    sw, sh, channels, pixels = read_pixels(shot)
+    assert (sw, sh) == (w, h)
+    mean, within = compare(pixels, channels, renderer.render(g, w, h))
+    assert mean < 2.0 and within >= 0.99, (mean, within, str(shot))
+
+
+# --- the command line ---------------------------------------------------------------------------
+
+
+@pytest.fixture
+def scene_file(tmp_path):
+    path = tmp_path / "scene.json"
+    sphere_on_plane().save(path)
+    return path
+
+
+@pytest.mark.parametrize("fmt", export_mod.FORMATS)
+def test_cli_export_writes_each_format(fmt, scene_file, tmp_path, run_cli):
+    out = tmp_path / f"out.{fmt}"
+    r = run_cli("glsl", "export", str(scene_file), "--format", fmt, "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    text = out.read_text(encoding="utf-8")
+    assert text == export(sphere_on_plane(), fmt, **({"title": "scene"} if fmt == "html" else {}))
+    if fmt == "shadertoy":
+        check(shadertoy_wrapped(text))
+
+
+def test_cli_export_params_and_stdout(scene_file, run_cli):
+    r = run_cli("glsl", "export", str(scene_file), "--format", "snippet", "--params", "constants")
+    assert r.returncode == 0 and "uniform" not in r.stdout.replace("Uniforms", "")
+    r = run_cli("glsl", "export", str(scene_file), "--format", "snippet", "--params", "uniforms")
+    assert r.returncode == 0 and "uniform float u1_radius;" in r.stdout
+
+
+@pytest.mark.parametrize("args, words", [
+    (("--format", "png"), "unknown export format 'png'"),
+    (("--format", "shadertoy", "--params", "uniforms"), "Shadertoy has no custom uniforms"),
+    (("--format", "snippet", "--size", "10x10"), "--size applies to"),
+    (("--format", "html", "--size", "big"), "--size must look like"),
+    (("--format", "html", "-o", "/nonexistent-dir/x.html"), "cannot write"),
+])
+def test_cli_export_bad_arguments_one_line(args, words, scene_file, run_cli):
+    r = run_cli("glsl", "export", str(scene_file), *args)
+    assert r.returncode == 1, r.stderr
+    assert words in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().split("\n")) == 1
+
+
+@pytest.mark.parametrize("content, words", [
+    ("{not json", "not valid JSON"),
+    ('{"format": "sdf-scene", "version": 1, "nodes": {"a": {"type": "warp"}}, "output": "a"}', "unknown node type"),
+    ('{"format": "sdf-scene", "version": 1, "nodes": {"a": {"type": "sphere"}}, "output": "a",'
+     ' "render": {"max_steps": "many"}}', "max_steps"),
+])
+def test_cli_export_bad_scene_one_line(content, words, tmp_path, run_cli):
+    p = tmp_path / "bad.json"
+    p.write_text(content)
+    for fmt in export_mod.FORMATS:
+        r = run_cli("glsl", "export", str(p), "--format", fmt)
+        assert r.returncode == 1 and words in r.stderr, r.stderr
+        assert "Traceback" not in r.stderr and len(r.stderr.strip().split("\n")) == 1

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # `make setup`: the project's environment on a fresh machine, idempotent and quick when done.
-# - Debian tools the tests need (glslangValidator, Xvfb, debootstrap for the GUI chroot, ImageMagick).
+# - Debian tools the tests need (glslangValidator, Xvfb, debootstrap for the GUI chroot, ImageMagick,
+#   Chromium: headless, its software WebGL 2 draws the HTML export in tests/test_export.py).
 # - .venv/ with the pinned Python packages of requirements.txt.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -10,6 +11,7 @@ command -v glslangValidator >/dev/null || need_apt+=(glslang-tools)
 command -v Xvfb >/dev/null || need_apt+=(xvfb xauth)
 command -v debootstrap >/dev/null || need_apt+=(debootstrap)
 command -v import >/dev/null || need_apt+=(imagemagick)
+command -v chromium >/dev/null || need_apt+=(chromium)
 [ -e /usr/lib/x86_64-linux-gnu/libEGL_mesa.so.0 ] || need_apt+=(libegl-mesa0 libgl1-mesa-dri libegl1)
 if [ ${#need_apt[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ]; then

@@ -154,8 +154,9 @@ def build_parser():
                         "that draws the scene with mouse orbit, needing nothing else")
     e.add_argument("-o", "--output", help="write to FILE instead of standard output")
     e.add_argument("--params", choices=("uniforms", "constants"),
-                   help="scene parameters as named uniforms (default) or folded constants "
-                        "(snippet, webgl, html; Shadertoy always uses constants)")
+                   help="scene parameters as named uniforms or folded constants (default: "
+                        "uniforms for snippet and webgl, constants for html; Shadertoy has "
+                        "constants only)")
     e.add_argument("--no-material", action="store_true", help="snippet: leave out mapMaterial()")
     e.add_argument("--size", help="WxH the default camera frames when the scene has none "
                                   "(default: the scene's render resolution)")

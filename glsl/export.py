@@ -66,7 +66,7 @@ def export(graph, fmt, **options):
       snippet    params="uniforms"|"constants", material=True
       shadertoy  params="constants" (the only choice: parameters and settings are constants)
       webgl      params="uniforms"|"constants"
-      html       params="uniforms"|"constants", title="..."
+      html       params="constants"|"uniforms", title="..."
     and for every format root=None (export the subtree of that node), and for the formats that
     render, width/height: the image the camera frames when the scene has no camera section
     (default: the scene's render resolution). base_dir resolves relative image paths.
@@ -296,7 +296,10 @@ def webgl(graph, params="uniforms", root=None, width=None, height=None, base_dir
     return webgl_program(graph, params, root, width, height, base_dir)[0]
 
 
-def html(graph, params="uniforms", root=None, width=None, height=None, title=None, base_dir=None):
+def html(graph, params="constants", root=None, width=None, height=None, title=None, base_dir=None):
+    # Constants by default: the page never edits parameters, and a large scene's uniforms
+    # could pass the 224 vectors WebGL 2 promises a fragment shader (the renderer uses a
+    # uniform block for this reason).
     source, table, textures = webgl_program(graph, params, root, width, height, base_dir)
     embedded = []
     for t in textures:

@@ -25,7 +25,7 @@ from array import array
 
 import pytest
 
-from conftest import validate_glsl, ROOT
+from conftest import validate_glsl
 from glsl import export as export_mod
 from glsl import codegen, library
 from glsl.export import ExportError, comment_text, export, webgl_program
@@ -249,7 +249,10 @@ def test_html_is_self_contained():
     scene = _scene_of(page)
     assert scene["vertex"].startswith("#version 300 es") and scene["fragment"].startswith("#version 300 es")
     names = {u[0] for u in scene["uniforms"]}
-    assert {"uMaxSteps", "uCamLocation", "uCamRotation", "u1_k", "u3_center"} <= names
+    assert {"uMaxSteps", "uCamLocation", "uCamRotation"} <= names
+    assert not any(re.match(r"u\d+_", n) for n in names)  # scene parameters folded by default
+    scene = _scene_of(export(boolean_scene(), "html", params="uniforms"))
+    assert {"u1_k", "u3_center"} <= {u[0] for u in scene["uniforms"]}
 
 
 # --- pictures -----------------------------------------------------------------------------------
@@ -458,6 +461,52 @@ def test_html_export_draws_the_scene_in_chromium(renderer, name, tmp_path):
     assert (sw, sh) == (w, h)
     mean, within = compare(pixels, channels, renderer.render(g, w, h))
     assert mean < 2.0 and within >= 0.99, (mean, within, str(shot))
+
+
+# Appended to a copy of the page: once it has drawn, drag from the centre a quarter of the
+# canvas right and a tenth of it up with synthetic pointer events, as a mouse would. In
+# fractions of the canvas, not pixels: headless Chromium lays the page out in a shorter
+# viewport first (the window less its would-be toolbars) and in the screenshot's size last.
+DRAG_SCRIPT = """<script>
+(function waitForDraw() {
+  if (document.body.dataset.state !== "drawn") return setTimeout(waitForDraw, 10);
+  const c = document.getElementById("view");
+  const w = c.clientWidth, h = c.clientHeight;
+  const at = (type, fx, fy) => c.dispatchEvent(new PointerEvent(type,
+      {pointerId: 1, clientX: w * (0.5 + fx), clientY: h * (0.5 - fy), bubbles: true}));
+  at("pointerdown", 0, 0);
+  at("pointermove", 0.125, 0.05);
+  at("pointermove", 0.25, 0.1);
+  at("pointerup", 0.25, 0.1);
+})();
+</script>
+"""
+
+
+@pytest.mark.gpu
+@pytest.mark.slow
+def test_html_export_orbits_with_the_mouse_as_shadertoy_does(renderer, tmp_path):
+    """The page's drag and Shadertoy's iMouse drive the same orbit: a drag of a quarter of the
+    width and a tenth of the height shows in Chromium what the Shadertoy export shows."""
+    from glsl.image_io import read_pixels
+    exe = chromium()
+    g = boolean_scene()
+    w, h = 640, 480
+    page = tmp_path / "dragged.html"
+    page.write_text(export(g, "html", width=w, height=h).replace("</body>", DRAG_SCRIPT + "</body>"),
+                    encoding="utf-8")
+    shot = tmp_path / "shot.png"
+    r = chromium_run(exe, page, w, h, f"--screenshot={shot}")
+    assert shot.exists(), r.stderr[-2000:]
+    sw, sh, channels, pixels = read_pixels(shot)
+    # Shadertoy: button down at (320, 240) in GL pixels (y up), now at (480, 288)
+    want = shadertoy_image(renderer.ctx, g, w, h, (480.0, 288.0, 320.0, 240.0))
+    still = shadertoy_image(renderer.ctx, g, w, h)
+    save_png(tmp_path / "shadertoy.png", want, w, h)
+    diff = [abs(pixels[channels * p + c] - want[4 * p + c]) for p in range(w * h) for c in range(3)]
+    moved = sum(abs(a - b) for a, b in zip(want, still)) / len(want)
+    assert moved > 0.02  # the drag turned the view
+    assert sum(diff) / len(diff) < 2 / 255 and sum(d <= 8 / 255 for d in diff) / len(diff) >= 0.99, str(tmp_path)
 
 
 # --- the command line ---------------------------------------------------------------------------

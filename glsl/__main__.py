@@ -1,4 +1,4 @@
-"""python -m glsl {compile,...}: scene files to GLSL, images and exports.
+"""python -m glsl {compile,render,probe,mesh}: scene files to GLSL, images, meshes and exports.
 
 Every failure is one readable line on stderr and a non-zero exit, never a traceback."""
 import argparse
@@ -40,8 +40,9 @@ def parse_size(text):
 class ProgressBar:
     """A one-line progress bar on stderr when it is a terminal; silent otherwise."""
 
-    def __init__(self, label):
+    def __init__(self, label, unit="tiles"):
         self.label = label
+        self.unit = unit
         self.active = sys.stderr.isatty()
 
     def __call__(self, done, total):
@@ -49,7 +50,7 @@ class ProgressBar:
             return
         width = 30
         filled = int(width * done / total)
-        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total} tiles")
+        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total} {self.unit}")
         if done == total:
             sys.stderr.write("\n")
         sys.stderr.flush()
@@ -86,7 +87,54 @@ def cmd_probe(args):
         print(json.dumps(r.probe(graph, pts)))
 
 
-COMMANDS = {"render": cmd_render, "probe": cmd_probe}
+def parse_number(text, what, kind=float):
+    try:
+        value = kind(text)
+    except ValueError:
+        raise CliError(f"{what} must be {'a whole number' if kind is int else 'a number'}, not {text!r}") from None
+    if kind is float and value != value or value in (float("inf"), float("-inf")):
+        raise CliError(f"{what} must be finite, not {text!r}")
+    return value
+
+
+def cmd_mesh(args):
+    import math
+    from . import mesh as mesh_mod, mesh_io
+    from .renderer import Renderer
+    out = args.output
+    if not out.lower().endswith(mesh_io.FORMATS):
+        raise CliError(f"{out}: the output must be a .obj or .ply file")
+    import os
+    folder = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(folder):
+        raise CliError(f"{out}: cannot write (no folder {folder})")  # before a long bake, not after
+    resolution = parse_number(args.resolution, "--resolution", int)
+    bounds = None
+    if args.bounds is not None:
+        v = [parse_number(x, "--bounds", float) for x in args.bounds]
+        bounds = (tuple(v[:3]), tuple(v[3:]))
+    graph = load_scene(args.scene)
+    if bounds is None and not all(math.isfinite(x) for b in graph.bounds() for x in b):
+        raise CliError(f"{args.scene}: the shape is unbounded (an infinite plane or repetition): "
+                       "give a box with --bounds x0 y0 z0 x1 y1 z1")
+    with Renderer() as r:
+        m = mesh_mod.bake(graph, resolution, bounds, normals=args.normals, renderer=r,
+                          progress=ProgressBar(f"baking at {resolution}", "slabs"))
+    for warning in m.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    mesh_io.write_mesh(out, m, binary=not args.ascii)
+    cells = "x".join(str(c) for c in m.grid.cells)
+    print(f"wrote {out} ({m.vertex_count} vertices, {m.triangle_count} triangles; {cells} grid "
+          f"in {m.timings.get('total', 0.0):.2f} s on {r.device})")
+
+
+COMMANDS = {"render": cmd_render, "probe": cmd_probe, "mesh": cmd_mesh}
+
+
+def _one_line_error(parser, message):
+    """argparse's error, without the usage block: one line, exit status 2."""
+    print(f"error: {parser.prog}: {message}", file=sys.stderr)
+    sys.exit(2)
 
 
 def build_parser():
@@ -112,6 +160,18 @@ def build_parser():
     p = sub.add_parser("probe", help="distances of the compiled GLSL map() on the GPU, as a JSON list")
     p.add_argument("scene")
     p.add_argument("--points", required=True, help="JSON file with [[x, y, z], ...]")
+    m = sub.add_parser("mesh", help="bake a scene to a closed triangle mesh (.obj or .ply)")
+    m.error = lambda message: _one_line_error(m, message)
+    m.add_argument("scene")
+    m.add_argument("-o", "--output", required=True, help="OUT.obj or OUT.ply")
+    m.add_argument("--resolution", default="128", metavar="N",
+                   help="grid cells along the longest axis of the box (default 128)")
+    m.add_argument("--bounds", nargs=6, metavar=("X0", "Y0", "Z0", "X1", "Y1", "Z1"),
+                   help="bake inside this box, clipping the shape (needed for unbounded shapes; "
+                        "default: the shape's bounds)")
+    m.add_argument("--normals", choices=("smooth", "flat"), default="smooth",
+                   help="smooth: vertex normals from the SDF gradient (default); flat: none")
+    m.add_argument("--ascii", action="store_true", help="write PLY as text instead of binary")
     return ap, sub
 
 
@@ -123,10 +183,12 @@ def main(argv=None):
         return 0
     except (sdf_nodes.SceneError, CliError) as err:
         return fail(err)
-    except Exception as err:  # renderer and image errors carry one readable line
+    except Exception as err:  # renderer, image and mesh errors carry one readable line
         from .image_io import ImageError
         from .renderer import RenderError
-        if isinstance(err, (RenderError, ImageError)):
+        from .mesh import MeshError
+        from .mesh_io import MeshFileError
+        if isinstance(err, (RenderError, ImageError, MeshError, MeshFileError)):
             return fail(err)
         raise
     except KeyboardInterrupt:

@@ -117,6 +117,7 @@ def cmd_mesh(args):
     if bounds is None and not all(math.isfinite(x) for b in graph.bounds() for x in b):
         raise CliError(f"{args.scene}: the shape is unbounded (an infinite plane or repetition): "
                        "give a box with --bounds x0 y0 z0 x1 y1 z1")
+    mesh_mod.grid_for(graph, resolution, bounds)  # bad requests fail before a GL context opens
     with Renderer() as r:
         m = mesh_mod.bake(graph, resolution, bounds, normals=args.normals, renderer=r,
                           progress=ProgressBar(f"baking at {resolution}", "slabs"))

@@ -227,6 +227,17 @@ def test_mesh_file_errors_are_one_line(tmp_path, small_mesh):
         mesh_io.read_mesh(tmp_path / "bad.obj")
 
 
+@pytest.mark.parametrize("name, with_scene", [("bake_sample.glsl", True), ("bake_classify.glsl", False),
+                                              ("bake_normals.glsl", True)])
+def test_bake_shaders_validate(tmp_path, name, with_scene):
+    """The bake passes are GLSL 330 core as written (checked without a GPU)."""
+    from conftest import validate_glsl
+    from glsl import codegen, library
+    scene = codegen.generate(box_minus_sphere(), params="block", material=False).source if with_scene else ""
+    ok, log = validate_glsl("\n".join(["#version 330 core", scene, library.read(name)]), "frag", tmp_path)
+    assert ok, log
+
+
 # --- on the GPU ----------------------------------------------------------------------------------
 
 def close(gpu, cpu):

@@ -1,0 +1,135 @@
+"""The "Bake SDF to Mesh" operator in bpy 5.0.1 (background mode).
+
+Each test runs a script in its own Python process: the add-on imports its siblings relatively
+(`from ..glsl import ...`), so the checkout is imported as a package (`sdf_raymarch`, through a
+symlink), as Blender imports the extension, and registering classes there leaves this process
+alone.
+"""
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from conftest import PYTHON, ROOT
+
+pytestmark = [pytest.mark.blender, pytest.mark.gpu]
+
+PRELUDE = textwrap.dedent("""
+    import json, os, sys, tempfile
+    tmp = tempfile.mkdtemp()
+    os.symlink(sys.argv[1], os.path.join(tmp, "sdf_raymarch"))
+    sys.path.insert(0, tmp)
+    import bpy
+    from sdf_raymarch.addon import bake
+    from sdf_raymarch.glsl import mesh
+    from sdf_raymarch.sdf_nodes import Graph
+
+    def box_minus_sphere():
+        g = Graph()
+        g.add("box", "box", half_size=[1, 1, 1])
+        g.add("ball", "sphere", center=[0, 0, 1], radius=0.6)
+        g.output = g.add("cut", "subtraction", a="box", b="ball")
+        return g
+
+    def run(**props):
+        try:
+            return sorted(bpy.ops.sdf.bake_mesh(**props)), None
+        except RuntimeError as e:  # an operator's ERROR report, in background mode
+            return None, str(e).strip()
+
+    bake.register()
+    out = {}
+""")
+
+
+def run_script(body, tmp_path):
+    pytest.importorskip("bpy")  # the script needs it, not this process; skip where it is absent
+    script = tmp_path / "script.py"
+    script.write_text(PRELUDE + textwrap.dedent(body) + "\nprint('RESULT ' + json.dumps(out))\n")
+    python = PYTHON if os.path.exists(PYTHON) else sys.executable
+    r = subprocess.run([python, str(script), ROOT], capture_output=True, text=True, timeout=300)
+    lines = [l for l in r.stdout.splitlines() if l.startswith("RESULT ")]
+    assert r.returncode == 0 and lines, r.stdout[-2000:] + r.stderr[-2000:]
+    return json.loads(lines[-1][len("RESULT "):])
+
+
+def test_operator_builds_the_baked_mesh(tmp_path):
+    out = run_script("""
+        g = box_minus_sphere()
+        bake.graph_source = lambda context: g
+        for shading in ("SMOOTH", "FLAT"):
+            result, error = run(resolution=24, shading=shading, name="Cut " + shading)
+            ob = bpy.context.view_layer.objects.active
+            me = ob.data
+            ref = mesh.bake(g, 24, normals=shading.lower())
+            co = [0.0] * (3 * len(me.vertices))
+            me.vertices.foreach_get("co", co)
+            idx = [0] * len(me.loops)
+            me.loops.foreach_get("vertex_index", idx)
+            out[shading] = {
+                "result": result, "error": error, "name": ob.name, "selected": ob.select_get(),
+                "vertices": len(me.vertices), "faces": len(me.polygons), "edges": len(me.edges),
+                "ref_vertices": ref.vertex_count, "ref_faces": ref.triangle_count,
+                "same_co": co == list(ref.vertices), "same_loops": idx == list(ref.triangles),
+                "triangles": all(p.loop_total == 3 for p in me.polygons),
+                "smooth": all(p.use_smooth for p in me.polygons),
+                "valid": not me.validate(),
+                "normal_error": max(
+                    max(abs(a - b) for a, b in zip(me.loops[i].normal, ref.normals[3 * idx[i]:3 * idx[i] + 3]))
+                    for i in range(0, len(idx), 97)) if shading == "SMOOTH" else None,
+            }
+    """, tmp_path)
+    for shading in ("SMOOTH", "FLAT"):
+        o = out[shading]
+        assert o["result"] == ["FINISHED"], o["error"]
+        assert o["name"] == f"Cut {shading}" and o["selected"]
+        assert (o["vertices"], o["faces"]) == (o["ref_vertices"], o["ref_faces"]) and o["faces"] > 1000
+        assert o["same_co"] and o["same_loops"] and o["triangles"] and o["valid"]
+        # Closed: Euler's formula V - E + F = 2 for this genus-0 shape.
+        assert o["vertices"] - o["edges"] + o["faces"] == 2
+        assert o["smooth"] == (shading == "SMOOTH")
+    assert out["SMOOTH"]["normal_error"] < 1e-3  # Blender's corner normals are the baked ones
+
+
+def test_operator_bounds_and_errors(tmp_path):
+    out = run_script("""
+        g = Graph()
+        g.output = g.add("ground", "plane")
+        bake.graph_source = lambda context: g
+        out["unbounded"] = run(resolution=16)
+        out["clipped"] = run(resolution=16, use_bounds=True, bounds_min=(-1, -1, -1), bounds_max=(1, 1, 0.5))
+        out["clipped_faces"] = len(bpy.context.view_layer.objects.active.data.polygons)
+        out["flat_box"] = run(resolution=16, use_bounds=True, bounds_min=(-1, -1, -1), bounds_max=(1, -1, 1))
+
+        def broken(context):
+            raise ValueError("not this")
+        bake.graph_source = broken
+        out["other"] = run(resolution=16)
+
+        # The default source: the scene's chosen tree through addon.convert.
+        bake.graph_source = bake.scene_graph
+        out["no_tree"] = run(resolution=16)
+        class Props(bpy.types.PropertyGroup):
+            tree: bpy.props.PointerProperty(type=bpy.types.NodeTree)
+        bpy.utils.register_class(Props)
+        bpy.types.Scene.sdf_raymarch = bpy.props.PointerProperty(type=Props)
+        bpy.context.scene.sdf_raymarch.tree = bpy.data.node_groups.new("T", "GeometryNodeTree")
+        try:
+            from sdf_raymarch.addon import convert
+            out["converter"] = "present"
+        except ImportError:
+            out["converter"] = run(resolution=16)
+        bake.unregister()
+        out["unregistered"] = not hasattr(bpy.types, "SDF_OT_bake_mesh") and "bake_mesh" not in dir(bpy.ops.sdf)
+    """, tmp_path)
+    assert out["unbounded"][0] is None and "unbounded" in out["unbounded"][1]
+    assert out["clipped"][0] == ["FINISHED"] and out["clipped_faces"] > 0
+    assert out["flat_box"][0] is None and "y1 > y0" in out["flat_box"][1]
+    assert out["other"][0] is None and "could not read the SDF tree: ValueError: not this" in out["other"][1]
+    assert out["no_tree"][0] is None and "no SDF tree chosen" in out["no_tree"][1]
+    if out["converter"] != "present":
+        assert out["converter"][0] is None and "no node-tree converter" in out["converter"][1]
+    assert out["unregistered"]

@@ -42,3 +42,7 @@ clean:  ## remove build outputs (keeps .venv and the cached GUI chroot)
 .PHONY: bench
 bench: setup  ## performance figures as side-by-side ratios; writes out/bench.json
 	$(PY) -m bench -o out/bench.json
+
+.PHONY: gallery
+gallery: setup  ## render every demo and the maxSteps strip into out/gallery/
+	$(PY) tools/gallery.py --out out/gallery

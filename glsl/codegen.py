@@ -97,14 +97,33 @@ def _as_floats(glsl_type, v):
 
 
 class _Generator:
-    def __init__(self, graph, root, params):
+    def __init__(self, graph, root, params, bounds):
         self.graph, self.params_mode = graph, params
-        self.program = program_mod.lower(graph, root)
+        self.program = program_mod.lower(graph, root, bounds)
         self.uniforms = []
         self.slot = 0
         self.refs = {}  # node id -> {field: expression}
+        bounded = _bounded_nodes(self.program.steps)
+        node_bounds = graph.node_bounds(root) if bounded else {}
         for idx, node_id in enumerate(self.program.nodes):
             self.refs[node_id] = self._node_refs(idx, node_id)
+            if node_id in bounded:
+                self.refs[node_id].update(self._bound_refs(idx, node_id, node_bounds[node_id]))
+
+    def _bound_refs(self, idx, node_id, box):
+        """Uniforms of a node's bounding box: computed from its parameters, so an edit that
+        resizes the shape moves its box without touching the shader."""
+        lo, hi = box
+        values = {"bound_center": ("vec3", tuple((a + b) / 2 for a, b in zip(lo, hi))),
+                  "bound_half": ("vec3", tuple((b - a) / 2 for a, b in zip(lo, hi))),
+                  "bound_margin": ("float", (program_mod.bound_margin(lo, hi),))}
+        refs = {}
+        for name, (gtype, value) in values.items():
+            u = Uniform(f"u{idx}_{name}", gtype, value, node_id, name, self.slot)
+            self.slot += SLOTS[gtype]
+            self.uniforms.append(u)
+            refs[name] = self._ref(u)
+        return refs
 
     def _node_refs(self, idx, node_id):
         node = self.graph.nodes[node_id]
@@ -173,12 +192,27 @@ class _Generator:
                     if material:
                         expr = f"vec4({expr}, {dv}{s.arg}.yzw)"
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")
+                elif isinstance(s, program_mod.BoundBlock):
+                    r = self.refs[s.node]
+                    far = f"{program_mod.FAR:.0e}".replace("+", "") if s.ignore else f"b{s.out}"
+                    far = f"vec4({far}, 0.0, 0.0, 0.0)" if material else far
+                    lines.append(f"{pad}{dtype} {dv}{s.out};")
+                    line_nodes.append((len(lines), s.node))
+                    lines.append(f"{pad}float b{s.out} = fBox(p{s.point} - {r['bound_center']}, {r['bound_half']});")
+                    lines.append(f"{pad}if (b{s.out} > {r['bound_margin']}) {{")
+                    lines.append(f"{pad}    {dv}{s.out} = {far};")
+                    lines.append(f"{pad}}} else {{")
+                    emit(s.body, indent + 1)
+                    lines.append(f"{pad}    {dv}{s.out} = {dv}{s.result};")
+                    lines.append(f"{pad}}}")
+                    continue
                 elif isinstance(s, program_mod.CellLoop):
                     init = "vec4(1e20, 0.0, 0.0, 0.0)" if material else "1e20"
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {init};")
                     line_nodes.append((len(lines), s.node))
                     i = f"i{s.cell}"
-                    lines.append(f"{pad}for (int {i} = 0; {i} < {t.cells}; {i}++) {{")
+                    count = self.fill(t.glsl_cells, s.node, {}) if t.glsl_cells else str(t.cells)
+                    lines.append(f"{pad}for (int {i} = 0; {i} < {count}; {i}++) {{")
                     cell = self.fill(t.glsl_cell, s.node, {"p": f"p{s.src}", "i": i})
                     lines.append(f"{pad}    vec3 p{s.cell} = {cell};")
                     emit(s.body, indent + 1)
@@ -193,11 +227,24 @@ class _Generator:
         return lines, line_nodes, f"{dv}{self.program.result}"
 
 
-def generate(graph, root=None, params="block", material=True):
-    """Compile a valid graph (call graph.check() first for readable errors)."""
+def _bounded_nodes(steps):
+    out, stack = set(), [steps]
+    while stack:
+        for s in stack.pop():
+            if isinstance(s, program_mod.BoundBlock):
+                out.add(s.node)
+                stack.append(s.body)
+            elif isinstance(s, program_mod.CellLoop):
+                stack.append(s.body)
+    return out
+
+
+def generate(graph, root=None, params="block", material=True, bounds=False):
+    """Compile a valid graph (call graph.check() first for readable errors). bounds: wrap
+    expensive subtrees in bounding-box tests (sdf_nodes.program)."""
     if params not in ("block", "uniforms", "constants"):
         raise ValueError(f"params must be block, uniforms or constants, not {params!r}")
-    gen = _Generator(graph, root, params)
+    gen = _Generator(graph, root, params, bounds)
     parts = []
     if params == "block":
         parts.append(f"layout(std140) uniform {BLOCK_NAME} {{\n    vec4 {BLOCK_ARRAY}[{max(gen.slot, 1)}];\n}};")

@@ -188,7 +188,9 @@ def shading_uniforms(s, graph, cam):
 
 
 class Renderer:
-    def __init__(self, ctx=None, backend="egl"):
+    def __init__(self, ctx=None, backend="egl", bounds="auto"):
+        """bounds: bounding-volume tests in the generated code (sdf_nodes.program); "auto" uses
+        them except on software rasterisers, which run both sides of every branch."""
         try:
             import moderngl
         except ImportError as e:
@@ -209,6 +211,8 @@ class Renderer:
         self._ubo = None
         self.compiles = 0        # shader programs linked by this renderer (benchmarks count them)
         self.device = ctx.info.get("GL_RENDERER", "unknown")
+        software = any(name in self.device.lower() for name in ("llvmpipe", "softpipe", "swiftshader"))
+        self.bounds = (not software) if bounds == "auto" else bool(bounds)
 
     # --- resources ------------------------------------------------------------------------------
 
@@ -289,7 +293,7 @@ class Renderer:
 
     def compile(self, graph, root=None):
         graph.check()
-        compiled = codegen.generate(graph, root, params="block")
+        compiled = codegen.generate(graph, root, params="block", bounds=self.bounds)
         self._check_limits(compiled)
         source = "\n".join([GLSL_VERSION, compiled.source, *(library.read(f) for f in SHADING_FILES)])
         self._program(source, compiled)
@@ -363,7 +367,7 @@ class Renderer:
         """Distances of the compiled map() at points, computed on the GPU and read back.
         with_material also returns mapMaterial's (distance, r, g, b) per point."""
         graph.check()
-        compiled = codegen.generate(graph, root, params="block")
+        compiled = codegen.generate(graph, root, params="block", bounds=self.bounds)
         self._check_limits(compiled)
         source = "\n".join([GLSL_VERSION, compiled.source, PROBE_MAIN])
         prog, vao = self._program(source, compiled)

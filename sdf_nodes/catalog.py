@@ -94,11 +94,20 @@ class NodeType:
     glsl_point: str = ""
     glsl_post: str = ""
     glsl_cell: str = ""
-    cells: int = 1
+    cells: int = 1          # the most cells a multi-cell domain evaluates
+    glsl_cells: str = ""    # how many it evaluates, as a template (default: cells)
     # A texture the node samples, named by one of its structural params (heightfields).
     texture_param: str = ""
     # Messages about the resolved parameters as a whole (a zero normal, a period of all zeros).
     check: Optional[Callable] = None
+    # Rough cost of evaluating the node itself, in box evaluations: the generator wraps
+    # expensive subtrees in a bounding-box test (sdf_nodes.program) by the sum of these.
+    cost: int = 1
+    # True when no parameter values give the shape finite bounds (a plane, infinite repetition).
+    unbounded: bool = False
+    # Inputs whose distance the node negates (subtraction's cutter): far from their bounds they
+    # may be left out, but not replaced by the smaller distance to the bounds.
+    negated_inputs: tuple = ()
 
     def param(self, name):
         for p in self.params:
@@ -144,6 +153,7 @@ COLOR = Param("color", "color", (0.6, 0.6, 0.6), 0.0, None, doc="base colour (sc
 
 
 def declare(**kw):
+    kw = {k: v for k, v in kw.items() if v is not None}
     t = NodeType(**kw)
     assert t.name not in CATALOG, t.name
     assert t.category in CATEGORIES, t.category
@@ -154,29 +164,31 @@ def declare(**kw):
 
 
 def primitive(name, label, doc, exactness, params, distance, glsl, bounds, derived=(),
-              category="Primitives", check=None, material=None, glsl_material=""):
+              category="Primitives", check=None, material=None, glsl_material="", cost=None,
+              unbounded=None):
     assert (material is None) == (not glsl_material), name  # both twins or neither
     return declare(name=name, label=label, category=category, role="primitive", doc=doc,
                    exactness=exactness, params=tuple(params) + (COLOR,), distance=distance,
                    glsl=glsl, bounds=bounds, derived=tuple(derived), check=check,
-                   material=material, glsl_material=glsl_material)
+                   material=material, glsl_material=glsl_material, cost=cost, unbounded=unbounded)
 
 
 def combine(name, label, doc, exactness, params, distance, material, glsl, glsl_material, bounds,
-            category="Booleans"):
+            category="Booleans", negated_inputs=None):
     return declare(name=name, label=label, category=category, role="combine", doc=doc,
                    exactness=exactness, params=tuple(params), inputs=("a", "b"),
                    distance=distance, material=material, glsl=glsl, glsl_material=glsl_material,
-                   bounds=bounds)
+                   bounds=bounds, negated_inputs=negated_inputs)
 
 
 def domain(name, label, doc, exactness, params, bounds, point=None, post=None, glsl_point="",
            glsl_post="", derived=(), points=None, glsl_cell="", cells=1, category="Domain",
-           check=None):
+           check=None, unbounded=None, glsl_cells=None):
     return declare(name=name, label=label, category=category, role="domain", doc=doc,
                    exactness=exactness, params=tuple(params), inputs=("shape",), point=point,
                    post=post, glsl_point=glsl_point, glsl_post=glsl_post, derived=tuple(derived),
-                   points=points, glsl_cell=glsl_cell, cells=cells, bounds=bounds, check=check)
+                   points=points, glsl_cell=glsl_cell, cells=cells, bounds=bounds, check=check,
+                   unbounded=unbounded, glsl_cells=glsl_cells)
 
 
 def centered_bounds(center, half):

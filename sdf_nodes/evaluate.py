@@ -5,15 +5,24 @@ functions from the catalogue. `distance(p)` gives the signed distance; `material
 (distance, colour), with colours carried through booleans as the shader carries them.
 """
 from .catalog import CATALOG
-from .program import CellLoop, DistStep, PointStep, PostStep, lower
+from .nodes.primitives import box_distance
+from .program import FAR, BoundBlock, CellLoop, DistStep, PointStep, PostStep, bound_margin, lower
 
 
 class Evaluator:
-    def __init__(self, graph, root=None):
+    def __init__(self, graph, root=None, bounds=False):
+        """bounds: mirror a shader generated with bounding volumes (sdf_nodes.program)."""
         graph.check()
-        self.program = lower(graph, root)
+        self.program = lower(graph, root, bounds)
         self.types = {n: CATALOG[graph.nodes[n].type] for n in self.program.nodes}
         self.params = {n: self.types[n].resolve(graph.nodes[n].params) for n in self.program.nodes}
+        # (centre, half size, margin) of every node a BoundBlock tests
+        self.boxes = {}
+        node_bounds = graph.node_bounds(root)
+        for n in self.program.nodes:
+            lo, hi = node_bounds[n]
+            self.boxes[n] = (tuple((a + b) / 2 for a, b in zip(lo, hi)), tuple((b - a) / 2 for a, b in zip(lo, hi)),
+                             bound_margin(lo, hi))
 
     def distance(self, p):
         return self._run(p, False)
@@ -51,6 +60,16 @@ class Evaluator:
             elif isinstance(s, PostStep):
                 v = ds[s.arg]
                 ds[s.out] = (t.post(v[0], pts[s.point], P), v[1]) if mat else t.post(v, pts[s.point], P)
+            elif isinstance(s, BoundBlock):
+                c, h, margin = self.boxes[s.node]
+                p = pts[s.point]
+                b = box_distance((p[0] - c[0], p[1] - c[1], p[2] - c[2]), h)
+                if b > margin:
+                    far = FAR if s.ignore else b
+                    ds[s.out] = (far, (0.0, 0.0, 0.0)) if mat else far
+                else:
+                    self._block(s.body, pts, ds, mat)
+                    ds[s.out] = ds[s.result]
             elif isinstance(s, CellLoop):
                 best = None
                 for q in t.points(pts[s.src], P):

@@ -6,6 +6,16 @@ stack (generators driven by a loop), so a 10,000-node chain needs no deep recurs
 
 A subtree reached twice at the same point variable is lowered once (its distance variable is
 reused); reached under different domains it is lowered for each, since its input differs.
+
+Bounding volumes: an input of a boolean whose subtree costs at least BOUND_MIN_COST is
+wrapped in a BoundBlock. Where the query point is farther than a margin from the subtree's
+bounding box, the box's distance stands in for it (a lower bound of the true distance, so
+sphere tracing stays safe), or, for an input the boolean negates (subtraction's cutter), the
+input is left out, which can only lower the result. Only there is the subtree evaluated.
+Whether a subtree is wrapped depends on the topology alone, so parameter edits never change
+the shader's text. Off by default: it pays only where the GPU skips the branch it does not
+take; a software rasteriser such as llvmpipe evaluates both sides of every branch, and there
+bounding measured 45 % slower on the city (see glsl/renderer.py, which chooses per device).
 """
 from dataclasses import dataclass, field
 
@@ -47,6 +57,41 @@ class CellLoop:
 
 
 @dataclass
+class BoundBlock:
+    """out = body's distance, or a stand-in where the point is far from the node's box."""
+    out: int
+    node: str
+    point: int
+    ignore: bool           # far away: leave the input out (1e20) rather than use the box distance
+    body: list = field(default_factory=list)
+    result: int = -1
+
+
+BOUND_MIN_COST = 6
+FAR = 1e20
+BOUND = object()  # marks a request to lower a subtree inside a BoundBlock
+
+
+def bound_margin(lo, hi):
+    """How far outside its box a point must be for the box to stand in: a tenth of the box's
+    diagonal, so rays that skim a box never stop on it (its distance stays well above any hit
+    epsilon there) and reach the shape's own distance before they get close."""
+    return 0.1 * sum((b - a) ** 2 for a, b in zip(lo, hi)) ** 0.5 + 1e-3
+
+
+def subtree_costs(graph, root):
+    """{node id: (cost, bounded)} for the nodes below root: cost of evaluating the subtree,
+    and whether its bounds are finite for every parameter value (no unbounded type in it)."""
+    out = {}
+    for node_id in graph.reachable(root):
+        t = CATALOG[graph.nodes[node_id].type]
+        kids = [out[c] for c in graph.children(node_id)]
+        cost = t.cost + sum(k[0] for k in kids) * max(t.cells, 1)
+        out[node_id] = (cost, not t.unbounded and all(k[1] for k in kids))
+    return out
+
+
+@dataclass
 class Program:
     steps: list
     result: int
@@ -61,11 +106,12 @@ class Program:
         self._index = {n: i for i, n in enumerate(self.nodes)}
 
 
-def lower(graph, root=None):
+def lower(graph, root=None, bounds=False):
     root = graph.output if root is None else root
     nodes = graph.nodes
     order, seen = [], set()
-    cache = {}
+    costs = subtree_costs(graph, root) if bounds else {}
+    scopes = [{}]  # the cache, one scope per bound block: their values exist only inside
     counts = {"p": 1, "d": 0}  # point 0 is the query point
     blocks = [[]]
 
@@ -73,10 +119,17 @@ def lower(graph, root=None):
         counts[kind] += 1
         return counts[kind] - 1
 
+    def cached(key):
+        for scope in reversed(scopes):
+            if key in scope:
+                return scope[key]
+        return None
+
     def visit(node_id, pvar):
         key = (node_id, pvar)
-        if key in cache:
-            return cache[key]
+        hit = cached(key)
+        if hit is not None:
+            return hit
         if node_id not in seen:
             seen.add(node_id)
             order.append(node_id)
@@ -88,7 +141,12 @@ def lower(graph, root=None):
         elif t.role == "combine":
             args = []
             for name in t.inputs:
-                args.append((yield (node.inputs[name], pvar)))
+                child = node.inputs[name]
+                cost, finite = costs.get(child, (0, False))
+                if finite and cost >= BOUND_MIN_COST:
+                    args.append((yield (BOUND, child, pvar, name in t.negated_inputs)))
+                else:
+                    args.append((yield (child, pvar)))
             d = new("d")
             blocks[-1].append(DistStep(d, node_id, pvar, tuple(args)))
         else:
@@ -110,8 +168,24 @@ def lower(graph, root=None):
             if t.post is not None:
                 arg, d = d, new("d")
                 blocks[-1].append(PostStep(d, node_id, pvar, arg))
-        cache[key] = d
+        scopes[-1][key] = d
         return d
+
+    def bound(node_id, pvar, ignore):
+        key = (BOUND, node_id, pvar, ignore)
+        hit = cached(key)
+        if hit is not None:
+            return hit
+        block = BoundBlock(-1, node_id, pvar, ignore)
+        blocks.append(block.body)
+        scopes.append({})
+        block.result = yield (node_id, pvar)
+        scopes.pop()
+        blocks.pop()
+        block.out = new("d")
+        blocks[-1].append(block)
+        scopes[-1][key] = block.out
+        return block.out
 
     stack, value = [visit(root, 0)], None
     while stack:
@@ -122,5 +196,5 @@ def lower(graph, root=None):
             value = done.value
             continue
         value = None
-        stack.append(visit(*request))
+        stack.append(bound(*request[1:]) if request[0] is BOUND else visit(*request))
     return Program(blocks[0], value, order, counts["p"], counts["d"])

@@ -317,3 +317,41 @@ def test_ten_thousand_node_chain_is_reported_too_large_for_the_driver(renderer):
     with pytest.raises(ShaderError, match="too large for this GPU driver") as e:
         renderer.render(g, 8, 8)
     assert "\n" not in str(e.value)
+
+
+def test_bounding_volumes_are_safe_and_match_on_the_gpu():
+    """With bounding volumes the field far from an expensive subtree is its box's distance:
+    never more than the exact field, equal near the surface, and the GPU agrees with the CPU."""
+    from sdf_nodes import demos
+    g = demos.load("city")
+    exact, bounded = Evaluator(g), Evaluator(g, bounds=True)
+    rng = random.Random(4)
+    pts = [(rng.uniform(-40, 40), rng.uniform(-40, 40), rng.uniform(0, 40)) for _ in range(300)]
+    skipped = 0
+    for p in pts:
+        a, b = exact.distance(p), bounded.distance(p)
+        assert b <= a + 1e-9, (p, a, b)
+        if abs(a) < 0.5:
+            assert b == pytest.approx(a), p
+        skipped += b < a - 1e-6
+    assert skipped > 30  # the boxes really stand in somewhere
+    with Renderer(bounds=True) as r:
+        gpu = r.probe(g, pts)
+        assert " > sdf_params[" in codegen_source(g, True) and " > sdf_params[" not in codegen_source(g, False)
+    cpu = bounded.distances(pts)
+    assert sum(not close(x, y) for x, y in zip(gpu, cpu)) <= 1
+
+
+def codegen_source(g, bounds):
+    from glsl import codegen
+    return codegen.generate(g, bounds=bounds).source
+
+
+def test_neighbour_checked_repetition_evaluates_only_repeated_axes(renderer):
+    g = Graph()
+    g.add("c", "box", center=[0.8, 0, 0], half_size=[0.5, 0.2, 0.2])
+    g.output = g.add("r", "repeat_neighbors", shape="c", period=[2, 3, 0])
+    ev = Evaluator(g)
+    assert len(CATALOG["repeat_neighbors"].points((0.1, 0.2, 0.3), g.resolved("r"))) == 4
+    pts = [(0.1 * i, -0.07 * i, 0.05 * i) for i in range(50)]
+    assert all(close(a, b) for a, b in zip(renderer.probe(g, pts), ev.distances(pts)))

@@ -7,13 +7,18 @@ vec3 pRepeat(vec3 p, vec3 period) {
     return mix(p, q, vec3(notEqual(period, vec3(0.0))));
 }
 
-// Cell i (0..7) of the 2x2x2 cells nearest to p: bit k of i steps to the neighbour on axis k.
+// Cell i of the 2^k cells nearest to p (k repeated axes): bit j of i steps to the neighbour
+// on the j-th repeated axis, so an axis left alone costs no evaluations.
 vec3 pRepeatNeighbor(vec3 p, vec3 period, int i) {
     vec3 on = vec3(notEqual(period, vec3(0.0)));
     vec3 safe = mix(vec3(1.0), period, on);
     vec3 q = p - safe * floor(p / safe + 0.5);
     vec3 stepTo = mix(safe, -safe, vec3(greaterThanEqual(q, vec3(0.0))));
-    vec3 bits = vec3(float(i & 1), float((i >> 1) & 1), float((i >> 2) & 1));
+    vec3 bits = vec3(0.0);
+    int b = i;
+    if (on.x > 0.5) { bits.x = float(b & 1); b = b >> 1; }
+    if (on.y > 0.5) { bits.y = float(b & 1); b = b >> 1; }
+    if (on.z > 0.5) { bits.z = float(b & 1); }
     return mix(p, q + stepTo * bits, on);
 }
 

@@ -50,7 +50,7 @@ combine("subtraction", "Subtraction", "`a` with `b` cut away: `max(a, -b)`.", "b
         lambda a, b, P: max(a, -b),
         lambda ma, mb, P: (max(ma[0], -mb[0]), ma[1]),
         "max({a}, -{b})", "mOpSubtract({a}, {b})",
-        lambda P, c: c["a"])
+        lambda P, c: c["a"], negated_inputs=("b",))
 
 combine("intersection", "Intersection", "Only where both are: `max(a, b)`.", "bound", [],
         lambda a, b, P: max(a, b),
@@ -70,7 +70,7 @@ combine("smooth_subtraction", "Smooth Subtraction", "Subtraction with its cut ed
         lambda a, b, P: smax(a, -b, P.k),
         lambda ma, mb, P: (smax(ma[0], -mb[0], P.k), ma[1]),
         "fOpSmoothSubtract({a}, {b}, {k})", "mOpSmoothSubtract({a}, {b}, {k})",
-        lambda P, c: c["a"])
+        lambda P, c: c["a"], negated_inputs=("b",))
 
 combine("smooth_intersection", "Smooth Intersection", "Intersection with its edges blended over `k`.",
         "bound", [K],

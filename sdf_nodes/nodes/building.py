@@ -224,6 +224,7 @@ primitive(
     _grid_distance,
     "fWindowGrid({p} - {center}, {half_size}, {spacing}, {count}, {window_x}, {window_y}, {depth})",
     lambda P, _: centered_bounds(P.center, (P.half_size[0] + P.depth, P.half_size[1] + P.depth, P.half_size[2])),
+    cost=8,
     derived=[Derived("count", "vec3", lambda P: _grid_fit(P)[0]),
              Derived("window_x", "vec3", lambda P: _grid_fit(P)[1]),
              Derived("window_y", "vec3", lambda P: _grid_fit(P)[2])],
@@ -247,6 +248,7 @@ primitive(
     _floors_distance,
     "fFloors({p} - {center}, {room}, {storey_height}, {count}, {hole})",
     lambda P, _: centered_bounds(P.center, P.half_size),
+    cost=6,
     derived=[Derived("room", "vec3", lambda P: _floors_fit(P)[0]),
              Derived("count", "float", lambda P: _floors_fit(P)[1]),
              Derived("hole", "float", lambda P: _floors_fit(P)[2])],
@@ -290,7 +292,7 @@ primitive(
         ("hole", "float"))],
     material=lambda p, P: building_material(*_building_args(p, P), P.color, P.interior_color),
     glsl_material=f"mBuilding({BUILDING_ARGS}, {{color}}, {{interior_color}})",
-    category="Building")
+    category="Building", cost=20)
 
 __all__ = ["repeat_clamped", "window_profile", "window_rows", "window_grid", "floors", "building",
            "building_material", "building_height", "fit_count", "fit_window"]

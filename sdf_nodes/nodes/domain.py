@@ -132,7 +132,7 @@ domain("repeat", "Repeat",
        "original stays in place. Exact when the shape is symmetric inside its cell.",
        "bound", [PERIOD], _repeat_bounds,
        point=lambda p, P: repeat_point(p, P.period), glsl_point="pRepeat({p}, {period})",
-       check=lambda P: _period_messages(P))
+       check=lambda P: _period_messages(P), unbounded=True)
 
 
 def repeat_neighbor_points(p, period):
@@ -149,16 +149,23 @@ def repeat_neighbor_points(p, period):
         q = p[i] - s * c
         base.append(q)
         step.append(-s if q >= 0.0 else s)
-    return [tuple(base[i] + (step[i] if (k >> i) & 1 else 0.0) for i in range(3)) for k in range(8)]
+    axes = [i for i in range(3) if period[i] != 0.0]
+    out = []
+    for k in range(1 << len(axes)):
+        moved = {axes[j] for j in range(len(axes)) if (k >> j) & 1}
+        out.append(tuple(base[i] + (step[i] if i in moved else 0.0) for i in range(3)))
+    return out
 
 
 domain("repeat_neighbors", "Repeat (Neighbour-Checked)",
        "Repetition that also evaluates the nearest neighbour cell on each axis (Quilez's caveat), "
-       "so shapes not symmetric inside their cell have no holes. Eight evaluations of the shape.",
+       "so shapes not symmetric inside their cell have no holes. 2^k evaluations of the shape for "
+       "k repeated axes (four for a city repeated in X and Y).",
        "bound", [PERIOD], _repeat_bounds,
        points=lambda p, P: repeat_neighbor_points(p, P.period),
-       glsl_cell="pRepeatNeighbor({p}, {period}, {i})", cells=8,
-       check=lambda P: _period_messages(P))
+       glsl_cell="pRepeatNeighbor({p}, {period}, {i})", cells=8, glsl_cells="int({cell_count})",
+       derived=[Derived("cell_count", "float", lambda P: float(1 << sum(1 for x in P.period if x != 0.0)))],
+       check=lambda P: _period_messages(P), unbounded=True)
 
 
 def limited_point(p, period, count):

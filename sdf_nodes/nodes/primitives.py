@@ -132,7 +132,8 @@ primitive(
     lambda p, P: dot(p, P.unit_normal) - P.offset,
     "fPlane({p}, {unit_normal}, {offset})", _plane_bounds,
     derived=[Derived("unit_normal", "vec3", lambda P: normalize(P.normal) if any(P.normal) else (0.0, 0.0, 1.0))],
-    check=lambda P: [] if any(P.normal) else ["normal must not be the zero vector"])
+    check=lambda P: [] if any(P.normal) else ["normal must not be the zero vector"],
+    unbounded=True)
 
 
 # --- capped cone --------------------------------------------------------------------------------

@@ -33,8 +33,9 @@ test-gui: build  ## real Blender 4.3.2 window tests under Xvfb (root; a cached t
 test-unit: setup  ## the pure-Python tests only (no GPU, no Blender)
 	$(PY) -m pytest -q -m "not gpu and not blender and not gui"
 
-docs: setup  ## regenerate docs/nodes.md from the node catalogue
+docs: setup  ## regenerate docs/nodes.md and docs/settings.md from their declarations
 	$(PY) -m sdf_nodes catalog > docs/nodes.md
+	$(PY) -m sdf_nodes settings > docs/settings.md
 
 clean:  ## remove build outputs (keeps .venv and the cached GUI chroot)
 	rm -rf build out wheels .pytest_cache

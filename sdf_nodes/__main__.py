@@ -5,7 +5,7 @@ import argparse
 import json
 import sys
 
-from .docs import catalog_markdown
+from .docs import catalog_markdown, settings_markdown
 from .evaluate import Evaluator
 from .graph import Graph, SceneError
 from .points import read_points
@@ -20,10 +20,14 @@ def main(argv=None):
     v = sub.add_parser("validate", help="check a scene file; one line per problem")
     v.add_argument("scene")
     sub.add_parser("catalog", help="the node types as Markdown (docs/nodes.md)")
+    sub.add_parser("settings", help="the camera and render settings as Markdown (docs/settings.md)")
     args = ap.parse_args(argv)
     try:
         if args.cmd == "catalog":
             sys.stdout.write(catalog_markdown())
+            return 0
+        if args.cmd == "settings":
+            sys.stdout.write(settings_markdown())
             return 0
         graph = Graph.load(args.scene)
         if args.cmd == "validate":

@@ -6,7 +6,7 @@ import pytest
 
 from sdf_nodes import Graph
 from sdf_nodes.evaluate import evaluate
-from sdf_nodes.docs import catalog_markdown
+from sdf_nodes.docs import catalog_markdown, settings_markdown
 
 from conftest import ROOT
 
@@ -87,3 +87,11 @@ def test_docs_nodes_md_is_current(run_cli):
     with open(os.path.join(ROOT, "docs", "nodes.md"), encoding="utf-8") as f:
         assert f.read() == r.stdout == catalog_markdown(), \
             "docs/nodes.md is stale: run `python -m sdf_nodes catalog > docs/nodes.md`"
+
+
+def test_docs_settings_md_is_current(run_cli):
+    r = run_cli("sdf_nodes", "settings")
+    assert r.returncode == 0
+    with open(os.path.join(ROOT, "docs", "settings.md"), encoding="utf-8") as f:
+        assert f.read() == r.stdout == settings_markdown(), \
+            "docs/settings.md is stale: run `make docs`"

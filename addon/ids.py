@@ -1,0 +1,28 @@
+"""Names the add-on registers, in one place, so every module (and the render engine) spells
+them the same way. Blender stores these strings in .blend files: renaming one breaks old files.
+"""
+
+TREE = "SdfSceneTree"              # the node tree type: "SDF Scene"
+SOCKET = "SdfSocket"               # the one socket type: a signed distance field
+INTERFACE_SOCKET = "SdfInterfaceSocket"  # the same socket in a tree's group interface
+OUTPUT = "SdfOutputNode"
+GROUP = "SdfGroupNode"
+GROUP_INPUT = "SdfGroupInputNode"
+OBJECT_TRANSFORM = "SdfObjectTransformNode"
+ENGINE = "SDF_RAYMARCH"            # the RenderEngine's bl_idname (written by the lead)
+
+# Blender's own node types that may appear in an SDF tree and that conversion understands.
+REROUTE = "NodeReroute"
+FRAME = "NodeFrame"
+BUILTIN_GROUP_INPUT = "NodeGroupInput"  # mirrors the tree interface like our SDF Group Input
+
+# Add-on categories beside the catalogue's, in menu order after the catalogue's own.
+INPUT_CATEGORY = "Input"
+GROUP_CATEGORY = "Group"
+OUTPUT_CATEGORY = "Output"
+LAYOUT_CATEGORY = "Layout"
+
+
+def node_idname(type_name):
+    """bl_idname of the node class for catalogue type `type_name`: smooth_union -> SdfSmoothUnionNode."""
+    return "Sdf" + "".join(part.capitalize() for part in type_name.split("_")) + "Node"

@@ -1,0 +1,75 @@
+"""Node classes generated from the catalogue: one per sdf_nodes.CATALOG entry, none written out.
+
+`make_node_class(node_type)` builds the class with type(): its bl_idname (ids.node_idname), its
+label and doc, one property per Param (addon/properties.py) and one SDF input socket per catalogue
+input. Every SDF node has one SDF output.
+"""
+import bpy
+
+from ..sdf_nodes import CATALOG
+from . import events, ids, properties
+from .base import SdfNode
+
+OUTPUT_NAME = "SDF"
+OUTPUT_IDENTIFIER = "sdf"
+
+
+def input_label(name):
+    return name.replace("_", " ").title()
+
+
+def _param_changed(self, context):
+    events.node_changed(self, context)
+
+
+class CatalogNode(SdfNode):
+    """Behaviour shared by the generated classes; `sdf_type` names the catalogue entry."""
+    sdf_type = ""
+    bl_width_default = 180
+
+    @property
+    def node_type(self):
+        return CATALOG[self.sdf_type]
+
+    def init(self, context):
+        for name in self.node_type.inputs:
+            self.inputs.new(ids.SOCKET, input_label(name), identifier=name)
+        self.outputs.new(ids.SOCKET, OUTPUT_NAME, identifier=OUTPUT_IDENTIFIER)
+        self.apply_tint()
+
+    def draw_buttons(self, context, layout):
+        self.draw_problems(layout)
+        col = layout.column()
+        for p in self.node_type.params:
+            col.prop(self, properties.attr_name(p))
+
+    def draw_buttons_ext(self, context, layout):
+        t = self.node_type
+        self.draw_all_problems(layout)
+        box = layout.box()
+        box.label(text=t.doc.replace("`", ""), icon="INFO")
+        box.label(text=f"Distance: {t.exactness}")
+        col = layout.column()
+        col.use_property_split = True
+        for p in t.params:
+            col.prop(self, properties.attr_name(p))
+
+
+def make_node_class(t):
+    annotations = {properties.attr_name(p): properties.make_property(p, update=_param_changed) for p in t.params}
+    namespace = {
+        "bl_idname": ids.node_idname(t.name),
+        "bl_label": t.label,
+        "bl_description": t.doc.replace("`", ""),
+        "sdf_type": t.name,
+        "sdf_category": t.category,
+        "__annotations__": annotations,
+        "__doc__": t.doc.replace("`", ""),
+        "__module__": __name__,
+    }
+    return type(ids.node_idname(t.name), (CatalogNode, bpy.types.Node), namespace)
+
+
+def make_classes():
+    """Fresh classes for every catalogue entry, in catalogue order (deterministic registration)."""
+    return tuple(make_node_class(t) for t in CATALOG.values())

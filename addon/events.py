@@ -1,0 +1,88 @@
+"""What happens when an SDF tree changes, in one place.
+
+Blender tells us about changes in several ways: NodeTree.update() (links, nodes, the group
+interface), property update callbacks (a slider moved), and app handlers (a file loaded, the frame
+changed, an object moved). All of them end in `tree_changed`, which brings the Group sockets in
+line with their trees, refreshes the problem display of the tree and of every tree that uses it
+as a group, then tells the listeners (the render engine subscribes here to redraw).
+
+Nothing raised here may reach Blender's UI code: a failure is printed to the console once and
+the UI goes on.
+"""
+import contextlib
+
+from . import diagnostics, groups, ids
+from .console import log_once
+
+_listeners = []
+_suspended = 0
+_pending = {}        # tree pointer -> tree name, changed while suspended
+_busy = set()        # tree pointers being refreshed (our own writes call update() again)
+
+
+def subscribe(fn):
+    """Call fn(tree) after `tree` (an original SdfSceneTree) or anything it uses changed."""
+    if fn not in _listeners:
+        _listeners.append(fn)
+
+
+def unsubscribe(fn):
+    if fn in _listeners:
+        _listeners.remove(fn)
+
+
+def clear():
+    _listeners.clear()
+    _pending.clear()
+    _busy.clear()
+
+
+@contextlib.contextmanager
+def batch():
+    """Build or edit many nodes without refreshing after each one (an import); refresh once at the end."""
+    global _suspended
+    _suspended += 1
+    try:
+        yield
+    finally:
+        _suspended -= 1
+        if not _suspended:
+            pending = list(_pending.values())
+            _pending.clear()
+            import bpy
+            for name in pending:
+                tree = bpy.data.node_groups.get(name)
+                if tree is not None:
+                    tree_changed(tree)
+
+
+def tree_changed(tree):
+    try:
+        tree = getattr(tree, "original", tree)
+        if tree is None or tree.bl_idname != ids.TREE:
+            return
+        key = tree.as_pointer()
+        if _suspended:
+            _pending[key] = tree.name
+            return
+        if key in _busy:
+            return
+        _busy.add(key)
+        try:
+            for t in [tree] + groups.users_of(tree):
+                groups.sync_tree(t)
+                diagnostics.refresh(t)
+            for fn in list(_listeners):
+                try:
+                    fn(tree)
+                except Exception:
+                    log_once(f"listener {getattr(fn, '__name__', fn)}")
+        finally:
+            _busy.discard(key)
+    except Exception:
+        log_once("tree update")
+
+
+def node_changed(node, context=None):
+    """Property update callback of every SDF node parameter."""
+    tree_changed(getattr(node, "id_data", None))

@@ -1,0 +1,89 @@
+"""Panels: the raymarch settings in Properties > Render, and the tree's problems in the node
+editor's sidebar (tab "SDF"). Node parameters themselves show in the sidebar's Node tab, drawn by
+each node's draw_buttons_ext."""
+import bpy
+
+from . import ids, scene_settings
+
+
+class SDF_PT_render_settings(bpy.types.Panel):
+    bl_idname = "SDF_PT_render_settings"
+    bl_label = "SDF Raymarch"
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "render"
+
+    @classmethod
+    def poll(cls, context):
+        scene = context.scene
+        # Shown for the SDF engine, and for any scene that already renders an SDF tree.
+        return scene is not None and (context.engine == ids.ENGINE or scene.sdf_raymarch.tree is not None)
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = True
+        scene = context.scene
+        s = scene.sdf_raymarch
+        layout.prop(s, "tree")
+        if s.tree is not None and s.tree.diag_message:
+            col = layout.column(align=True)
+            col.alert = True
+            for line in s.tree.diag_message.split("\n"):
+                col.label(text=line, icon="ERROR")
+        layout.prop(s, "use_scene_lighting")
+        sun = scene_settings.find_sun(scene, context.view_layer) if s.use_scene_lighting else None
+        sky = scene_settings.world_light(scene.world) if s.use_scene_lighting else None
+        col = layout.column()
+        for p in scene_settings.settings_params():
+            row = col.row()
+            if (sun is not None and p.name in scene_settings.SUN_PARAMS) or \
+                    (sky is not None and p.name in scene_settings.SKY_PARAMS):
+                row.active = False  # overridden by the scene's lamp / world
+            row.prop(s, p.name)
+        if sun is not None:
+            layout.label(text=f"Sun from lamp '{sun.name}'", icon="LIGHT_SUN")
+        if sky is not None:
+            layout.label(text="Sky light from the world", icon="WORLD")
+        for name, where in scene_settings.FROM_BLENDER.items():
+            layout.label(text=f"{name.title()}: {where}", icon="INFO")
+
+
+class SDF_PT_tree(bpy.types.Panel):
+    bl_idname = "SDF_PT_tree"
+    bl_label = "SDF Scene"
+    bl_space_type = "NODE_EDITOR"
+    bl_region_type = "UI"
+    bl_category = "SDF"
+
+    @classmethod
+    def poll(cls, context):
+        space = context.space_data
+        return space is not None and space.tree_type == ids.TREE and space.edit_tree is not None
+
+    def draw(self, context):
+        layout = self.layout
+        tree = context.space_data.edit_tree
+        scene = context.scene
+        if scene.sdf_raymarch.tree != tree:
+            layout.operator("sdf.use_tree", icon="SCENE_DATA")
+        else:
+            layout.label(text="The scene renders this tree", icon="CHECKMARK")
+        row = layout.row(align=True)
+        row.operator("sdf.import_scene", icon="IMPORT")
+        row.operator("sdf.export_scene", icon="EXPORT")
+        if tree.diag_message:
+            box = layout.box()
+            box.alert = True
+            for line in tree.diag_message.split("\n"):
+                box.label(text=line, icon="ERROR")
+        node = tree.nodes.active
+        if node is not None and getattr(node, "diag_message", ""):
+            box = layout.box()
+            box.label(text=node.name)
+            box.alert = True
+            for line in node.diag_message.split("\n"):
+                box.label(text=line, icon="ERROR")
+
+
+CLASSES = (SDF_PT_render_settings, SDF_PT_tree)

@@ -42,6 +42,8 @@ def register():
             _register_class(cls)
         operators.register_menus_and_keys()
         handlers.register()
+        events.enabled = True
+        handlers.on_load_post()  # bring trees already in the file up to date
     except Exception:
         unregister()
         raise
@@ -49,6 +51,7 @@ def register():
 
 def unregister():
     global _settings_class
+    events.enabled = False
     handlers.unregister()
     operators.unregister_menus_and_keys()
     if hasattr(bpy.types.Scene, "sdf_raymarch"):

@@ -10,8 +10,9 @@ tree_to_graph(tree) reads a tree (original or evaluated) into a plain Graph:
   - reroutes are followed, muted nodes pass their first input through (Blender's habit), muted
     links count as absent, frames are ignored;
   - the output is what the tree's active SDF Output node shows.
-Graph ids are node names ("/" and ":" replaced, since they separate group prefixes and stand-ins),
-so they stay put while the tree is edited and read well in messages and files.
+Graph ids are node names, so they stay put while the tree is edited and read well in messages
+and files; an id made twice (a node named "Tower/Window" beside a Group "Tower" holding
+"Window") gets a ~2 suffix.
 
 Problems found while converting (a group without a tree, a recursive group, several outputs...)
 are added to the graph's load problems, so `graph.validate()` lists them with the rest and
@@ -49,7 +50,10 @@ def node_kind(node):
 
 
 def sanitize(name):
-    s = "".join("_" if c in (SEPARATOR, STAND_IN) or ord(c) < 32 else c for c in name).strip()
+    """A node name as a graph id: control characters dropped, ends stripped. "/" and ":" stay, so
+    the ids of an exported file that inlined groups come back as they were on import; an id
+    that a group prefix makes twice gets a ~2 suffix instead (see _unique)."""
+    s = "".join(c for c in name if ord(c) >= 32).strip()
     return s or "node"
 
 
@@ -106,6 +110,7 @@ class _Converter:
         self.root = _Scope(tree)
         self.scopes = [self.root]
         self._said = set()
+        self._stand_ins = {}
 
     # --- problems -------------------------------------------------------------------------------
 
@@ -134,11 +139,15 @@ class _Converter:
                         self.scopes.append(child)
                         queue.append(child)
 
-    def _new_id(self, scope, node):
-        base = scope.prefix + sanitize(node.name)
+    def _unique(self, base):
         gid, n = base, 2
         while gid in self.map:
             gid, n = f"{base}~{n}", n + 1
+        return gid
+
+    def _new_id(self, scope, node):
+        # Ids are given scope by scope, the top tree first, so its nodes keep their names.
+        gid = self._unique(scope.prefix + sanitize(node.name))
         scope.ids[node.as_pointer()] = gid
         self.map[gid] = node
         self.map.top[gid] = scope.top or node
@@ -194,10 +203,12 @@ class _Converter:
         if obj is None:
             self.problem(gid, "choose the object whose transform the shape follows")
         else:
-            params = objects.transform_params(obj)
-            if any(s <= 0.0 for s in params["scale"]):
+            values = objects.transform_params(obj)
+            if any(s <= 0.0 for s in values["scale"]):
                 self.problem(gid, f"object '{obj.name}' is mirrored or flattened (scale "
-                                  f"{params['scale']}); a shape cannot follow that")
+                                  f"{values['scale']}); a shape cannot follow that")
+            t = CATALOG[objects.TYPE]
+            params = {k: v for k, v in values.items() if not properties.is_default(t.param(k), v)}
         self.graph.nodes[gid] = Node(objects.TYPE, params,
                                      self._inputs(scope, node, gid, CATALOG[objects.TYPE].inputs),
                                      node.label or None)
@@ -273,8 +284,11 @@ class _Converter:
     def _stand_in(self, scope, node, socket):
         """A sphere in place of a group input that nothing feeds: previewing a group tree on its
         own shows its operations applied to this stand-in."""
-        gid = scope.ids[node.as_pointer()] + STAND_IN + sanitize(socket.name)
-        if gid not in self.graph.nodes:
+        key = (id(scope), node.as_pointer(), socket.identifier)
+        gid = self._stand_ins.get(key)
+        if gid is None:
+            gid = self._unique(scope.ids[node.as_pointer()] + STAND_IN + sanitize(socket.name))
+            self._stand_ins[key] = gid
             self.graph.nodes[gid] = Node(STAND_IN_TYPE, {}, {}, f"stand-in for group input {socket.name}")
             self.map[gid] = node
             self.map.top[gid] = scope.top or node

@@ -15,13 +15,18 @@ from . import diagnostics, groups, ids
 from .console import log_once
 
 _listeners = []
+# False while classes are being registered or unregistered: Blender calls update() on trees
+# in the file as soon as the tree type registers, before the node types they hold exist, and
+# touching such half-defined nodes can crash it. register() refreshes every tree at the end.
+enabled = False
 _suspended = 0
 _pending = {}        # tree pointer -> tree name, changed while suspended
 _busy = set()        # tree pointers being refreshed (our own writes call update() again)
 
 
 def subscribe(fn):
-    """Call fn(tree) after `tree` (an original SdfSceneTree) or anything it uses changed."""
+    """Call fn(tree) after `tree` (an original SdfSceneTree) or a group it uses changed: a change
+    inside a group calls fn for the group tree and for every tree using it."""
     if fn not in _listeners:
         _listeners.append(fn)
 
@@ -32,6 +37,8 @@ def unsubscribe(fn):
 
 
 def clear():
+    global enabled
+    enabled = False
     _listeners.clear()
     _pending.clear()
     _busy.clear()
@@ -57,6 +64,8 @@ def batch():
 
 
 def tree_changed(tree):
+    if not enabled:
+        return
     try:
         tree = getattr(tree, "original", tree)
         if tree is None or tree.bl_idname != ids.TREE:
@@ -69,14 +78,16 @@ def tree_changed(tree):
             return
         _busy.add(key)
         try:
-            for t in [tree] + groups.users_of(tree):
+            changed = [tree] + groups.users_of(tree)
+            for t in changed:
                 groups.sync_tree(t)
                 diagnostics.refresh(t)
-            for fn in list(_listeners):
-                try:
-                    fn(tree)
-                except Exception:
-                    log_once(f"listener {getattr(fn, '__name__', fn)}")
+            for t in changed:
+                for fn in list(_listeners):
+                    try:
+                        fn(t)
+                    except Exception:
+                        log_once(f"listener {getattr(fn, '__name__', fn)}")
         finally:
             _busy.discard(key)
     except Exception:

@@ -35,9 +35,20 @@ def on_load_post(*_args):
         log_once("load_post handler")
 
 
+def _rendering():
+    # While a render job steps through frames it reads the data from another thread; the
+    # problem display waits (writing node properties then is what Blender warns against).
+    try:
+        return bpy.app.is_job_running("RENDER")
+    except (AttributeError, TypeError, ValueError):
+        return False
+
+
 @persistent
 def on_frame_change_post(scene, *_args):
     try:
+        if _rendering():
+            return
         for tree in sdf_trees():
             if _is_animated(tree) or _followed_objects(tree):
                 events.tree_changed(tree)
@@ -48,7 +59,7 @@ def on_frame_change_post(scene, *_args):
 @persistent
 def on_depsgraph_update_post(scene, depsgraph=None):
     try:
-        if depsgraph is None:
+        if depsgraph is None or _rendering():
             return
         moved = {u.id.original.name for u in depsgraph.updates
                  if isinstance(u.id, bpy.types.Object) and u.is_updated_transform}

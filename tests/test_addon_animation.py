@@ -139,3 +139,19 @@ def test_object_problems_refresh_when_the_object_changes(scene):
     empty.scale = (1.0, 1.0, 1.0)
     bpy.context.view_layer.update()
     assert follow.diag_message == ""
+
+
+def test_evaluated_scene_gives_the_frames_values(scene):
+    """What a render engine does: read the evaluated scene of a depsgraph; its tree pointer leads
+    to the evaluated tree, and its Group nodes to evaluated group trees."""
+    from sdf_raymarch.addon import api
+    tree = blender_env.build_reference_scene(scene)
+    keyframe_linear(bpy.data.node_groups["Hollow"].nodes["Core"], "sdf_radius", [(1, 0.1), (5, 0.5)])
+    scene.frame_set(3)
+    ev_scene = scene.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    assert ev_scene.sdf_raymarch.tree.is_evaluated
+    graph, node_map = api.scene_graph(ev_scene)
+    assert graph.validate() == []
+    assert graph.nodes["Hole/Core"].params["radius"] == pytest.approx(0.3, abs=1e-6)
+    assert graph.nodes["Crate"].params == blender_env.REFERENCE_GRAPH["nodes"]["Crate"]["params"]
+    assert node_map["Crate"].name == tree.nodes["Crate"].name

@@ -10,12 +10,16 @@ Entry points for the render engine are gathered in addon/api.py.
 """
 import bpy
 
-from . import (diagnostics, events, groups, handlers, menus, nodes, objects, operators, output, panels,
-               scene_settings, sockets, tree)
+from . import (bake, demo_scene, diagnostics, engine, events, export_glsl, groups, handlers, menus, nodes,
+               objects, operators, output, panels, preview, scene_settings, sockets, tree)
 from .console import reset as reset_console
 
 _classes = []
 _settings_class = None
+# Modules with their own register()/unregister(): the render engine (final render and viewport),
+# demo scenes, GLSL export, node preview, mesh bake.
+_MODULES = (engine, demo_scene, export_glsl, preview, bake)
+_registered_modules = []
 
 
 def _register_class(cls):
@@ -41,6 +45,9 @@ def register():
         for cls in panels.CLASSES + operators.CLASSES:
             _register_class(cls)
         operators.register_menus_and_keys()
+        for module in _MODULES:
+            module.register()
+            _registered_modules.append(module)
         handlers.register()
         events.enabled = True
         handlers.on_load_post()  # bring trees already in the file up to date
@@ -53,6 +60,11 @@ def unregister():
     global _settings_class
     events.enabled = False
     handlers.unregister()
+    while _registered_modules:
+        try:
+            _registered_modules.pop().unregister()
+        except (RuntimeError, ValueError) as e:  # half-registered after a failed register()
+            print(f"SDF Raymarch: unregister: {e}")
     operators.unregister_menus_and_keys()
     if hasattr(bpy.types.Scene, "sdf_raymarch"):
         del bpy.types.Scene.sdf_raymarch

@@ -18,19 +18,16 @@ def rows(matrix):
 
 def scene_graph(scene, depsgraph=None, preview=False):
     """The Graph the scene renders: its chosen SDF tree with the scene's light and render
-    settings as the `render` section. preview: show the node the artist chose to preview
-    instead of the tree's output. Raises SceneError with a readable message."""
-    from . import convert, scene_settings
-    props = getattr(scene, "sdf_raymarch", None)
-    tree = props.tree if props is not None else None
-    if tree is None:
-        raise SceneError("no SDF tree chosen: pick one in Render Properties > SDF Raymarch")
-    graph, node_map = convert.tree_to_graph(tree)
-    if preview:
+    settings as the `render` section. preview: show the node the artist chose with "Preview
+    This Node" instead of the tree's output. Raises SceneError with a readable message."""
+    from . import api
+    graph, node_map = api.scene_graph(scene)
+    graph.sections.pop("camera", None)  # the engine passes Blender's own camera matrices
+    tree = scene.sdf_raymarch.tree
+    if preview and tree is not None:
         root = preview_root(tree, node_map)
         if root is not None:
             graph = graph.subgraph(root)
-    graph.sections["render"] = scene_settings.render_section(scene)
     graph.check()
     return graph
 

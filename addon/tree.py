@@ -21,6 +21,9 @@ class SdfSceneTree(bpy.types.NodeTree):
     # Problems that belong to no single node (no output, a settings section), one per line;
     # written by diagnostics.refresh.
     diag_message: bpy.props.StringProperty(options=set())
+    # The node the viewport shows instead of the output ("Preview This Node"); "" for the output.
+    sdf_preview_node: bpy.props.StringProperty(
+        name="Preview", description="The node the viewport shows instead of the tree's output")
 
     @classmethod
     def valid_socket_type(cls, idname):

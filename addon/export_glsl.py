@@ -1,0 +1,106 @@
+"""Export GLSL: the scene's tree as a library snippet, a Shadertoy shader, a WebGL 2 shader or
+a self-contained HTML viewer (glsl/export.py), to a file or to the clipboard."""
+import os
+
+import bpy
+from bpy_extras.io_utils import ExportHelper
+
+from ..glsl import export as export_mod
+from ..sdf_nodes import SceneError
+from . import api
+
+FORMATS = (
+    ("shadertoy", "Shadertoy", "A complete Image tab shader: paste into shadertoy.com (drag to orbit)", ".glsl"),
+    ("snippet", "Library Snippet", "map() and mapMaterial() with the functions they use, GLSL 330", ".glsl"),
+    ("webgl", "WebGL 2 Shader", "A GLSL ES 3.00 fragment shader with its uniforms", ".frag"),
+    ("html", "HTML Viewer", "A page that draws the scene with mouse orbit, needing nothing else", ".html"),
+)
+EXTENSION = {f[0]: f[3] for f in FORMATS}
+
+
+def export_text(context, fmt, params=None):
+    """The export of the scene's tree, with the scene's camera and light."""
+    scene = context.scene
+    graph, _ = api.scene_graph(scene)
+    graph.check()
+    options = {}
+    if params and fmt in ("snippet", "webgl", "html"):
+        options["params"] = params
+    if fmt != "snippet":
+        options["base_dir"] = bpy.path.abspath("//") or os.getcwd()
+    if fmt == "html":
+        options["title"] = scene.sdf_raymarch.tree.name
+    return export_mod.export(graph, fmt, **options)
+
+
+class _ExportOptions:
+    format: bpy.props.EnumProperty(name="Format", items=[f[:3] for f in FORMATS], default="shadertoy")
+    params: bpy.props.EnumProperty(
+        name="Parameters", default="constants",
+        items=(("constants", "Constants", "Fold the values into the code"),
+               ("uniforms", "Uniforms", "Keep them as named uniforms (snippet and WebGL)")))
+
+
+class SDF_OT_export_glsl(bpy.types.Operator, ExportHelper, _ExportOptions):
+    """Export the scene's SDF tree as GLSL (snippet, Shadertoy, WebGL) or an HTML viewer"""
+    bl_idname = "sdf.export_glsl"
+    bl_label = "Export GLSL"
+    filename_ext = ".glsl"
+    filter_glob: bpy.props.StringProperty(default="*.glsl;*.frag;*.html", options={"HIDDEN"})
+
+    def check(self, context):
+        # Follow the format with the file's extension, as Blender's exporters do.
+        want = EXTENSION[self.format]
+        root, ext = os.path.splitext(self.filepath)
+        if ext != want:
+            self.filepath = root + want
+            self.filename_ext = want
+            return True
+        return False
+
+    def execute(self, context):
+        self.check(context)
+        try:
+            text = export_text(context, self.format, self.params)
+            with open(self.filepath, "w", encoding="utf-8") as f:
+                f.write(text)
+        except (SceneError, export_mod.ExportError, OSError) as e:
+            self.report({"ERROR"}, f"Export GLSL: {' '.join(str(e).split())}")
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"Exported {self.format} to {self.filepath}")
+        return {"FINISHED"}
+
+
+class SDF_OT_copy_glsl(bpy.types.Operator, _ExportOptions):
+    """Copy the scene's SDF tree as GLSL to the clipboard"""
+    bl_idname = "sdf.copy_glsl"
+    bl_label = "Copy GLSL"
+
+    def execute(self, context):
+        try:
+            text = export_text(context, self.format, self.params)
+        except (SceneError, export_mod.ExportError) as e:
+            self.report({"ERROR"}, f"Copy GLSL: {' '.join(str(e).split())}")
+            return {"CANCELLED"}
+        context.window_manager.clipboard = text
+        self.report({"INFO"}, f"Copied {len(text.splitlines())} lines of {self.format} GLSL")
+        return {"FINISHED"}
+
+
+def draw_export(self, context):
+    self.layout.operator(SDF_OT_export_glsl.bl_idname, text="SDF Scene as GLSL (.glsl/.html)")
+
+
+CLASSES = (SDF_OT_export_glsl, SDF_OT_copy_glsl)
+
+
+def register():
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+    bpy.types.TOPBAR_MT_file_export.append(draw_export)
+
+
+def unregister():
+    bpy.types.TOPBAR_MT_file_export.remove(draw_export)
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

@@ -10,6 +10,8 @@ import importlib.util
 import os
 import sys
 
+import pytest
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PACKAGE = "sdf_raymarch"
 
@@ -139,23 +141,13 @@ REFERENCE_GRAPH = {
 }
 
 
-# pytest fixtures, imported by the test_addon_* modules
+# pytest fixtures, imported by the test_addon_* modules (`from blender_env import pkg, scene`)
 
-def _fixtures():
-    import pytest
-
-    @pytest.fixture(scope="module")
-    def pkg():
-        return registered()
-
-    @pytest.fixture
-    def scene(pkg):
-        return fresh_file()
-
-    return pkg, scene
+@pytest.fixture(scope="module")
+def pkg():
+    return registered()
 
 
-try:
-    pkg, scene = _fixtures()
-except ImportError:  # pytest missing: the helpers above still work in a plain script
-    pass
+@pytest.fixture
+def scene(pkg):
+    return fresh_file()

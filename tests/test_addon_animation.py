@@ -57,12 +57,12 @@ def test_vector_keyframes_and_drivers(scene):
     driver.use_self = False
     driver.expression = "frame / 10"
     scene.frame_set(5)
-    p = convert.tree_to_graph(tree)[0].nodes
-    assert p["Move"].params["offset"] == pytest.approx([0.5, 1.0, -0.5], abs=1e-6)
-    assert p["Box"].params["half_size"] == pytest.approx([0.5, 0.5, 0.5], abs=1e-6)
+    graph = convert.tree_to_graph(tree)[0]
+    assert graph.nodes["Move"].params["offset"] == pytest.approx([0.5, 1.0, -0.5], abs=1e-6)
+    assert graph.resolved("Box").half_size == pytest.approx((0.5, 0.5, 0.5), abs=1e-6)
     scene.frame_set(15)
-    p = convert.tree_to_graph(tree)[0].nodes
-    assert p["Box"].params["half_size"] == pytest.approx([0.5, 0.5, 1.5], abs=1e-6)
+    graph = convert.tree_to_graph(tree)[0]
+    assert graph.nodes["Box"].params["half_size"] == pytest.approx([0.5, 0.5, 1.5], abs=1e-6)
 
 
 def test_keyframes_inside_a_group_follow_the_frame(scene):

@@ -479,6 +479,7 @@ def bake(graph, resolution=128, bounds=None, normals="smooth", renderer=None,
         from .renderer import Renderer
         renderer = Renderer()
     try:
+        renderer.current()
         return _bake(renderer, graph, grid, normals, progress, cancel)
     finally:
         if own:

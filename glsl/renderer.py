@@ -84,6 +84,20 @@ class LRU:
             self._release(self._d.popitem(last=False)[1])
 
 
+def _gl(method):
+    """Run a method with this renderer's context current. moderngl does not switch contexts by
+    itself: after another context was made in this thread (a second Renderer, a bake), GL calls
+    would go to that one. The context stays current afterwards, as a new one is: code that
+    uses renderer.ctx directly after a call keeps working."""
+    import functools
+
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        self._make_current()
+        return method(self, *args, **kwargs)
+    return wrapper
+
+
 class RenderError(Exception):
     """A rendering problem for the user: str() is one readable line."""
 
@@ -216,15 +230,34 @@ class Renderer:
 
     # --- resources ------------------------------------------------------------------------------
 
+    def _make_current(self):
+        if self.ctx is None:
+            raise RenderError("this renderer was released")
+        # Context.__enter__ makes the context current; its __exit__ would restore the previous
+        # one, which is left alone on purpose (see _gl).
+        self.ctx.__enter__()
+
+    def current(self):
+        """Make this renderer's context current and return it (for code that uses its GL
+        objects directly, such as the mesh bake)."""
+        self._make_current()
+        return self.ctx
+
     def release(self):
+        if self.ctx is None:
+            return
+        self._make_current()
+        self._release_objects()
+        if self._owns_context:
+            self.ctx.release()
+        self.ctx = None
+
+    def _release_objects(self):
         self._programs.clear()
         self._framebuffers.clear()
         if self._ubo is not None:
             self._ubo.release()
             self._ubo = None
-        if self._owns_context and self.ctx is not None:
-            self.ctx.release()
-        self.ctx = None
 
     def __enter__(self):
         return self
@@ -259,6 +292,7 @@ class Renderer:
             self._framebuffers.put(key, entry)
         return entry[0]
 
+    @_gl
     def clear_programs(self):
         """Drop every compiled program (benchmarks measure cold compiles with this)."""
         self._programs.clear()
@@ -291,6 +325,7 @@ class Renderer:
                               f"{limit // 1024} KiB (GL_MAX_UNIFORM_BLOCK_SIZE); use repetition instead of "
                               "copies, or group shapes")
 
+    @_gl
     def compile(self, graph, root=None):
         graph.check()
         compiled = codegen.generate(graph, root, params="block", bounds=self.bounds)
@@ -299,6 +334,7 @@ class Renderer:
         self._program(source, compiled)
         return compiled, source
 
+    @_gl
     def render(self, graph, width, height, camera=None, settings=None, root=None,
                tile=DEFAULT_TILE, progress=None, cancel=None, **overrides):
         """Render graph at width x height. camera: a glsl.camera.Camera (default: the scene's
@@ -363,6 +399,7 @@ class Renderer:
 
     # --- probing ------------------------------------------------------------------------------
 
+    @_gl
     def probe(self, graph, points, root=None, with_material=False):
         """Distances of the compiled map() at points, computed on the GPU and read back.
         with_material also returns mapMaterial's (distance, r, g, b) per point."""

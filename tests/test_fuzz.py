@@ -92,10 +92,14 @@ def test_generated_graphs_validate_or_explain_and_compile(tmp_path_factory, g):
 
 @pytest.mark.gpu
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(graphs(max_nodes=7), st.randoms(use_true_random=False))
-def test_gpu_probe_agrees_with_cpu_on_generated_graphs(renderer, g, rnd):
+@given(graphs(max_nodes=7), st.integers(0, 2**32 - 1))
+def test_gpu_probe_agrees_with_cpu_on_generated_graphs(renderer, g, seed):
     if g.validate():
         return
+    # Points from an ordinary generator, not hypothesis': it would aim them at exact cell
+    # boundaries (x = ±1e-16), where float32 and float64 may pick different cells by design.
+    import random
+    rnd = random.Random(seed)
     pts = [tuple(rnd.uniform(-2.5, 2.5) for _ in range(3)) for _ in range(64)]
     cpu = Evaluator(g).distances(pts)
     gpu = renderer.probe(g, pts)

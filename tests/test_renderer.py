@@ -355,3 +355,18 @@ def test_neighbour_checked_repetition_evaluates_only_repeated_axes(renderer):
     assert len(CATALOG["repeat_neighbors"].points((0.1, 0.2, 0.3), g.resolved("r"))) == 4
     pts = [(0.1 * i, -0.07 * i, 0.05 * i) for i in range(50)]
     assert all(close(a, b) for a, b in zip(renderer.probe(g, pts), ev.distances(pts)))
+
+
+
+def test_a_second_renderer_in_the_same_thread_does_not_disturb_the_first(renderer):
+    """moderngl does not switch contexts on its own: every Renderer call makes its context
+    current, so another context made in between (a bake, a second renderer) changes nothing."""
+    g = sphere_on_plane()
+    before = renderer.render(g, 24, 16)
+    other = Renderer()
+    other.render(g, 8, 8)
+    after = renderer.render(g, 24, 16)
+    assert after.color == before.color
+    other.release()
+    assert renderer.render(g, 24, 16).color == before.color
+    assert renderer.probe(g, [(0.0, 0.0, 3.0)])[0] == pytest.approx(1.0, abs=1e-5)

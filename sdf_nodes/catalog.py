@@ -95,6 +95,14 @@ class NodeType:
     cells: int = 1
     # A texture the node samples, named by one of its structural params (heightfields).
     texture_param: str = ""
+    # Its GLSL side: sampler2D uniforms and vec4 uniforms of numbers taken from the texture's
+    # content (not from params), each a {name} in the templates; glsl/heightfield.py fills them.
+    samplers: tuple = ()
+    texture_uniforms: tuple = ()
+    # A primitive that can search a ray for its own surface (a heightfield's traversal): a GLSL
+    # expression of {ro}, {rd}, {tmax} giving a t before which the ray does not touch it. The
+    # marcher calls it once per camera ray (glsl/codegen.py, ray hooks).
+    glsl_trace: str = ""
     # Messages about the resolved parameters as a whole (a zero normal, a period of all zeros).
     check: Optional[Callable] = None
 

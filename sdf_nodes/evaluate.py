@@ -4,6 +4,7 @@ It runs the lowered program (sdf_nodes.program) with each node type's Python ref
 functions from the catalogue. `distance(p)` gives the signed distance; `material(p)` gives
 (distance, colour), with colours carried through booleans as the shader carries them.
 """
+from . import heightmap
 from .catalog import CATALOG
 from .program import CellLoop, DistStep, PointStep, PostStep, lower
 
@@ -14,6 +15,9 @@ class Evaluator:
         self.program = lower(graph, root)
         self.types = {n: CATALOG[graph.nodes[n].type] for n in self.program.nodes}
         self.params = {n: self.types[n].resolve(graph.nodes[n].params) for n in self.program.nodes}
+        for n in self.program.nodes:
+            if self.types[n].texture_param:  # a heightfield: its grid, from the file or function
+                heightmap.attach(self.params[n], graph, n)
 
     def distance(self, p):
         return self._run(p, False)

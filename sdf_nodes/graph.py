@@ -7,6 +7,7 @@ gives the same file, and defaults are filled in only when the graph is used.
 """
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from typing import Optional
 
@@ -52,10 +53,14 @@ class Node:
 
 
 class Graph:
-    def __init__(self, nodes=None, output=None, sections=None):
+    def __init__(self, nodes=None, output=None, sections=None, base_dir=None):
         self.nodes = dict(nodes or {})
         self.output = output
         self.sections = dict(sections or {})
+        # The folder that relative file paths in params (a heightfield's image) are relative
+        # to: the scene file's, set by load(); None means the working directory. It is where
+        # the file is, not something written in it.
+        self.base_dir = base_dir
         self._load_problems = []
 
     # --- building -------------------------------------------------------------------------------
@@ -71,7 +76,7 @@ class Graph:
 
     def copy(self):
         g = Graph({k: Node(n.type, dict(n.params), dict(n.inputs), n.label) for k, n in self.nodes.items()},
-                  self.output, json.loads(json.dumps(self.sections)))
+                  self.output, json.loads(json.dumps(self.sections)), self.base_dir)
         g._load_problems = list(self._load_problems)
         return g
 
@@ -120,7 +125,9 @@ class Graph:
             text = raw.decode("utf-8")
         except UnicodeDecodeError:
             raise SceneError(f"{path}: not a text file (invalid UTF-8)") from None
-        return cls.loads(text, str(path))
+        g = cls.loads(text, str(path))
+        g.base_dir = os.path.dirname(os.path.abspath(path))
+        return g
 
     @classmethod
     def from_dict(cls, data, source="scene"):
@@ -187,7 +194,7 @@ class Graph:
         for name, values in self.sections.items():
             problems.extend(Problem(None, m) for m in settings.messages(name, values))
         for node_id, node in self.nodes.items():
-            problems.extend(Problem(node_id, m) for m in _node_messages(node, self.nodes))
+            problems.extend(Problem(node_id, m) for m in _node_messages(node, self.nodes, self.base_dir))
         if self.output is None:
             problems.append(Problem(None, "the scene has no output node"))
         elif self.output not in self.nodes:
@@ -368,7 +375,7 @@ def _range_message(p, x):
     return None
 
 
-def _node_messages(node, nodes):
+def _node_messages(node, nodes, base_dir=None):
     t = CATALOG.get(node.type)
     if t is None:
         yield (f"unknown node type {node.type!r} (written by a newer version of the add-on?)"
@@ -396,3 +403,10 @@ def _node_messages(node, nodes):
             yield f"input {name} is not connected"
     if not bad and t.check:
         yield from t.check(t.resolve(node.params))
+    if not bad and t.texture_param and node.params.get(t.texture_param):
+        # Missing and empty files are found here, before anything is rendered; a file that
+        # cannot be decoded (truncated, not an image) is reported when it is loaded.
+        from .heightmap import file_message
+        m = file_message(node.params[t.texture_param], base_dir)
+        if m:
+            yield m

@@ -7,7 +7,7 @@ import re
 LIB_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "lib")
 # Files split into functions for code generation; the rest (the raymarcher's main) are
 # included whole by the renderer and exporters.
-CHUNKED = ("primitives.glsl", "booleans.glsl", "domain.glsl")
+CHUNKED = ("primitives.glsl", "booleans.glsl", "domain.glsl", "heightfield.glsl")
 
 _FUNC = re.compile(r"^(?:float|vec2|vec3|vec4|int|bool|mat2|mat3|void)\s+(\w+)\s*\(", re.M)
 _IDENT = re.compile(r"\b[A-Za-z_]\w*\b")

@@ -8,6 +8,10 @@ Topology decides the text; numbers become uniforms, so moving a slider never rec
   params="constants"  values folded into the text (Shadertoy, which has no custom uniforms)
 Identifiers come from the order nodes are reached, never from node ids or labels, so the same
 topology always gives the same text and user text cannot reach the code.
+
+Nodes that sample textures (heightfields) get `uniform sampler2D u<i>_<name>` and `uniform vec4`
+declarations in every mode; Compiled.textures lists them for the renderer to fill. Primitives
+that can search a ray themselves (a `glsl_trace` template) get ray hooks: see _ray_hooks.
 """
 import hashlib
 import math
@@ -25,6 +29,10 @@ BLOCK_NAME = "SdfParams"
 BLOCK_ARRAY = "sdf_params"
 SLOTS = {"float": 1, "vec3": 1, "mat3": 3}
 _TEMPLATE_FIELD = re.compile(r"\{(\w+)\}")
+# Combiners through which a distance along the current ray stays valid: the ray reaches
+# neither of two shapes sooner than min of the two free lengths, nor both sooner than their max.
+# (A negation, a smooth blend or a domain change would not keep it: those get the plain bound.)
+RAY_SAFE_COMBINERS = ("union", "intersection")
 
 
 @dataclass
@@ -38,6 +46,16 @@ class Uniform:
 
 
 @dataclass
+class TextureSlot:
+    """A texture-derived uniform of one node: a sampler2D to bind, or a vec4 of numbers taken
+    from the texture's content. `role` is the name in the node type's templates."""
+    name: str          # GLSL uniform name
+    node: str
+    role: str          # e.g. "heights", "cones", "hf"
+    glsl_type: str     # "sampler2D" or "vec4"
+
+
+@dataclass
 class Compiled:
     source: str                      # declarations, library functions, map() and mapMaterial()
     uniforms: list
@@ -45,7 +63,8 @@ class Compiled:
     block_size: int                  # vec4 slots in the uniform block
     line_nodes: dict = field(default_factory=dict)  # source line (1-based) -> node id
     nodes: list = field(default_factory=list)       # node ids in index order
-    textures: list = field(default_factory=list)    # (sampler name, node id, param name)
+    textures: list = field(default_factory=list)    # TextureSlot per texture-derived uniform
+    ray_nodes: list = field(default_factory=list)   # node id per ray hook (sdfRayHit<k>), in order
 
     @property
     def key(self):
@@ -101,6 +120,7 @@ class _Generator:
         self.graph, self.params_mode = graph, params
         self.program = program_mod.lower(graph, root)
         self.uniforms = []
+        self.textures = []
         self.slot = 0
         self.refs = {}  # node id -> {field: expression}
         for idx, node_id in enumerate(self.program.nodes):
@@ -122,6 +142,10 @@ class _Generator:
             self.slot += SLOTS[gtype]
             self.uniforms.append(u)
             refs[name] = self._ref(u)
+        for role, gtype in [(r, "sampler2D") for r in t.samplers] + [(r, "vec4") for r in t.texture_uniforms]:
+            slot = TextureSlot(f"u{idx}_{role}", node_id, role, gtype)
+            self.textures.append(slot)
+            refs[role] = slot.name
         return refs
 
     def _ref(self, u):
@@ -144,8 +168,31 @@ class _Generator:
             return extra[k] if k in extra else refs[k]
         return _TEMPLATE_FIELD.sub(sub, template)
 
-    def body(self, material):
+    def ray_steps(self):
+        """DistSteps whose node has a trace and whose distance reaches the result through
+        ray-safe combiners only, at the query point itself (no domain operation between)."""
+        steps = self.program.steps
+        safe = {self.program.result: True}
+        consumers = {}
+        for s in steps:
+            if isinstance(s, program_mod.DistStep) and s.args:
+                name = self.graph.nodes[s.node].type
+                for a in s.args:
+                    consumers.setdefault(a, []).append((name, s.out))
+            elif isinstance(s, program_mod.PostStep):
+                consumers.setdefault(s.arg, []).append((None, s.out))
+        for s in reversed(steps):  # every consumer of a variable comes after its definition
+            out = getattr(s, "out", None)
+            if out is None or out in safe:
+                continue
+            uses = consumers.get(out, [])
+            safe[out] = bool(uses) and all(n in RAY_SAFE_COMBINERS and safe.get(o, False) for n, o in uses)
+        return [s for s in steps if isinstance(s, program_mod.DistStep) and not s.args and s.point == 0
+                and CATALOG[self.graph.nodes[s.node].type].glsl_trace and safe.get(s.out, False)]
+
+    def body(self, material, ray=()):
         lines, line_nodes = [], []
+        ray = {id(s): k for k, s in enumerate(ray)}
         dv = "m" if material else "d"
         dtype = "vec4" if material else "float"
 
@@ -161,6 +208,12 @@ class _Generator:
                         expr = self.fill(t.glsl, s.node, {"p": f"p{s.point}"})
                         if material:
                             expr = f"vec4({expr}, {self.refs[s.node]['color']})"
+                        elif id(s) in ray:
+                            # Inside march(), until the ray reaches the hit its trace found, the
+                            # rest of that hit's distance along the ray is a safe step.
+                            k = ray[id(s)]
+                            lines.append(f"{pad}float a{s.out} = sdfRayAhead(sdfRayHit{k}, p{s.point});")
+                            expr = f"a{s.out} > 0.0 ? a{s.out} : {expr}"
                     else:
                         args = {name: f"{dv}{a}" for name, a in zip(t.inputs, s.args)}
                         expr = self.fill(t.glsl_material if material else t.glsl, s.node, args)
@@ -201,12 +254,16 @@ def generate(graph, root=None, params="block", material=True):
         parts.append(f"layout(std140) uniform {BLOCK_NAME} {{\n    vec4 {BLOCK_ARRAY}[{max(gen.slot, 1)}];\n}};")
     elif params == "uniforms":
         parts.extend(f"uniform {u.glsl_type} {u.name};" for u in gen.uniforms)
+    # Texture data is not a parameter: it is a uniform in every mode, constants included.
+    parts.extend(f"uniform {t.glsl_type} {t.name};" for t in gen.textures)
     header = "\n".join(parts)
 
-    funcs = []
+    ray = gen.ray_steps()
+    hooks = _ray_hooks(gen, ray)
+    funcs = [hooks]
     bodies = []
     for mat in ((False, True) if material else (False,)):
-        lines, line_nodes, result = gen.body(mat)
+        lines, line_nodes, result = gen.body(mat, ray if not mat else ())
         bodies.append((mat, lines, line_nodes, result))
         funcs.append("\n".join(lines))
     used = library.used_in("\n".join(funcs))
@@ -214,6 +271,7 @@ def generate(graph, root=None, params="block", material=True):
 
     out = [header] if header else []
     out.append(lib)
+    out.append(hooks)
     text = "\n\n".join(x for x in out if x) + "\n\n"
     line_map = {}
     for mat, lines, line_nodes, result in bodies:
@@ -222,4 +280,30 @@ def generate(graph, root=None, params="block", material=True):
         for idx, node_id in line_nodes:
             line_map[start + idx - 1] = node_id
         text += sig + "\n" + "\n".join(lines) + f"\n    return {result};\n}}\n\n"
-    return Compiled(text.rstrip() + "\n", gen.uniforms, params, gen.slot, line_map, gen.program.nodes)
+    return Compiled(text.rstrip() + "\n", gen.uniforms, params, gen.slot, line_map, gen.program.nodes,
+                    gen.textures, [s.node for s in ray])
+
+
+def _ray_hooks(gen, ray):
+    """The ray hooks that glsl/lib/raymarch.glsl's march() calls when SDF_RAY_HOOKS is defined:
+    sdfRayBegin runs each eligible primitive's own search (a heightfield's traversal method)
+    along the camera ray once; until sdfRayEnd, map() returns the remaining distance to that
+    hit in place of the primitive's bound (a step along this ray that cannot pass it), so a
+    heightfield costs the marcher a step or two, while other shapes in front of it still stop
+    the ray. Normals, AO and shadows run after sdfRayEnd on the plain bound. Empty when the
+    scene has no such primitive, so other scenes' text is unchanged."""
+    if not ray:
+        return ""
+    lines = ["#define SDF_RAY_HOOKS 1", "vec3 sdfRayOrigin;", "vec3 sdfRayDir;", "bool sdfRayOn = false;"]
+    lines += [f"float sdfRayHit{k} = 1e20;" for k in range(len(ray))]
+    lines.append("void sdfRayBegin(vec3 ro, vec3 rd, float tMax) {")
+    lines += ["    sdfRayOrigin = ro;", "    sdfRayDir = rd;"]
+    for k, s in enumerate(ray):
+        t = CATALOG[gen.graph.nodes[s.node].type]
+        expr = gen.fill(t.glsl_trace, s.node, {"ro": "ro", "rd": "rd", "tmax": "tMax"})
+        lines.append(f"    sdfRayHit{k} = {expr};")
+    lines += ["    sdfRayOn = true;", "}", "void sdfRayEnd() {", "    sdfRayOn = false;", "}",
+              "// How far the ray still is from a hit its trace found; <= 0 outside march() and past it.",
+              "float sdfRayAhead(float hit, vec3 p) {",
+              "    return sdfRayOn ? hit - dot(p - sdfRayOrigin, sdfRayDir) : -1.0;", "}"]
+    return "\n".join(lines)

@@ -59,6 +59,11 @@ float hitEpsilon(float t) {
 // overlap the step overshot, so it is taken back and the ray goes on with omega = 1.
 // Returns (t, steps, hit).
 vec3 march(Ray r) {
+#ifdef SDF_RAY_HOOKS
+    // Shapes that search a ray themselves (heightfields) do it once here; map() then steps
+    // straight to what they found unless something else is nearer (glsl/codegen.py).
+    sdfRayBegin(r.origin, r.dir, r.tMax);
+#endif
     float omega = uOverRelax;
     float t = 0.0;
     float stepLength = 0.0;
@@ -85,6 +90,9 @@ vec3 march(Ray r) {
         t += stepLength;
         if (t > r.tMax) break;
     }
+#ifdef SDF_RAY_HOOKS
+    sdfRayEnd();
+#endif
     return vec3(t, float(steps), hit ? 1.0 : 0.0);
 }
 

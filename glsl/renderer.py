@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 from ._siblings import sdf_nodes
 from . import camera as camera_mod
-from . import codegen, library
+from . import codegen, heightfield, library
 
 settings_mod = sdf_nodes.settings
 
@@ -127,6 +127,7 @@ class Renderer:
         self._programs = {}      # GLSL hash -> (program, vertex array)
         self._framebuffers = {}  # (width, height, attachments) -> (framebuffer, textures)
         self._ubo = None
+        self._textures = None    # heightfield textures by content (glsl/heightfield.py)
         self.compiles = 0        # shader programs linked by this renderer (benchmarks count them)
         self.device = ctx.info.get("GL_RENDERER", "unknown")
 
@@ -145,6 +146,9 @@ class Renderer:
         if self._ubo is not None:
             self._ubo.release()
             self._ubo = None
+        if self._textures is not None:
+            self._textures.release()
+            self._textures = None
         if self._owns_context and self.ctx is not None:
             self.ctx.release()
         self.ctx = None
@@ -190,6 +194,13 @@ class Renderer:
         self._ubo.write(data)
         self._ubo.bind_to_uniform_block(0)
 
+    def _bind_textures(self, prog, compiled, graph):
+        """Textures the scene samples (heightfields), uploaded once per content, on units 1+."""
+        if compiled.textures:
+            if self._textures is None:
+                self._textures = heightfield.Textures(self.ctx)
+            self._textures.bind(prog, compiled, graph)
+
     # --- rendering ------------------------------------------------------------------------------
 
     def compile(self, graph, root=None):
@@ -214,6 +225,7 @@ class Renderer:
         prog, vao = self._program(source, compiled)
         cam = camera or scene_camera(graph, width, height)
         self._upload_params(compiled)
+        self._bind_textures(prog, compiled, graph)
         self._set_uniforms(prog, settings, cam, width, height, graph)
 
         tile = max(16, int(tile))
@@ -301,6 +313,7 @@ class Renderer:
         tex.filter = (self._moderngl.NEAREST, self._moderngl.NEAREST)
         try:
             self._upload_params(compiled)
+            self._bind_textures(prog, compiled, graph)
             tex.use(location=0)
             if "uPoints" in prog:
                 prog["uPoints"].value = 0

@@ -63,6 +63,32 @@ SHAPES = {
 }
 
 
+def _grid_inside(p, n=9, size=1.2, height=0.4, offset=-0.2, base=0.2):
+    """The heightfield of SHAPES: below a bilinear surface through an n x n grid of waves over a
+    size x size square, above the floor. The grid values come from the node's function; the
+    interpolation and the inside test are written out here."""
+    from sdf_nodes.heightmap import function_values
+    vals = _grid_inside.cache.get(n)
+    if vals is None:
+        vals = _grid_inside.cache[n] = list(function_values("waves", n, 1.0, 1, 0.5, 0))
+    x, y, z = p
+    if abs(x) > size / 2 or abs(y) > size / 2 or z < offset - base:
+        return False
+    u, v = (x / size + 0.5) * (n - 1), (y / size + 0.5) * (n - 1)
+    i, j = min(int(u), n - 2), min(int(v), n - 2)
+    fx, fy = u - i, v - j
+    s = (vals[j * n + i] * (1 - fx) * (1 - fy) + vals[j * n + i + 1] * fx * (1 - fy) +
+         vals[(j + 1) * n + i] * (1 - fx) * fy + vals[(j + 1) * n + i + 1] * fx * fy)
+    return z < offset + height * s
+
+
+_grid_inside.cache = {}
+
+SHAPES["heightfield"] = ({"source": "waves", "octaves": 1, "frequency": 1.0, "resolution": 9,
+                          "size": [1.2, 1.2, 1.0], "height": 0.4, "offset": -0.2, "base": 0.2},
+                         _grid_inside, 0.7)
+
+
 def _arc_dist(p, R, aperture):
     """Distance from p to the arc of radius R in the XY plane within `aperture` of +Y."""
     ang = math.atan2(p[0], p[1])  # angle from +Y

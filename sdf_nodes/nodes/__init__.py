@@ -1,2 +1,2 @@
 """Importing this package declares every node type in sdf_nodes.catalog.CATALOG."""
-from . import primitives, booleans, domain  # noqa: F401
+from . import primitives, booleans, domain, heightfield  # noqa: F401

@@ -558,6 +558,17 @@ def test_bad_image_from_render_and_cli(renderer, tmp_path, images, run_cli):
         assert len(lines) == 1 and words in lines[0] and "terrain" in lines[0] and name in lines[0], r.stderr
 
 
+@pytest.mark.gpu
+def test_demo_terrain_renders(renderer, run_cli, tmp_path):
+    from conftest import ROOT
+    g = Graph.load(os.path.join(ROOT, "demos", "terrain.json"))
+    assert g.validate() == [] and codegen.generate(g).ray_nodes == ["terrain"]
+    img = renderer.render(g, 80, 45)
+    assert 0.6 < img.hit_fraction() < 0.95 and img.mean_steps() < 20
+    r = run_cli("sdf_nodes", "validate", os.path.join(ROOT, "demos", "terrain.json"))
+    assert r.returncode == 0, r.stderr
+
+
 def test_validate_cli_names_a_missing_image(tmp_path, run_cli):
     g = scene("nowhere.png")
     path = tmp_path / "lost.json"

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 from ._siblings import sdf_nodes
 from . import camera as camera_mod
-from . import codegen, library
+from . import codegen, heightfield, library
 
 settings_mod = sdf_nodes.settings
 
@@ -223,6 +223,7 @@ class Renderer:
         self._programs = LRU(PROGRAM_CACHE, lambda entry: [o.release() for o in entry])
         self._framebuffers = LRU(FRAMEBUFFER_CACHE, lambda entry: [o.release() for o in (entry[0], *entry[1])])
         self._ubo = None
+        self._textures = None    # heightfield textures by content (glsl/heightfield.py)
         self.compiles = 0        # shader programs linked by this renderer (benchmarks count them)
         self.device = ctx.info.get("GL_RENDERER", "unknown")
         software = any(name in self.device.lower() for name in ("llvmpipe", "softpipe", "swiftshader"))
@@ -258,6 +259,9 @@ class Renderer:
         if self._ubo is not None:
             self._ubo.release()
             self._ubo = None
+        if self._textures is not None:
+            self._textures.release()
+            self._textures = None
 
     def __enter__(self):
         return self
@@ -312,6 +316,13 @@ class Renderer:
         self._ubo.write(data)
         self._ubo.bind_to_uniform_block(0)
 
+    def _bind_textures(self, prog, compiled, graph):
+        """Textures the scene samples (heightfields), uploaded once per content, on units 1+."""
+        if compiled.textures:
+            if self._textures is None:
+                self._textures = heightfield.Textures(self.ctx)
+            self._textures.bind(prog, compiled, graph)
+
     # --- rendering ------------------------------------------------------------------------------
 
     def _check_limits(self, compiled):
@@ -350,6 +361,7 @@ class Renderer:
         prog, vao = self._program(source, compiled)
         cam = camera or scene_camera(graph, width, height)
         self._upload_params(compiled)
+        self._bind_textures(prog, compiled, graph)
         self._set_uniforms(prog, settings, cam, width, height, graph)
 
         tile = max(16, int(tile))
@@ -420,6 +432,7 @@ class Renderer:
         tex.filter = (self._moderngl.NEAREST, self._moderngl.NEAREST)
         try:
             self._upload_params(compiled)
+            self._bind_textures(prog, compiled, graph)
             tex.use(location=0)
             if "uPoints" in prog:
                 prog["uPoints"].value = 0

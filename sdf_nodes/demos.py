@@ -32,6 +32,8 @@ DEMOS = (
     # The same building as one node, and a city of them.
     Demo("building", "Building", "demos/building.json"),
     Demo("city", "City", "demos/city.json"),
+    # The seed's second half: a heightfield from an image, shadowed by feeler rays.
+    Demo("terrain", "Terrain (Heightfield)", "demos/terrain.json"),
 )
 
 

@@ -4,6 +4,7 @@ It runs the lowered program (sdf_nodes.program) with each node type's Python ref
 functions from the catalogue. `distance(p)` gives the signed distance; `material(p)` gives
 (distance, colour), with colours carried through booleans as the shader carries them.
 """
+from . import heightmap
 from .catalog import CATALOG
 from .nodes.primitives import box_distance
 from .program import FAR, BoundBlock, CellLoop, DistStep, PointStep, PostStep, bound_margin, lower
@@ -16,10 +17,13 @@ class Evaluator:
         self.program = lower(graph, root, bounds)
         self.types = {n: CATALOG[graph.nodes[n].type] for n in self.program.nodes}
         self.params = {n: self.types[n].resolve(graph.nodes[n].params) for n in self.program.nodes}
+        for n in self.program.nodes:
+            if self.types[n].texture_param:  # a heightfield: its grid, from the file or function
+                heightmap.attach(self.params[n], graph, n)
         # (centre, half size, margin) of every node a BoundBlock tests
         self.boxes = {}
-        node_bounds = graph.node_bounds(root)
-        for n in self.program.nodes:
+        node_bounds = graph.node_bounds(root) if bounds else {}
+        for n in (self.program.nodes if bounds else ()):
             lo, hi = node_bounds[n]
             self.boxes[n] = (tuple((a + b) / 2 for a, b in zip(lo, hi)), tuple((b - a) / 2 for a, b in zip(lo, hi)),
                              bound_margin(lo, hi))

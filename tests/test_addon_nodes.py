@@ -27,7 +27,7 @@ def test_every_catalogue_type_is_a_node_with_its_params_and_sockets(scene):
         for p in t.params:
             rna = node.bl_rna.properties[properties.attr_name(p)]
             assert rna.type == RNA_TYPES[p.kind], (t.name, p.name)
-            assert rna.is_animatable, (t.name, p.name)
+            assert rna.is_animatable or p.kind == "path", (t.name, p.name)  # Blender animates no strings
             if p.kind in properties.VECTOR_KINDS:
                 assert rna.array_length == 3
                 assert properties.plain(p, rna.default_array) == properties.plain(p, p.default)

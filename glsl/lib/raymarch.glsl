@@ -33,6 +33,11 @@ float hitEpsilon(float t) {
 // omega = 1 is the seed's plain loop. One map() call per iteration keeps the compiled code
 // small (drivers inline every call site). Returns (t, steps, hit).
 vec3 march(Ray r) {
+#ifdef SDF_RAY_HOOKS
+    // Shapes that search a ray themselves (heightfields) do it once here; map() then steps
+    // straight to what they found unless something else is nearer (glsl/codegen.py).
+    sdfRayBegin(r.origin, r.dir, r.tMax);
+#endif
     float t = 0.0;
     float d = 0.0;          // the step being tried from t
     float here = 0.0;       // |distance| at t
@@ -65,6 +70,9 @@ vec3 march(Ray r) {
         if (relax) omega = uRelaxation == 0 ? uOverRelax : clamp(2.0 / (1.0 - slope), 1.0, uOverRelax);
         d = here * omega;
     }
+#ifdef SDF_RAY_HOOKS
+    sdfRayEnd();
+#endif
     return vec3(t, float(steps), hit ? 1.0 : 0.0);
 }
 

@@ -296,20 +296,28 @@ class Renderer:
         return compiled, source
 
     def render(self, graph, width, height, camera=None, settings=None, root=None,
-               tile=DEFAULT_TILE, progress=None, cancel=None, **overrides):
+               tile=DEFAULT_TILE, progress=None, cancel=None, scene_source=None, **overrides):
         """Render graph at width x height. camera: a glsl.camera.Camera (default: the scene's
         camera section, or one framing the scene). settings: a render-settings dict (default:
-        the scene's render section) with overrides applied (max_steps=..., view=...)."""
+        the scene's render section) with overrides applied (max_steps=..., view=...).
+        scene_source: GLSL defining map() and mapMaterial() to use instead of the generated
+        code (the benchmark's hand-written shader). No parameters are uploaded for it: its
+        numbers are its own. The graph still gives the camera, the settings and the framing,
+        and the shading is the same."""
         if width <= 0 or height <= 0:
             raise RenderError(f"image size must be positive, got {width}x{height}")
         if settings is None:
             settings, warnings = render_settings(graph, **overrides)
         else:
             settings, warnings = render_settings(None, **{**settings, **overrides})
-        compiled, source = self.compile(graph, root)
-        prog, vao = self._program(source, compiled)
+        if scene_source is None:
+            compiled, source = self.compile(graph, root)
+            prog, vao = self._program(source, compiled)
+            self._upload_params(compiled)
+        else:
+            source = "\n".join([GLSL_VERSION, scene_source, *(library.read(f) for f in SHADING_FILES)])
+            prog, vao = self._program(source, None)
         cam = camera or scene_camera(graph, width, height)
-        self._upload_params(compiled)
         self._set_uniforms(prog, settings, cam, width, height, graph)
 
         tile = max(16, int(tile))
@@ -359,13 +367,17 @@ class Renderer:
 
     # --- probing ------------------------------------------------------------------------------
 
-    def probe(self, graph, points, root=None, with_material=False):
+    def probe(self, graph, points, root=None, with_material=False, scene_source=None):
         """Distances of the compiled map() at points, computed on the GPU and read back.
-        with_material also returns mapMaterial's (distance, r, g, b) per point."""
-        graph.check()
-        compiled = codegen.generate(graph, root, params="block")
-        self._check_limits(compiled)
-        source = "\n".join([GLSL_VERSION, compiled.source, PROBE_MAIN])
+        with_material also returns mapMaterial's (distance, r, g, b) per point. scene_source:
+        as for render(), code to probe instead of the graph's."""
+        if scene_source is None:
+            graph.check()
+            compiled = codegen.generate(graph, root, params="block")
+            self._check_limits(compiled)
+            source = "\n".join([GLSL_VERSION, compiled.source, PROBE_MAIN])
+        else:
+            compiled, source = None, "\n".join([GLSL_VERSION, scene_source, PROBE_MAIN])
         prog, vao = self._program(source, compiled)
         n = len(points)
         if n == 0:
@@ -378,7 +390,8 @@ class Renderer:
         tex = self.ctx.texture((width, height), 4, data=data.tobytes(), dtype="f4")
         tex.filter = (self._moderngl.NEAREST, self._moderngl.NEAREST)
         try:
-            self._upload_params(compiled)
+            if compiled is not None:
+                self._upload_params(compiled)
             tex.use(location=0)
             if "uPoints" in prog:
                 prog["uPoints"].value = 0
@@ -406,7 +419,7 @@ def _shader_error(log, compiled, source):
     node = None
     first = next((l.strip() for l in log.splitlines() if "error" in l.lower()), log.strip().splitlines()[-1] if log.strip() else "unknown error")
     m = _LINE.search(log)
-    if m:
+    if m and compiled is not None:  # None: source not generated from a graph (scene_source)
         line = int(next(g for g in m.groups() if g))
         scene_line = line - scene_first + 1
         if 1 <= scene_line <= compiled.source.count("\n") + 1:

@@ -2,7 +2,8 @@
 
 Prints a table and writes out/bench.json. The machine is named in both: llvmpipe on these
 CPUs, a GPU's name when one is lent. Never used as a pass/fail test: machines are shared and
-noisy, so only ratios within one run mean anything."""
+noisy, so only ratios within one run mean anything. bench/README.md says what each figure
+means and lists the last measured numbers."""
 import argparse
 import json
 import os
@@ -10,35 +11,83 @@ import platform
 import sys
 import time
 
-from glsl.renderer import GLUnavailable, Renderer
-
-from . import compile_bench, editing, relax
+from . import compile_bench, editing, handwritten, relax, scale
 from .scenes import demo_graphs
+
+
+class Env:
+    """What a benchmark gets: the renderer, the demo scenes, and a progress printer."""
+
+    def __init__(self, renderer):
+        self.renderer = renderer
+        self.start = time.perf_counter()
+        self._demos = None
+
+    @property
+    def demos(self):
+        if self._demos is None:
+            self._demos = demo_graphs()
+        return self._demos
+
+    def demo(self, name):
+        return next(g for n, g in self.demos if n == name)
+
+    def progress(self, message):
+        print(f"  [{time.perf_counter() - self.start:6.1f} s] {message}", flush=True)
+
+
+# The benchmarks in the order they run: name -> run(env) returning a result dict (name,
+# scalar figures and/or rows, aim, met). A new one is a module with its run() and a line here.
+# The issue's item number is in each module's docstring.
+BENCHES = {
+    "compilation": lambda env: compile_bench.run(env.renderer),
+    "editing": lambda env: editing.run(env.renderer, env.demo("city.json").copy(), "c", "storeys",
+                                       [10, 8, 12], label="city.json"),
+    "over_relaxation": lambda env: relax.run(env.renderer, env.demos, progress=env.progress),
+    "generated_vs_handwritten": lambda env: handwritten.run(env.renderer, progress=env.progress),
+    "scale": lambda env: scale.run(env.renderer, progress=env.progress),
+    # (heightfield: to come)
+}
 
 
 def fmt(v):
     if isinstance(v, float):
         return f"{v:.3g}"
-    return str(v)
+    return "-" if v is None else str(v)
 
 
 def print_result(res):
     print(f"\n== {res['name']}  (aim: {res.get('aim', '-')}; met: {res.get('met', '-')})")
+    scalars = {k: v for k, v in res.items() if k not in ("name", "aim", "met", "rows")}
+    if scalars:
+        print("  " + ", ".join(f"{k}={fmt(v)}" for k, v in scalars.items()))
     rows = res.get("rows")
     if rows:
-        keys = list(rows[0])
+        keys = list(dict.fromkeys(k for r in rows for k in r))
         print("  " + " | ".join(keys))
         for r in rows:
             print("  " + " | ".join(fmt(r.get(k)) for k in keys))
-    else:
-        print("  " + ", ".join(f"{k}={fmt(v)}" for k, v in res.items() if k not in ("name", "aim", "met")))
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m bench")
     ap.add_argument("-o", "--output", default="out/bench.json")
-    ap.add_argument("--only", help="comma-separated benchmark names")
+    ap.add_argument("--only", help=f"comma-separated benchmark names: {', '.join(BENCHES)}")
+    ap.add_argument("--shader-cache", action="store_true",
+                    help="keep Mesa's on-disk shader cache (compile figures then measure cache hits)")
     args = ap.parse_args(argv)
+    only = [n for n in args.only.split(",") if n] if args.only else list(BENCHES)
+    unknown = [n for n in only if n not in BENCHES]
+    if unknown:
+        print(f"error: unknown benchmark {unknown[0]!r}; choose from {', '.join(BENCHES)}", file=sys.stderr)
+        return 2
+    if not args.shader_cache:
+        # Mesa keeps compiled shaders on disk by the hash of their text: with the cache on, every
+        # compile after the first run of a scene is a cache hit (the city: 30 ms instead of 1.8 s),
+        # and the compile and editing figures would measure the cache. Read when the context is
+        # created, so it is set before.
+        os.environ["MESA_SHADER_CACHE_DISABLE"] = "true"
+    from glsl.renderer import GLUnavailable, Renderer
     try:
         renderer = Renderer()
     except GLUnavailable as e:
@@ -46,35 +95,28 @@ def main(argv=None):
         return 1
     machine = {"gl_renderer": renderer.device, "cpu": platform.processor() or platform.machine(),
                "cores": os.cpu_count(), "python": platform.python_version(),
+               "shader_cache": "on" if args.shader_cache else "off",
                "date": time.strftime("%Y-%m-%d %H:%M:%S")}
-    print(f"machine: {machine['gl_renderer']} on {machine['cores']} cores")
-    demos = demo_graphs()
-    edit_scene = demos[0][1]
-    edit_node = next(n for n, nd in edit_scene.nodes.items() if "radius" in _params(nd.type))
-    benches = {
-        "compilation": lambda: compile_bench.run(renderer),
-        "editing": lambda: editing.run(renderer, edit_scene, edit_node, "radius", [0.4, 0.5, 0.6]),
-        "over_relaxation": lambda: relax.run(renderer, demos),
-    }
-    only = set(args.only.split(",")) if args.only else None
+    print(f"machine: {machine['gl_renderer']} on {machine['cores']} cores, Mesa shader cache {machine['shader_cache']}",
+          flush=True)
+    env = Env(renderer)
     results = []
-    for name, fn in benches.items():
-        if only and name not in only:
-            continue
-        res = fn()
-        print_result(res)
-        results.append(res)
-    renderer.release()
+    try:
+        for name in only:
+            env.progress(f"{name} ...")
+            t0 = time.perf_counter()
+            res = BENCHES[name](env)
+            res["seconds"] = time.perf_counter() - t0
+            print_result(res)
+            results.append(res)
+    finally:
+        renderer.release()
+    machine["seconds"] = time.perf_counter() - env.start
     os.makedirs(os.path.dirname(args.output) or ".", exist_ok=True)
     with open(args.output, "w") as f:
         json.dump({"machine": machine, "results": results}, f, indent=2)
-    print(f"\nwrote {args.output}")
+    print(f"\nwrote {args.output} ({machine['seconds']:.0f} s)")
     return 0
-
-
-def _params(type_name):
-    from sdf_nodes import CATALOG
-    return CATALOG[type_name].param_names
 
 
 if __name__ == "__main__":

@@ -1,16 +1,19 @@
 """2. Over-relaxed sphere tracing against plain: mean steps per pixel and frame time on every
-demo, at equal images (mean absolute difference under 1/255). Aim: at most 0.7 of the steps.
+demo at a modest size (160x90: the city alone costs about a second a frame on llvmpipe), at
+equal images (mean absolute difference under 1/255). Aim: at most 0.7 of the steps.
 Both relaxations run: fixed omega (Keinert et al. 2014) and auto (Balint and Valasek 2018)."""
 from .timing import side_by_side
 
-SIZE = (320, 180)
+SIZE = (160, 90)
 OMEGA = 1.6
 
 
-def run(renderer, demos):
+def run(renderer, demos, size=SIZE, progress=None):
     rows = []
-    w, h = SIZE
+    w, h = size
     for name, graph in demos:
+        if progress:
+            progress(f"over_relaxation: {name}")
         imgs = {}
 
         def go(omega, mode, key):

@@ -1,0 +1,93 @@
+"""The benchmark package: the hand-written city shader stays the demo's scene (a benchmark of
+generated against hand-written code means nothing if they draw different cities), the scale
+scenes have the buildings they claim, and `python -m bench` writes its JSON."""
+import json
+import random
+
+import pytest
+
+from bench import handwritten, scale
+from bench.timing import image_diff
+from glsl import codegen, library
+from glsl.renderer import GLSL_VERSION, SHADING_FILES
+from sdf_nodes.evaluate import evaluate
+
+from conftest import validate_glsl
+
+
+def fragment(cells=None):
+    """The fragment shader the renderer builds around the hand-written scene code."""
+    return "\n".join([GLSL_VERSION, handwritten.handwritten_source(cells),
+                      *(library.read(f) for f in SHADING_FILES)])
+
+
+@pytest.mark.parametrize("cells", [None, 8])
+def test_handwritten_city_passes_glslang(cells, tmp_path):
+    ok, log = validate_glsl(fragment(cells), "frag", tmp_path)
+    assert ok, log
+
+
+def probe_points(n=1500, seed=7):
+    """Points over a block and across its borders (the neighbour cells), and near every
+    facade of every house, where the windows are."""
+    rnd = random.Random(seed)
+    pts = [(rnd.uniform(-40, 40), rnd.uniform(-40, 40), rnd.uniform(-1, 33)) for _ in range(n // 3)]
+    g = handwritten.city()
+    for node in ("a", "b", "c", "d"):
+        P = g.nodes[node].params
+        cx, cy, _ = P["center"]
+        hw, hd = 0.5 * P["width"], 0.5 * P["depth"]
+        top = P["storeys"] * P["storey_height"]
+        for _ in range(n // 6):
+            u, z, off = rnd.uniform(-1.1, 1.1), rnd.uniform(0, top + 1), rnd.uniform(-0.9, 0.9)
+            side = rnd.choice((-1, 1))
+            if rnd.random() < 0.5:
+                pts.append((cx + u * hw, cy + side * (hd + off), z))
+            else:
+                pts.append((cx + side * (hw + off), cy + u * hd, z))
+    return g, pts
+
+
+@pytest.mark.gpu
+def test_handwritten_city_is_the_demo(renderer):
+    """Distance and colour at points over the city, then the picture: the hand-written shader
+    against the generated one. Fails when either demos/city.json or the shader changes alone."""
+    g, pts = probe_points()
+    gen_d, gen_m = renderer.probe(g, pts, with_material=True)
+    for cells in (None, 8):
+        src = handwritten.handwritten_source(cells)
+        d, m = renderer.probe(g, pts, with_material=True, scene_source=src)
+        worst = max(abs(a - b) for a, b in zip(gen_d, d))
+        assert worst < 1e-5, f"distances differ by {worst} m"
+        bad = [i for i, (a, b) in enumerate(zip(gen_m, m)) if max(abs(x - y) for x, y in zip(a[1:], b[1:])) > 1e-6]
+        assert len(bad) <= len(pts) // 500, f"colours differ at {len(bad)} points, e.g. {pts[bad[0]]}"
+    a = renderer.render(g, 48, 27)
+    b = renderer.render(g, 48, 27, scene_source=handwritten.handwritten_source())
+    mean, worst, off = image_diff(a, b)
+    assert mean < handwritten.SAME_MEAN_255 and off == 0, (mean, worst, off)
+
+
+def test_scale_scenes_have_their_buildings():
+    f, g = scale.flat(4, 2), scale.growing(4, 2)
+    assert sum(n.type == "building" for n in g.nodes.values()) == 8
+    assert f.nodes["grid"].params["count"] == [4, 2, 1]
+    # Flat: the shader text does not depend on N; growing: it does.
+    assert codegen.generate(scale.flat(1, 1)).source == codegen.generate(scale.flat(64, 64)).source
+    assert len(codegen.generate(g).source) > len(codegen.generate(scale.growing(2, 1)).source)
+    # The same city both ways (CPU evaluation), in and between the houses.
+    rnd = random.Random(3)
+    pts = [(rnd.uniform(-40, 40), rnd.uniform(-20, 20), rnd.uniform(0, 16)) for _ in range(200)]
+    for a, b in zip(evaluate(f, pts), evaluate(g, pts)):
+        assert abs(a - b) < 1e-9
+
+
+@pytest.mark.gpu
+def test_bench_compilation_writes_json(tmp_path, run_cli):
+    out = tmp_path / "bench.json"
+    r = run_cli("bench", "--only", "compilation", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    data = json.loads(out.read_text())
+    assert data["machine"]["gl_renderer"] and data["machine"]["shader_cache"] == "off"
+    (res,) = data["results"]
+    assert res["name"] == "compilation" and [row["nodes"] for row in res["rows"]] == [10, 100, 1000]
+    assert all(row["driver_compile_link_ms"] > 0 for row in res["rows"])

@@ -75,7 +75,7 @@ class Worker:
                 try:
                     r = gl_context.get_renderer()
                     image = r.render(job.graph, job.width, job.height, camera=job.camera,
-                                     settings=job.settings)
+                                     settings=job.settings, interactive=True)
                     result = (job, image, None)
                     self.renders += 1
                 except Exception as e:  # shown in the viewport; the last good frame stays

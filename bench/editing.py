@@ -26,11 +26,11 @@ def run(renderer, graph, node, param, values, size=SIZE, repeats=5, label=None):
     def edit():
         state["i"] += 1
         graph.nodes[node].params[param] = values[state["i"] % len(values)]
-        renderer.render(graph, w, h)
+        renderer.render(graph, w, h, interactive=True)
 
     def recompile():
         renderer.clear_programs()
-        renderer.render(graph, w, h)
+        renderer.render(graph, w, h, interactive=True)
 
     try:
         t = side_by_side({"edit": counted("edit", edit), "recompile": counted("recompile", recompile)},

@@ -50,6 +50,7 @@ void main() {
 
 
 PROGRAM_CACHE = 32      # compiled scenes kept per renderer
+FOLD_MIN_PIXELS = 320 * 180  # final renders this large fold parameters into the text (see fold)
 FRAMEBUFFER_CACHE = 3   # framebuffer sizes kept (a viewport's full and reduced sizes, a probe)
 
 
@@ -202,9 +203,11 @@ def shading_uniforms(s, graph, cam):
 
 
 class Renderer:
-    def __init__(self, ctx=None, backend="egl", bounds="auto"):
+    def __init__(self, ctx=None, backend="egl", bounds="auto", fold="auto"):
         """bounds: bounding-volume tests in the generated code (sdf_nodes.program); "auto" uses
-        them except on software rasterisers, which run both sides of every branch."""
+        them except on software rasterisers, which run both sides of every branch. fold:
+        parameters as constants for final renders of FOLD_MIN_PIXELS or more; "auto" folds on
+        software rasterisers only."""
         try:
             import moderngl
         except ImportError as e:
@@ -228,6 +231,11 @@ class Renderer:
         self.device = ctx.info.get("GL_RENDERER", "unknown")
         software = any(name in self.device.lower() for name in ("llvmpipe", "softpipe", "swiftshader"))
         self.bounds = (not software) if bounds == "auto" else bool(bounds)
+        # Final (not interactive) renders fold the parameters into the shader text where reading
+        # them from the uniform block is slow: on llvmpipe the city renders 4.7 times faster
+        # with constants (10.9 s against 2.3 s at 480x270), which pays for the extra compile
+        # (about 2 s) on any frame that size or larger. Interactive renders never recompile.
+        self.fold = software if fold == "auto" else bool(fold)
 
     # --- resources ------------------------------------------------------------------------------
 
@@ -337,24 +345,27 @@ class Renderer:
                               "copies, or group shapes")
 
     @_gl
-    def compile(self, graph, root=None):
+    def compile(self, graph, root=None, params="block"):
         graph.check()
-        compiled = codegen.generate(graph, root, params="block", bounds=self.bounds)
-        self._check_limits(compiled)
+        compiled = codegen.generate(graph, root, params=params, bounds=self.bounds)
+        if params == "block":
+            self._check_limits(compiled)
         source = "\n".join([GLSL_VERSION, compiled.source, *(library.read(f) for f in SHADING_FILES)])
         self._program(source, compiled)
         return compiled, source
 
     @_gl
     def render(self, graph, width, height, camera=None, settings=None, root=None,
-               tile=DEFAULT_TILE, progress=None, cancel=None, scene_source=None, **overrides):
+               tile=DEFAULT_TILE, progress=None, cancel=None, scene_source=None, interactive=False,
+               **overrides):
         """Render graph at width x height. camera: a glsl.camera.Camera (default: the scene's
         camera section, or one framing the scene). settings: a render-settings dict (default:
         the scene's render section) with overrides applied (max_steps=..., view=...).
         scene_source: GLSL defining map() and mapMaterial() to use instead of the generated
         code (the benchmark's hand-written shader). No parameters are uploaded for it: its
         numbers are its own. The graph still gives the camera, the settings and the framing,
-        and the shading is the same."""
+        and the shading is the same. interactive: a frame of a live view (the viewport, an
+        edit), which must never wait for a compile: parameters stay in the uniform block."""
         if width <= 0 or height <= 0:
             raise RenderError(f"image size must be positive, got {width}x{height}")
         if settings is None:
@@ -362,7 +373,8 @@ class Renderer:
         else:
             settings, warnings = render_settings(None, **{**settings, **overrides})
         if scene_source is None:
-            compiled, source = self.compile(graph, root)
+            fold = self.fold and not interactive and width * height >= FOLD_MIN_PIXELS
+            compiled, source = self.compile(graph, root, "constants" if fold else "block")
             prog, vao = self._program(source, compiled)
             self._upload_params(compiled)
             self._bind_textures(prog, compiled, graph)

@@ -194,14 +194,29 @@ def test_shadow_falls_where_the_geometry_says(renderer):
 
 def test_parameter_change_needs_no_compile_and_changes_the_image(renderer):
     g = sphere_on_plane()
-    renderer.render(g, 32, 24)
+    # live frames, and final renders too small to fold, keep the parameters in the uniform block
+    for interactive, size in ((True, (320, 180)), (False, (32, 24))):
+        renderer.render(g, *size, interactive=interactive)  # the one compile
+        before = renderer.compiles
+        a = renderer.render(g, *size, interactive=interactive)
+        g.nodes["ball"].params["radius"] = 0.5 if g.nodes["ball"].params.get("radius") != 0.5 else 0.7
+        b = renderer.render(g, *size, interactive=interactive)
+        assert renderer.compiles == before
+        assert a.color != b.color
+
+
+def test_large_final_renders_fold_parameters_on_software_and_match(renderer):
+    """On llvmpipe a final render of FOLD_MIN_PIXELS or more compiles the parameters in as
+    constants (several times faster there); the picture is the interactive one."""
+    from glsl.renderer import FOLD_MIN_PIXELS
+    g = sphere_on_plane()
+    assert 320 * 180 >= FOLD_MIN_PIXELS
+    live = renderer.render(g, 320, 180, interactive=True)
     before = renderer.compiles
-    a = renderer.render(g, 32, 24)
-    g.nodes["ball"].params["radius"] = 0.5
-    b = renderer.render(g, 32, 24)
-    assert renderer.compiles == before
-    assert a.hit_fraction() == b.hit_fraction() or a.color != b.color
-    assert a.color != b.color
+    final = renderer.render(g, 320, 180)
+    assert renderer.compiles == before + (1 if renderer.fold else 0)
+    diff = max(abs(a - b) for a, b in zip(live.color, final.color))
+    assert diff < 1e-3, diff
 
 
 def test_tiles_give_the_same_image_and_report_progress(renderer):

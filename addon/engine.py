@@ -89,9 +89,17 @@ class SdfRenderEngine(bpy.types.RenderEngine):
             state.error = f"SDF Raymarch: {type(e).__name__}: {e}"
 
     def __del__(self):
-        state = getattr(self, "_sdf_viewport", None)
+        # Blender frees the engine behind Python's back: touching the removed struct raises,
+        # and an exception leaving __del__ can surface anywhere (even inside a compile).
+        try:
+            state = self.__dict__.get("_sdf_viewport")
+        except BaseException:
+            return
         if state is not None and state.worker is not None:
-            state.worker.close()
+            try:
+                state.worker.close()
+            except BaseException:
+                pass
 
     # --- final render ---------------------------------------------------------------------
 

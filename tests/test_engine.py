@@ -1,0 +1,171 @@
+"""The SDF Raymarch render engine through Blender's own render path (bpy 5.0.1, background):
+F12-style renders match the CLI render of the same scene, passes are written, keyframed node
+parameters and moving objects change the frames, and errors are reported, not raised."""
+import os
+
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+import blender_env  # noqa: E402
+from blender_env import pkg, scene  # noqa: E402,F401  (fixtures)
+
+pytestmark = [pytest.mark.blender, pytest.mark.gpu]
+
+W, H = 96, 54
+
+
+def render_to(scene, path, fmt="PNG"):
+    scene.render.filepath = str(path)
+    settings = scene.render.image_settings
+    if fmt == "OPEN_EXR_MULTILAYER" and hasattr(settings, "media_type"):  # Blender 5.0's way
+        settings.media_type = "MULTI_LAYER_IMAGE"
+    settings.file_format = fmt
+    if fmt == "PNG":
+        scene.render.image_settings.color_mode = "RGBA"
+        scene.render.image_settings.color_depth = "8"
+    bpy.ops.render.render(write_still=True)
+    return str(path)
+
+
+def demo(scene, name="seed_subtraction"):
+    from sdf_raymarch.addon import demo_scene
+    tree, messages = demo_scene.add_demo(scene, name)
+    assert messages == []
+    scene.render.resolution_x, scene.render.resolution_y = W, H
+    scene.render.resolution_percentage = 100
+    # Blender's file output applies the scene's view transform: Standard is plain sRGB, as
+    # the project's PNG writer encodes.
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = 0.0
+    scene.view_settings.gamma = 1.0
+    return tree
+
+
+def read(path):
+    from sdf_raymarch.glsl import image_io
+    w, h, n, px = image_io.read_pixels(path)
+    return w, h, n, px
+
+
+def cli_render(scene, tmp_path):
+    """The same scene through the project's renderer, as `python -m glsl render` would."""
+    from sdf_raymarch.addon import api
+    from sdf_raymarch.glsl import image_io
+    from sdf_raymarch.glsl.renderer import Renderer
+    graph, _ = api.scene_graph(scene)
+    path = tmp_path / "cli.png"
+    graph.save(tmp_path / "scene.json")
+    with Renderer() as r:
+        img = r.render(graph, W, H)
+    image_io.write_image(path, img)
+    return read(path), graph
+
+
+def diff(a, b):
+    pa, pb = a[3], b[3]
+    d = [abs(x - y) for x, y in zip(pa, pb)]
+    return sum(d) / len(d) * 255, sum(x > 8 / 255 for x in d) / len(d)
+
+
+def test_engine_is_registered_with_blender_panels(pkg):
+    from sdf_raymarch.addon import engine
+    assert engine.ENGINE_ID in {getattr(e, "bl_idname", None) for e in bpy.types.RenderEngine.__subclasses__()}
+    assert engine.ENGINE_ID in bpy.types.RENDER_PT_format.COMPAT_ENGINES
+
+
+def test_render_matches_the_cli_render_of_the_same_scene(scene, tmp_path):
+    demo(scene)
+    ours = read(render_to(scene, tmp_path / "f12.png"))
+    assert ours[:2] == (W, H)
+    cli, graph = cli_render(scene, tmp_path)
+    mean, frac = diff(ours, cli)
+    # The engine projects with Blender's own camera matrices, the CLI rebuilds the camera from
+    # the exported section in float32: a silhouette pixel may flip, nothing more.
+    assert mean < 1.0 and frac < 0.01, (mean, frac)
+    # and it is a real picture: the box covers a good part of the frame
+    px = ours[3]
+    bright = sum(1 for i in range(0, len(px), 4) if px[i] > 0.3)
+    assert bright > 0.1 * W * H
+
+
+def test_depth_and_normal_passes(scene, tmp_path, monkeypatch):
+    """With the view layer's Z and Normal passes on, the engine fills them: planar depth in
+    front of the camera, world normals (the box's top faces +Z)."""
+    from array import array
+    from sdf_raymarch.addon import engine
+    demo(scene)
+    vl = scene.view_layers[0]
+    vl.use_pass_z = True
+    vl.use_pass_normal = True
+    seen = {}
+    original = engine.write_passes
+
+    def spy(passes, image):
+        original(passes, image)
+        for p in passes:  # read back what the render result now holds
+            data = array("f", bytes(4 * p.channels * image.width * image.height))
+            p.rect.foreach_get(data)
+            seen[p.name] = (p.channels, data)
+    monkeypatch.setattr(engine, "write_passes", spy)
+    render_to(scene, tmp_path / "passes.png")
+    assert sorted(seen) == ["Combined", "Depth", "Normal"]
+    channels, depth = seen["Depth"]
+    hits = [d for d in depth if d < 1e9]
+    assert channels == 1 and len(hits) > 0.1 * len(depth) and min(hits) > 0.5
+    channels, normal = seen["Normal"]
+    nz = [normal[i + 2] for i in range(0, len(normal), 3) if depth[i // 3] < 1e9]
+    assert channels == 3 and max(nz) > 0.9
+    assert all(abs(normal[i] ** 2 + normal[i + 1] ** 2 + normal[i + 2] ** 2 - 1) < 1e-3
+               for i in range(0, len(normal), 3) if depth[i // 3] < 1e9)
+
+
+def test_keyframed_parameter_changes_the_frames(scene, tmp_path):
+    tree = demo(scene)
+    ball = next(n for n in tree.nodes if getattr(n, "sdf_type", "") == "sphere")
+    ball.sdf_radius = 0.2
+    ball.keyframe_insert("sdf_radius", frame=1)
+    ball.sdf_radius = 1.4
+    ball.keyframe_insert("sdf_radius", frame=10)
+    scene.frame_set(1)
+    a = read(render_to(scene, tmp_path / "f1.png"))
+    scene.frame_set(10)
+    b = read(render_to(scene, tmp_path / "f10.png"))
+    assert diff(a, b)[0] > 2.0
+    scene.frame_set(1)
+    again = read(render_to(scene, tmp_path / "f1b.png"))
+    assert diff(a, again)[0] < 0.01
+
+
+def test_object_driven_shape_follows_the_object(scene, tmp_path):
+    from sdf_raymarch.addon import ids
+    tree = demo(scene, "seed_box")
+    out = next(n for n in tree.nodes if n.bl_idname == ids.OUTPUT)
+    shape = out.inputs[0].links[0].from_node
+    empty = bpy.data.objects.new("Mover", None)
+    scene.collection.objects.link(empty)
+    follow = tree.nodes.new(ids.OBJECT_TRANSFORM)
+    follow.object = empty
+    tree.links.new(shape.outputs[0], follow.inputs[0])
+    tree.links.new(follow.outputs[0], out.inputs[0])
+    a = read(render_to(scene, tmp_path / "a.png"))
+    empty.location = (3.0, 0.0, 0.0)
+    bpy.context.view_layer.update()
+    b = read(render_to(scene, tmp_path / "b.png"))
+    assert diff(a, b)[0] > 2.0
+    cli, graph = cli_render(scene, tmp_path)
+    assert diff(b, cli)[0] < 1.0
+
+
+def test_problems_are_reported_not_raised(scene, tmp_path):
+    tree = demo(scene)
+    ball = next(n for n in tree.nodes if getattr(n, "sdf_type", "") == "sphere")
+    ball.sdf_radius = -1.0
+    # Blender raises RuntimeError for an operator that reported an error: the render itself
+    # did not crash, and says why in one line.
+    with pytest.raises(RuntimeError) as e:
+        render_to(scene, tmp_path / "bad.png")
+    assert "radius must be at least 0" in str(e.value)
+    ball.sdf_radius = 1.0
+    render_to(scene, tmp_path / "good.png")  # and the next render works

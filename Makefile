@@ -47,3 +47,7 @@ bench: setup  ## performance figures as side-by-side ratios; writes out/bench.js
 .PHONY: gallery
 gallery: setup  ## render every demo and the maxSteps strip into out/gallery/
 	$(PY) tools/gallery.py --out out/gallery
+
+.PHONY: demo
+demo: setup  ## render the demo city through Blender's batch path and export its GLSL (out/demo/)
+	$(PY) tools/demo.py --out out/demo

@@ -23,7 +23,9 @@ from . import gl_context
 REST_SECONDS = 0.25
 MOVING_SCALE = 0.5
 SHADER_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "shaders")
-LOG_TIMINGS = bool(os.environ.get("SDF_RAYMARCH_LOG_TIMINGS"))
+def log_timings():
+    """SDF_RAYMARCH_LOG_TIMINGS=1 prints each frame's render, readback and upload times."""
+    return bool(os.environ.get("SDF_RAYMARCH_LOG_TIMINGS"))
 
 
 class Job:
@@ -128,7 +130,7 @@ class Frame:
         self.upload = time.perf_counter() - t0
         self.job = job
         self.timings = dict(image.timings, upload=self.upload)
-        if LOG_TIMINGS:
+        if log_timings():
             t = self.timings
             print(f"SDF viewport frame {w}x{h}: render {1000 * t['render']:.1f} ms, "
                   f"readback {1000 * t['readback']:.1f} ms, upload {1000 * t['upload']:.1f} ms", flush=True)

@@ -50,7 +50,10 @@ def register():
             _registered_modules.append(module)
         handlers.register()
         events.enabled = True
-        handlers.on_load_post()  # bring trees already in the file up to date
+        # Bring trees already in the file up to date. While Blender starts, add-ons register
+        # before any file is loaded and bpy.data is restricted; load_post runs for it later.
+        if hasattr(bpy.data, "node_groups"):
+            handlers.on_load_post()
     except Exception:
         unregister()
         raise

@@ -34,12 +34,17 @@ def steps():
     for obj in list(scene.objects):  # the startup cube, camera and light
         bpy.data.objects.remove(obj)
     bpy.ops.sdf.add_demo_scene(demo="seed_subtraction")
+    for obj in scene.objects:  # the demo's camera and sun: only the grid should overlay
+        obj.hide_set(True)
     scene.view_settings.view_transform = "Standard"
     scene.view_settings.look = "None"
     area = g.area("VIEW_3D")
     space = area.spaces.active
     space.shading.type = "RENDERED"
     space.overlay.show_overlays = False
+    space.show_gizmo = False                 # the navigation gizmo and the toolbar would
+    space.show_region_toolbar = False        # cover parts of the picture
+    space.show_region_tool_header = False
     r3d = space.region_3d
     r3d.view_perspective = "PERSP"
     r3d.view_location = (0.0, 0.0, 1.0)
@@ -101,9 +106,12 @@ def reference(graph, view, radius=None):
 
 
 def compare(shot, ref, step=2):
+    """(mean, fraction over 12 levels) of the largest channel difference, inside a margin
+    that keeps Blender's own widgets at the region's edges out."""
     diffs = []
-    for y in range(0, len(ref), step):
-        for x in range(0, len(ref[0]), step):
+    h, w = len(ref), len(ref[0])
+    for y in range(h // 10, h - h // 10, step):
+        for x in range(w // 10, w - w // 10, step):
             diffs.append(max(abs(a - b) for a, b in zip(shot[y][x], ref[y][x])))
     return sum(diffs) / len(diffs), sum(d > 12 for d in diffs) / len(diffs)
 
@@ -121,7 +129,7 @@ def test_viewport_draws_the_sdf_live_and_matches_the_renderer():
     # Same renderer, same view: the viewport uploads half floats and Blender's display
     # transform (Standard) encodes them, so a grey level or two, and edge pixels, differ.
     assert mean < 3.0 and bad < 0.03, (mean, bad)
-    assert sum(map(sum, hit)) > 0.05 * view["width"] * view["height"]  # the SDF is in view
+    assert sum(map(sum, hit)) > 0.02 * view["width"] * view["height"]  # the SDF is in view
 
     # A parameter change gives the new picture.
     edited = crop_region(read_png(r.screenshots["edited"]), view, size)

@@ -83,7 +83,7 @@ def set_light(scene, render):
 
 def add_demo(scene, name):
     """Build demo `name` into `scene`; returns (tree, messages)."""
-    graph = demos.load(name)
+    graph = demos.load(name).with_absolute_paths()  # the demo's images, wherever Blender runs
     graph.check()
     tree, messages = convert.graph_to_tree(graph, name=demos.by_name(name).title)
     render = graph.sections.get("render") or {}

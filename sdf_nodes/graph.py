@@ -80,6 +80,20 @@ class Graph:
         g._load_problems = list(self._load_problems)
         return g
 
+    def with_absolute_paths(self):
+        """A copy whose file parameters (images) are absolute, resolved against base_dir, so the
+        graph can move away from its scene file (into a Blender tree, say)."""
+        import os
+        g = self.copy()
+        base = getattr(self, "base_dir", None)
+        for node in g.nodes.values():
+            t = CATALOG.get(node.type)
+            for p in (t.params if t else ()):
+                v = node.params.get(p.name)
+                if p.kind == "path" and isinstance(v, str) and v and base and not os.path.isabs(v):
+                    node.params[p.name] = os.path.normpath(os.path.join(base, v))
+        return g
+
     def subgraph(self, output):
         """The same nodes with another output: what "preview this node" renders."""
         g = self.copy()

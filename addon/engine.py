@@ -1,5 +1,6 @@
 """The "SDF Raymarch" render engine: F12, animations and `blender -b` batch renders through the
 project's renderer, and (viewport.py) the live 3D viewport."""
+import os
 from array import array
 
 import bpy
@@ -18,16 +19,27 @@ def rows(matrix):
 
 def scene_graph(scene, depsgraph=None, preview=False):
     """The Graph the scene renders: its chosen SDF tree with the scene's light and render
-    settings as the `render` section. preview: show the node the artist chose with "Preview
-    This Node" instead of the tree's output. Raises SceneError with a readable message."""
+    settings as the `render` section. depsgraph: read the tree as evaluated there, so a frame
+    of an animation (`blender -b -a`, a render farm) has that frame's keyframed and driven
+    values: the scene's pointer leads to the original tree, which an animation render does not
+    update. preview: show the node chosen with "Preview This Node" instead of the output.
+    Raises SceneError with a readable message."""
     from . import api
-    graph, node_map = api.scene_graph(scene)
-    graph.sections.pop("camera", None)  # the engine passes Blender's own camera matrices
     tree = scene.sdf_raymarch.tree
-    if preview and tree is not None:
-        root = preview_root(tree, node_map)
-        if root is not None:
-            graph = graph.subgraph(root)
+    if tree is None:
+        graph, node_map = api.scene_graph(scene)  # an empty graph that says why
+    else:
+        if depsgraph is not None:
+            try:
+                tree = tree.original.evaluated_get(depsgraph)
+            except (RuntimeError, ReferenceError):  # not in this depsgraph: the original will do
+                pass
+        graph, node_map = api.tree_to_graph(tree)
+        graph.sections["render"] = api.render_section(scene)
+        if preview:
+            root = preview_root(tree, node_map)
+            if root is not None:
+                graph = graph.subgraph(root)
     graph.check()
     return graph
 
@@ -126,6 +138,8 @@ class SdfRenderEngine(bpy.types.RenderEngine):
     def _render_image(self, depsgraph, scene, width, height):
         try:
             graph = scene_graph(scene, depsgraph)
+            if os.environ.get("SDF_RAYMARCH_DEBUG"):
+                print(f"SDF Raymarch: frame {scene.frame_current}: {graph.dumps()}", flush=True)
             if scene.camera is None:
                 raise SceneError("the scene has no camera")
             cam = blender_camera(depsgraph, scene.camera, width, height)

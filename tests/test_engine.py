@@ -169,3 +169,53 @@ def test_problems_are_reported_not_raised(scene, tmp_path):
     assert "radius must be at least 0" in str(e.value)
     ball.sdf_radius = 1.0
     render_to(scene, tmp_path / "good.png")  # and the next render works
+
+
+def test_animation_render_gives_every_frame_its_values(scene, tmp_path):
+    """render(animation=True), as `blender -b -a` does: no frame_set in between, so the frames'
+    values must come from the depsgraph being rendered (keyframed radius, moving object)."""
+    from sdf_raymarch.addon import ids
+    tree = demo(scene)
+    ball = next(n for n in tree.nodes if getattr(n, "sdf_type", "") == "sphere")
+    ball.sdf_radius = 0.9
+    ball.keyframe_insert("sdf_radius", frame=1)
+    ball.sdf_radius = 1.5
+    ball.keyframe_insert("sdf_radius", frame=3)
+    out = next(n for n in tree.nodes if n.bl_idname == ids.OUTPUT)
+    shape = out.inputs[0].links[0].from_node
+    empty = bpy.data.objects.new("Mover", None)
+    scene.collection.objects.link(empty)
+    follow = tree.nodes.new(ids.OBJECT_TRANSFORM)
+    follow.object = empty
+    tree.links.new(shape.outputs[0], follow.inputs[0])
+    tree.links.new(follow.outputs[0], out.inputs[0])
+    empty.location = (0.0, 0.0, 0.0)
+    empty.keyframe_insert("location", frame=1)
+    empty.location = (0.0, 0.0, 0.8)
+    empty.keyframe_insert("location", frame=3)
+    scene.frame_start, scene.frame_end = 1, 3
+    scene.frame_set(1)
+    from sdf_raymarch.addon import engine
+    seen = []
+    original = engine.scene_graph
+
+    def spy(*args, **kwargs):
+        g = original(*args, **kwargs)
+        seen.append(g)
+        return g
+    import pytest as _pytest
+    mp = _pytest.MonkeyPatch()
+    mp.setattr(engine, "scene_graph", spy)
+    try:
+        scene.render.filepath = str(tmp_path / "anim_####")
+        scene.render.image_settings.file_format = "PNG"
+        bpy.ops.render.render(animation=True)
+    finally:
+        mp.undo()
+    radii = [next(n for n in g.nodes.values() if n.type == "sphere").params["radius"] for g in seen]
+    heights = [next(n for n in g.nodes.values() if n.type == "transform").params.get("location", [0, 0, 0])[2]
+               for g in seen]
+    assert radii == pytest.approx([0.9, 1.2, 1.5], abs=1e-6)
+    assert heights == pytest.approx([0.0, 0.4, 0.8], abs=1e-6)
+    frames = [read(tmp_path / f"anim_000{i}.png")[3] for i in (1, 2, 3)]
+    assert frames[0] != frames[1] != frames[2]

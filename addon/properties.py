@@ -76,7 +76,13 @@ def make_property(param, update=None, attr=None):
         items = [(c, c.replace("_", " ").capitalize(), "") for c in p.choices]
         return bpy.props.EnumProperty(items=items, default=p.default, **common)
     if k == "path":
-        return bpy.props.StringProperty(default=str(p.default or ""), subtype="FILE_PATH", **common)
+        # `//` paths (relative to the .blend file) are meant: Blender 4.5+ warns about them
+        # unless the property says so; 4.2 to 4.4 do not know the option.
+        try:
+            return bpy.props.StringProperty(default=str(p.default or ""), subtype="FILE_PATH",
+                                            options={"PATH_SUPPORTS_BLEND_RELATIVE"}, **common)
+        except TypeError:
+            return bpy.props.StringProperty(default=str(p.default or ""), subtype="FILE_PATH", **common)
     raise ValueError(f"parameter {p.name}: kind {k!r} has no Blender property (teach addon/properties.py)")
 
 

@@ -24,7 +24,7 @@ import bpy
 
 from ..sdf_nodes import CATALOG, Graph, Node, Problem
 from ..sdf_nodes.graph import MAX_NODES
-from . import groups, ids, objects, output, properties
+from . import groups, ids, images, objects, output, properties
 from .console import log_once
 
 SEPARATOR = "/"       # between a Group node's id and the ids of the nodes it inlines
@@ -64,12 +64,16 @@ class NodeMap(dict):
     top: id -> the node of the converted tree itself that answers for it: the node, or for
          ids inlined from a group, the Group node in the converted tree.
     output_explained: a conversion problem already says why the graph has no output.
+    superseded: id -> validator messages that a conversion problem of that node explains better
+         (an image that cannot be used leaves the path empty, and the validator would add that
+         no image file is set); the problem display leaves them out.
     """
 
     def __init__(self):
         super().__init__()
         self.top = {}
         self.output_explained = False
+        self.superseded = {}
 
 
 class _Scope:
@@ -105,7 +109,8 @@ def _passthrough(node):
 
 class _Converter:
     def __init__(self, tree):
-        self.graph = Graph()
+        # Relative image paths are relative to the .blend file's folder, as Blender's `//` are.
+        self.graph = Graph(base_dir=images.blend_dir())
         self.map = NodeMap()
         self.root = _Scope(tree)
         self.scopes = [self.root]
@@ -191,10 +196,21 @@ class _Converter:
     def _emit_catalog(self, scope, node, gid):
         t = CATALOG[node.sdf_type]
         params = {}
+        image_params = images.image_params(t)
+        unusable = []
         for p in t.params:
-            v = properties.read(node, p)
+            if p in image_params:  # an Image datablock or a file path (addon/images.py)
+                v, problems = images.param_value(node, p)
+                for m in problems:
+                    self.problem(gid, m)
+                if problems and not v:
+                    unusable.append(p.name)
+            else:
+                v = properties.read(node, p)
             if v != properties.plain(p, p.default):
                 params[p.name] = v
+        for name in unusable:
+            self.map.superseded.setdefault(gid, set()).update(_empty_messages(t, params, name))
         self.graph.nodes[gid] = Node(t.name, params, self._inputs(scope, node, gid, t.inputs), node.label or None)
 
     def _emit_object(self, scope, node, gid):
@@ -321,6 +337,18 @@ class _Converter:
         return self.graph, self.map
 
 
+def _empty_messages(t, params, name):
+    """What node type t's check says because param `name` is empty, given the other params."""
+    if t.check is None:
+        return set()
+    try:
+        empty = set(t.check(t.resolve({**params, name: ""})))
+        named = set(t.check(t.resolve({**params, name: "image"})))
+    except Exception:  # values the validator names anyway
+        return set()
+    return empty - named
+
+
 def tree_to_graph(tree):
     """(Graph, NodeMap) for an SdfSceneTree; see the module doc. Never raises for a bad tree:
     what is wrong is in graph.validate(), each problem naming a node id that NodeMap resolves."""
@@ -361,7 +389,11 @@ def graph_to_tree(graph, tree=None, name="SDF Scene"):
                     messages.append(f"node '{nid}': {t.name} has no parameter {k!r}, left out")
                     continue
                 try:
-                    properties.write(node, t.param(k), v)
+                    if t.param(k) in images.image_params(t):
+                        messages += [f"node '{nid}': {m}" for m in
+                                     images.import_value(node, t.param(k), v, graph.base_dir)]
+                    else:
+                        properties.write(node, t.param(k), v)
                 except ValueError as e:
                     messages.append(f"node '{nid}': {k} {e}")
             made[nid] = node

@@ -53,6 +53,8 @@ def messages_by_node(tree, problems, node_map, graph=None):
     """({node pointer: [message]}, [tree-level message]) for the nodes of `tree`."""
     by_node, tree_level = {}, []
     for p in problems:
+        if p.message in node_map.superseded.get(p.node, ()):
+            continue  # a conversion problem of the node says it better
         top = node_map.top.get(p.node) if p.node is not None else None
         if top is None or top.id_data != tree:
             tree_level.append(p.message if p.node is None else str(p))

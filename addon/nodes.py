@@ -1,13 +1,13 @@
 """Node classes generated from the catalogue: one per sdf_nodes.CATALOG entry, none written out.
 
 `make_node_class(node_type)` builds the class with type(): its bl_idname (ids.node_idname), its
-label and doc, one property per Param (addon/properties.py) and one SDF input socket per catalogue
-input. Every SDF node has one SDF output.
+label and doc, one property per Param (addon/properties.py), an Image pointer beside a Param that
+names an image file (addon/images.py), and one SDF input socket per catalogue input. Every SDF node has one SDF output.
 """
 import bpy
 
 from ..sdf_nodes import CATALOG
-from . import events, ids, properties
+from . import events, ids, images, properties
 from .base import SdfNode
 
 OUTPUT_NAME = "SDF"
@@ -40,8 +40,12 @@ class CatalogNode(SdfNode):
     def draw_buttons(self, context, layout):
         self.draw_problems(layout)
         col = layout.column()
+        image_params = images.image_params(self.node_type)
         for p in self.node_type.params:
-            col.prop(self, properties.attr_name(p))
+            if p in image_params:
+                images.draw(self, col, p)
+            else:
+                col.prop(self, properties.attr_name(p))
 
     def draw_buttons_ext(self, context, layout):
         t = self.node_type
@@ -51,12 +55,18 @@ class CatalogNode(SdfNode):
         box.label(text=f"Distance: {t.exactness}")
         col = layout.column()
         col.use_property_split = True
+        image_params = images.image_params(t)
         for p in t.params:
-            col.prop(self, properties.attr_name(p))
+            if p in image_params:
+                images.draw(self, col, p, full=True)
+            else:
+                col.prop(self, properties.attr_name(p))
 
 
 def make_node_class(t):
     annotations = {properties.attr_name(p): properties.make_property(p, update=_param_changed) for p in t.params}
+    # Blender-only extras: an Image pointer beside each parameter that names an image file.
+    annotations.update(images.node_properties(t, update=_param_changed))
     namespace = {
         "bl_idname": ids.node_idname(t.name),
         "bl_label": t.label,
@@ -67,6 +77,8 @@ def make_node_class(t):
         "__doc__": t.doc.replace("`", ""),
         "__module__": __name__,
     }
+    if images.image_params(t):
+        namespace["bl_width_default"] = 240  # room for the image selector, as Image Texture nodes have
     return type(ids.node_idname(t.name), (CatalogNode, bpy.types.Node), namespace)
 
 

@@ -9,7 +9,7 @@ import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..sdf_nodes import Graph, SceneError
-from . import convert, ids, scene_settings
+from . import convert, ids, images, scene_settings
 from .console import log_once
 
 
@@ -75,7 +75,7 @@ class SDF_OT_import_scene(bpy.types.Operator, ImportHelper):
 
 
 class SDF_OT_export_scene(bpy.types.Operator, ExportHelper):
-    """Write the SDF tree (the one in the node editor, else the scene's) as a scene file (.json)"""
+    """Write the SDF tree (the node editor's, else the scene's) as a scene file (.json), packed images beside it"""
     bl_idname = "sdf.export_scene"
     bl_label = "Export SDF Scene (.json)"
 
@@ -109,14 +109,16 @@ class SDF_OT_export_scene(bpy.types.Operator, ExportHelper):
                                    "scene's tree in Render Properties > SDF Raymarch")
             return {"CANCELLED"}
         try:
-            graph, _ = convert.tree_to_graph(tree)
+            graph, node_map = convert.tree_to_graph(tree)
+            # Image paths relative to the file; packed, generated and edited images written beside it.
+            image_messages = images.export_paths(graph, node_map, self.filepath)
             if self.use_render_settings:
                 graph.sections["render"] = scene_settings.render_section(context.scene, context.view_layer)
             if self.use_camera:
                 camera = scene_settings.camera_section(context.scene)
                 if camera:
                     graph.sections["camera"] = camera
-            problems = [str(p) for p in graph.validate()]
+            problems = image_messages + [str(p) for p in graph.validate()]
             graph.save(self.filepath)
         except OSError as e:
             self.report({"ERROR"}, _one_line(f"Could not write {self.filepath}: {e.strerror or e}"))

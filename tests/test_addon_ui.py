@@ -59,6 +59,14 @@ class Layout:
         self._icon(icon)
         self.log.append(("prop", name))
 
+    def template_ID(self, data, property, new="", open="", unlink="", **kwargs):
+        rna = data.bl_rna.properties.get(property)
+        assert rna is not None and rna.type == "POINTER", f"{data!r} has no ID pointer {property!r}"
+        for idname in (new, open, unlink):
+            if idname:
+                OpProps(idname)  # the operator exists
+        self.log.append(("template_ID", property))
+
     def label(self, text="", icon=None, **kwargs):
         assert isinstance(text, str)
         self._icon(icon)
@@ -83,7 +91,7 @@ def context_for(scene, tree):
 
 
 def test_every_node_draws_its_buttons(scene):
-    from sdf_raymarch.addon import ids, properties
+    from sdf_raymarch.addon import ids, images, properties
     from sdf_raymarch.sdf_nodes import CATALOG
     tree = blender_env.build_reference_scene(scene)
     for t in CATALOG.values():
@@ -97,8 +105,11 @@ def test_every_node_draws_its_buttons(scene):
             layout = Layout()
             draw(ctx, layout)
         if getattr(node, "sdf_type", ""):
-            drawn = [name for kind, name in layout.log if kind == "prop"]
-            assert drawn == [properties.attr_name(p) for p in CATALOG[node.sdf_type].params]
+            # every param as a property, but those naming images: an image selector instead
+            t = CATALOG[node.sdf_type]
+            drawn = [name for kind, name in layout.log if kind in ("prop", "template_ID")]
+            assert drawn == [images.datablock_attr(p) if p in images.image_params(t) else properties.attr_name(p)
+                             for p in t.params]
     assert tree.nodes["Hole"].draw_label() == "Hollow"
     assert tree.nodes["Follow"].draw_label() == "Handle"
     import sys

@@ -424,3 +424,25 @@ def test_the_node_draws_an_image_selector(scene, tmp_path):
     assert ("prop", "sdf_image") not in layout.log  # the image wins
     assert ("label", f"{W} x {H}, file") in layout.log
     assert node.bl_width_default == 240
+
+
+@pytest.mark.gpu
+def test_the_renderer_reads_the_cache_files(scene, renderer, tmp_path):
+    """The GPU gets the same heights as the evaluator from packed and generated images."""
+    import random
+
+    from sdf_nodes import Graph as PlainGraph  # the renderer's copy of the package
+    packed = bpy.data.images.load(write_image(tmp_path / "p.png"))
+    packed.pack()
+    os.remove(tmp_path / "p.png")
+    gen = bpy.data.images.new("G", 6, 4, float_buffer=True)
+    gen.pixels.foreach_set(array("f", [0.1 * (k // 4 % 6) + 0.05 * (k // 24) for k in range(96)]))
+    rng = random.Random(2)
+    pts = [(rng.uniform(-2.2, 2.2), rng.uniform(-2.2, 2.2), rng.uniform(-0.3, 2.3)) for _ in range(200)]
+    for image in (packed, gen):
+        tree, _ = terrain_tree(image)
+        graph = convert(tree)
+        ev = evaluator(graph)
+        gpu = renderer.probe(PlainGraph.from_dict(graph.to_dict()), pts)
+        for p, d in zip(pts, gpu):
+            assert abs(d - ev.distance(p)) <= 2e-5 + 1e-5 * abs(d), (image.name, p, d)

@@ -77,12 +77,10 @@ def make_property(param, update=None, attr=None):
         return bpy.props.EnumProperty(items=items, default=p.default, **common)
     if k == "path":
         # `//` paths (relative to the .blend file) are meant: Blender 4.5+ warns about them
-        # unless the property says so; 4.2 to 4.4 do not know the option.
-        try:
-            return bpy.props.StringProperty(default=str(p.default or ""), subtype="FILE_PATH",
-                                            options={"PATH_SUPPORTS_BLEND_RELATIVE"}, **common)
-        except TypeError:
-            return bpy.props.StringProperty(default=str(p.default or ""), subtype="FILE_PATH", **common)
+        # unless the property says so; 4.2 to 4.4 do not know the option, and refuse the whole
+        # class when it registers (bpy.props defers the check), so ask the version.
+        extra = {"options": {"PATH_SUPPORTS_BLEND_RELATIVE"}} if bpy.app.version >= (4, 5, 0) else {}
+        return bpy.props.StringProperty(default=str(p.default or ""), subtype="FILE_PATH", **extra, **common)
     raise ValueError(f"parameter {p.name}: kind {k!r} has no Blender property (teach addon/properties.py)")
 
 

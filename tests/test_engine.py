@@ -219,3 +219,19 @@ def test_animation_render_gives_every_frame_its_values(scene, tmp_path):
     assert heights == pytest.approx([0.0, 0.4, 0.8], abs=1e-6)
     frames = [read(tmp_path / f"anim_000{i}.png")[3] for i in (1, 2, 3)]
     assert frames[0] != frames[1] != frames[2]
+
+
+def test_unregister_releases_the_render_contexts(scene, tmp_path):
+    from sdf_raymarch.addon import gl_context
+    demo(scene)
+    render_to(scene, tmp_path / "a.png")
+    renderers = list(gl_context._all)
+    assert renderers and all(r.ctx is not None for r in renderers)
+    assert all(r.live_objects() > 0 for r in renderers)
+    import sdf_raymarch
+    sdf_raymarch.unregister()
+    try:
+        assert gl_context._all == []
+        assert all(r.ctx is None and r.live_objects() == 0 for r in renderers)
+    finally:
+        sdf_raymarch.register()

@@ -385,3 +385,18 @@ def test_a_second_renderer_in_the_same_thread_does_not_disturb_the_first(rendere
     other.release()
     assert renderer.render(g, 24, 16).color == before.color
     assert renderer.probe(g, [(0.0, 0.0, 3.0)])[0] == pytest.approx(1.0, abs=1e-5)
+
+
+def test_renderer_attached_to_an_existing_context_leaves_it_alive():
+    import moderngl
+    ctx = moderngl.create_standalone_context(backend="egl")
+    try:
+        r = Renderer(ctx=ctx)
+        img = r.render(sphere_on_plane(), 16, 12)
+        assert img.hit_fraction() > 0.2
+        r.release()
+        assert r.ctx is None
+        ctx.__enter__()
+        assert ctx.buffer(reserve=16).size == 16  # the context it was handed still works
+    finally:
+        ctx.release()

@@ -69,6 +69,20 @@ def steps():
     yield 3.0
     g.screenshot("overlays")
     g.record("view_after", view_state(area))
+    space.overlay.show_overlays = False
+    r3d.view_perspective = "ORTHO"
+    yield 4.0
+    g.screenshot("ortho")
+    g.record("view_ortho", view_state(area))
+    r3d.view_perspective = "CAMERA"   # the demo's camera, zoomed and offset in the view
+    r3d.view_camera_zoom = 12.0
+    r3d.view_camera_offset = (0.04, -0.03)
+    yield 4.0
+    g.screenshot("camera")
+    g.record("view_camera", view_state(area))
+    ball.sdf_radius = -1.0            # a bad value: a message, and the last good frame stays
+    yield 3.0
+    g.screenshot("error")
 
 g.run(steps)
 '''
@@ -152,6 +166,23 @@ def test_viewport_draws_the_sdf_live_and_matches_the_renderer():
                 changed_off += d > 24
     assert changed_off > 0.002 * n_off  # grid lines in the background
     assert changed_on_sdf < 0.01 * n_sdf  # hidden behind the SDF's depth
+
+    # Orthographic and camera views (zoom, offset) draw what the renderer draws for them.
+    for shot_name, key in (("ortho", "view_ortho"), ("camera", "view_camera")):
+        v = r.data[key]
+        shot_v = crop_region(read_png(r.screenshots[shot_name]), v, size)
+        ref_v, _ = reference(graph, v, radius=r.data["radius_after"])
+        m, b = compare(shot_v, ref_v)
+        assert m < 3.0 and b < 0.03, (shot_name, m, b)
+
+    # A bad value: the viewport says so in red and keeps the last good frame.
+    v = r.data["view_camera"]
+    err = crop_region(read_png(r.screenshots["error"]), v, size)
+    cam = crop_region(read_png(r.screenshots["camera"]), v, size)
+    top = err[: v["height"] // 6]
+    reddish = sum(1 for row in top for p in row if p[0] > 180 and p[1] < 130 and p[2] < 130)
+    assert reddish > 50, reddish
+    assert compare(err, cam)[0] < 1.0  # below the message, the same picture
 
     # Nothing renders while nothing changes.
     log = r.log

@@ -1,4 +1,7 @@
 // GLSL ES has no default float precision in fragment shaders, and mediump (as low as 16 bits)
 // cannot march a ray: everything runs in highp, as the desktop renderer does in 32-bit floats.
+// Samplers default to lowp, and a lookup returns the sampler's precision: heightfield grids
+// and maps are 32-bit float textures, which lowp (8 to 10 bits on phones) would ruin.
 precision highp float;
 precision highp int;
+precision highp sampler2D;

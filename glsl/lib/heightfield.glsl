@@ -17,6 +17,13 @@
 // which the Lipschitz bound and the oracle comparison cannot tolerate. A fetch counter for
 // the benchmark (glsl/heightfield_bench.py) counts one per lookup, as a filtered fetch would.
 float hfValue(sampler2D tex, vec2 uv) {
+// HF_TEXEL turns a fetched texel into its value: the R channel of the R32F grid. The Shadertoy
+// export, whose channels are 8-bit images, defines it to decode a 16-bit code from R and G
+// (lib/heightfield_shadertoy.glsl). Defined here, in the function, so the map passes that
+// take hfValue alone (glsl/heightfield.py) get it too.
+#ifndef HF_TEXEL
+#define HF_TEXEL(c) ((c).r)
+#endif
 #ifdef SDF_COUNT_FETCHES
     sdfFetches += 1;
 #endif
@@ -25,10 +32,10 @@ float hfValue(sampler2D tex, vec2 uv) {
     ivec2 i0 = clamp(ivec2(floor(c)), ivec2(0), max(n - 2, ivec2(0)));
     ivec2 i1 = min(i0 + 1, n - 1);
     vec2 f = c - vec2(i0);
-    float a = texelFetch(tex, i0, 0).r;
-    float b = texelFetch(tex, ivec2(i1.x, i0.y), 0).r;
-    float d = texelFetch(tex, ivec2(i0.x, i1.y), 0).r;
-    float e = texelFetch(tex, i1, 0).r;
+    float a = HF_TEXEL(texelFetch(tex, i0, 0));
+    float b = HF_TEXEL(texelFetch(tex, ivec2(i1.x, i0.y), 0));
+    float d = HF_TEXEL(texelFetch(tex, ivec2(i0.x, i1.y), 0));
+    float e = HF_TEXEL(texelFetch(tex, i1, 0));
     float lo = a + (b - a) * f.x;
     float hi = d + (e - d) * f.x;
     return lo + (hi - lo) * f.y;
@@ -75,6 +82,9 @@ float hfBound(vec3 q, sampler2D heights, sampler2D reach, vec4 info, vec4 shape)
     float gap = q.z - (shape.w + shape.z * hfValue(heights, uv));
     float a = abs(gap);
     float best = a * info.x;
+#ifndef HF_PLAIN_BOUND
+// The Shadertoy export has no reach map (its channels take images, not computed maps) and
+// defines HF_PLAIN_BOUND: the bound is then a * info.x alone, still 1-Lipschitz.
 #ifdef SDF_COUNT_FETCHES
     sdfFetches += 1;
 #endif
@@ -95,6 +105,7 @@ float hfBound(vec3 q, sampler2D heights, sampler2D reach, vec4 info, vec4 shape)
         k2 *= 0.25;
         best = max(best, min(near[k], a / sqrt(1.0 + k2)));
     }
+#endif
     return gap < 0.0 ? -best : best;
 }
 

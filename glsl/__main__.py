@@ -105,8 +105,8 @@ def cmd_export(args):
         if fmt != "snippet":
             raise CliError("--no-material applies to the snippet export only")
         options["material"] = False
+    # Relative image paths start from the scene file's folder: Graph.load sets graph.base_dir.
     if fmt != "snippet":
-        options["base_dir"] = os.path.dirname(os.path.abspath(args.scene))
         if args.size:
             options["width"], options["height"] = parse_size(args.size)
     elif args.size:
@@ -115,9 +115,24 @@ def cmd_export(args):
         options["title"] = args.title or os.path.splitext(os.path.basename(args.scene))[0]
     elif args.title:
         raise CliError("--title applies to the html export only")
-    write_text(args.output, export_mod.export(graph, fmt, **options))
-    if args.output and args.output != "-":
-        print(f"wrote {args.output} ({fmt})")
+    to_stdout = not args.output or args.output == "-"
+    stem = "scene" if to_stdout else os.path.splitext(os.path.basename(args.output))[0]
+    result = export_mod.export_files(graph, fmt, name=stem, **options)
+    if result.files and to_stdout:
+        raise CliError(f"the {fmt} export of this scene writes {', '.join(sorted(result.files))} "
+                       "beside the shader: give -o FILE")
+    write_text(args.output, result.text)
+    folder = os.path.dirname(os.path.abspath(args.output)) if not to_stdout else ""
+    for name, data in sorted(result.files.items()):
+        path = os.path.join(folder, name)
+        try:
+            with open(path, "wb") as f:
+                f.write(data)
+        except OSError as e:
+            raise CliError(f"{path}: cannot write ({e.strerror})") from None
+    if not to_stdout:
+        extra = "".join(f" and {os.path.join(os.path.dirname(args.output), n)}" for n in sorted(result.files))
+        print(f"wrote {args.output} ({fmt}){extra}")
 
 
 
@@ -202,7 +217,8 @@ def build_parser():
                    help="snippet: map() and mapMaterial() to paste into a shader; shadertoy: an "
                         "Image tab shader; webgl: a GLSL ES 3.00 fragment shader; html: a page "
                         "that draws the scene with mouse orbit, needing nothing else")
-    e.add_argument("-o", "--output", help="write to FILE instead of standard output")
+    e.add_argument("-o", "--output", help="write to FILE instead of standard output (shadertoy: "
+                                          "heightfield grids go beside it as FILE_channelK.png)")
     e.add_argument("--params", choices=("uniforms", "constants"),
                    help="scene parameters as named uniforms or folded constants (default: "
                         "uniforms for snippet and webgl, constants for html; Shadertoy has "

@@ -184,61 +184,206 @@ def test_export_api_errors():
         export(g, "shadertoy")
 
 
-# --- the texture hook (heightfields) --------------------------------------------------------------
+# --- heightfields: what each format does with their textures ------------------------------------
+
+DEMOS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "demos")
 
 
-@pytest.fixture
-def textured(monkeypatch, tmp_path):
-    """A stand-in for the heightfield node to come: a node type with an image path parameter
-    (texture_param), for which codegen would declare `uniform sampler2D NAME;` and list the
-    image in Compiled.textures; the exports bind it."""
-    import dataclasses
-    from sdf_nodes.catalog import Param
-    sphere = CATALOG["sphere"]
-    monkeypatch.setitem(CATALOG, "image_sphere", dataclasses.replace(
-        sphere, name="image_sphere", params=sphere.params + (Param("image", "path", ""),),
-        texture_param="image"))
-    png = tmp_path / "terrain.png"
-    png.write_bytes(b"\x89PNG\r\n\x1a\nnot really")
-    g = sphere_on_plane()
-    g.nodes["ball"].type = "image_sphere"
-    g.nodes["ball"].params["image"] = "terrain.png"
-    real = codegen.generate
-
-    def generate(graph, root=None, params="block", material=True):
-        c = real(graph, root, params, material)
-        c.source = "uniform sampler2D tex0;\n" + c.source.replace(
-            "float map(vec3 p0) {\n", "float map(vec3 p0) {\n    float h = texture(tex0, p0.xy).r;\n")
-        c.textures = [("tex0", "ball", "image")]
-        return c
-    monkeypatch.setattr(export_mod.codegen, "generate", generate)
-    return g, tmp_path
+def terrain():
+    return Graph.load(os.path.join(DEMOS, "terrain.json"))
 
 
-def test_textures_become_channels_and_data_uris(textured):
-    g, base = textured
-    st = export(g, "shadertoy", base_dir=str(base))
-    assert "#define tex0 iChannel0" in st and "uniform sampler2D tex0" not in st
-    assert re.search(r"// iChannel0: load the image terrain\.png \(node ball\)", st)
+def slots(g):
+    """{role: TextureSlot} of the (one) heightfield of a scene."""
+    return {s.role: s for s in codegen.generate(g).textures}
+
+
+def grid_of(g, node="terrain"):
+    from sdf_nodes import heightmap
+    P = CATALOG["heightfield"].resolve(g.nodes[node].params)
+    return P, heightmap.grid_for(P, g.base_dir, node)
+
+
+def function_terrain(seed=3, n=48, method="cone", **params):
+    g = Graph()
+    g.add("hills", "heightfield", source="ridges", resolution=n, seed=seed, method=method,
+          size=[4.0, 3.0, 1.0], height=0.8, color=[0.4, 0.5, 0.3], **params)
+    g.add("ball", "sphere", center=[0.6, 0.2, 1.0], radius=0.35, color=[0.8, 0.3, 0.2])
+    g.output = g.add("u", "union", a="hills", b="ball")
+    g.sections["camera"] = {"location": [3.0, -6.0, 3.5], "look_at": [0.0, 0.0, 0.3], "lens": 35}
+    g.sections["render"] = {"shadows": "soft", "ao": True}
+    return g
+
+
+def test_heightfield_snippet_and_webgl_say_what_each_texture_holds():
+    g = terrain()
+    s = slots(g)
+    P, grid = grid_of(g)
+    info = grid.info(P.size, P.height)
+    for fmt in ("snippet", "webgl"):
+        text = export(g, fmt, params="uniforms")
+        for role in ("heights", "cones", "reach"):
+            assert f"uniform sampler2D {s[role].name};" in text
+        assert f"uniform vec4 {s['hf'].name};" in text
+        assert f"sampler2D {s['heights'].name}: R32F 384x384: the grid's values" in text
+        assert f"sampler2D {s['cones'].name}: RG32F 384x384: the relaxed cone map" in text
+        assert f"sampler2D {s['reach'].name}: RGBA32F 384x384: per grid point the distances" in text
+        assert f"vec4 {s['hf'].name}: (1/sqrt(1+L^2), lowest value, highest value, cone scale)" in text
+        assert f"set it to {export_mod.glsl_literal('vec4', info)}" in text
+        assert "the image terrain_height.png, luminance" in text
+        # the snippet's own marcher may call the ray hooks; the WebGL shader's march() does
+        assert ("// Ray hooks: sdfRayBegin(ro, rd, tMax)" in text) == (fmt == "snippet")
+        const = export(g, fmt, params="constants")
+        assert f"const vec4 {s['hf'].name} = {export_mod.glsl_literal('vec4', info)};" in const
+        assert f"uniform vec4 {s['hf'].name};" not in const and "folded in below as a constant" in const
+        assert f"uniform sampler2D {s['heights'].name};" in const  # textures stay uniforms
+    # the page's table sets the vec4 in uniforms mode
+    _, table, _ = webgl_program(g, params="uniforms")
+    assert (s["hf"].name, "vec4", list(info)) in table
+    # a method without cone map says what to bind in its cones slot
+    g.nodes["terrain"].params["method"] = "bisection"
+    assert f"sampler2D {s['cones'].name}: not read by method bisection: bind the heights texture" in export(g, "snippet")
+
+
+def decode_channel(tmp_path, png):
+    """The 16-bit codes of a Shadertoy channel image (R high byte, G low byte), bottom row first."""
+    from glsl.image_io import read_pixels
+    path = tmp_path / "channel.png"
+    path.write_bytes(png)
+    w, h, c, px = read_pixels(path)
+    assert c == 3
+    return w, h, [round(px[3 * i] * 255) * 256 + round(px[3 * i + 1] * 255) for i in range(w * h)]
+
+
+def test_shadertoy_heightfield_becomes_a_channel_image_with_the_plain_bound(tmp_path):
+    pytest.importorskip("OpenImageIO")
+    g = terrain()
+    s = slots(g)
+    P, grid = grid_of(g)
+    result = export_mod.export_files(g, "shadertoy", name="terrain")
+    st = result.text
+    assert sorted(result.files) == ["terrain_channel0.png"]
+    code = re.sub(r"//[^\n]*", "", st)
+    assert not re.search(r"^\s*uniform\b", code, re.M)
+    for role in ("heights", "cones", "reach"):
+        assert f"#define {s[role].name} iChannel0" in code
+    assert "// iChannel0: load terrain_channel0.png, written beside this shader:" in st
+    assert "the 384x384 grid of node terrain from the image terrain_height.png, luminance," in st
+    assert "filter\n//   nearest, wrap clamp, vflip on" in st
+    # no cone map in Shadertoy: the relaxed cones fall back to sphere tracing the plain bound
+    assert "hfTrace_sphere(" in code and "hfTrace_relaxed_cone(" not in code
+    assert "#define HF_PLAIN_BOUND 1" in code
+    assert "its method relaxed_cone needs a cone map, so it is `sphere` here" in st
+    # the image is 16 bit: its codes travel exactly, and so the folded numbers are the grid's
+    w, h, codes = decode_channel(tmp_path, result.files["terrain_channel0.png"])
+    assert (w, h) == (grid.width, grid.height)
+    assert codes == [round(v * 65535) for v in grid.values]
+    info = grid.info(P.size, P.height)
+    m = re.search(rf"const vec4 {s['hf'].name} = vec4\(([^)]*)\);", code)
+    assert [float(x) for x in m.group(1).split(",")] == pytest.approx(info, rel=1e-6)
+    L = (1 / info[0] ** 2 - 1) ** 0.5
+    assert f"L = {L:.4g}" in st
     check(shadertoy_wrapped(st))
-    wg = export(g, "webgl")
-    assert "uniform sampler2D tex0;" in wg and "// uniform sampler2D tex0: the image terrain.png" in wg
-    check(wg)
-    page = export(g, "html", base_dir=str(base))
-    scene = _scene_of(page)
-    data = base64.b64encode((base / "terrain.png").read_bytes()).decode()
-    assert scene["textures"] == [["tex0", "data:image/png;base64," + data]]
-    g.nodes["ball"].params["image"] = "terrain.exr"
-    with pytest.raises(ExportError, match="browsers cannot show .exr images"):
-        export(g, "html", base_dir=str(base))
-    g.nodes["ball"].params["image"] = "missing.png"
-    with pytest.raises(ExportError, match="missing.png: cannot read the image of node ball"):
-        export(g, "html", base_dir=str(base))
+    # export() gives the same text, naming the image after the default stem
+    assert export(g, "shadertoy") == export_mod.export_files(g, "shadertoy", name="scene").text
+
+
+def test_shadertoy_function_and_float_heightfields(tmp_path):
+    OpenImageIO = pytest.importorskip("OpenImageIO")
+    from sdf_nodes import heightmap
+    # a function source is a grid computed in Python: written as a channel image too
+    g = function_terrain(method="bisection")
+    result = export_mod.export_files(g, "shadertoy", name="hills")
+    P, grid = grid_of(g, "hills")
+    _, _, codes = decode_channel(tmp_path, result.files["hills_channel0.png"])
+    assert codes == [round(v * 65535) for v in grid.values]
+    assert "hfTrace_bisection(" in result.text  # bisection needs no map: kept
+    assert "the 48x48 grid of node hills from ridges (frequency 3, 5 octaves" in result.text
+    check(shadertoy_wrapped(result.text))
+    # float values outside 0..1: the codes span the grid's range, height and offset follow
+    n = 40
+    vals = array("f", [-0.5 + 2.5 * ((i * 7 + j * 3) % n) / (n - 1) for j in range(n) for i in range(n)])
+    buf = OpenImageIO.ImageBuf(OpenImageIO.ImageSpec(n, n, 1, "float"))
+    buf.set_pixels(OpenImageIO.ROI(0, n, 0, n, 0, 1, 0, 1), vals)
+    buf.write(str(tmp_path / "float.exr"))
+    f = Graph(base_dir=str(tmp_path))
+    f.output = f.add("t", "heightfield", source="image", image="float.exr", size=[2.0, 2.0, 1.0],
+                     height=0.5, offset=0.1)
+    result = export_mod.export_files(f, "shadertoy")
+    P, grid = grid_of(f, "t")
+    assert (grid.vmin, grid.vmax) == pytest.approx((-0.5, 2.0))
+    m = re.search(r"vec4\(vec3\(2\.0, 2\.0, 1\.0\)\.xy, \(?([-\d.e]+)\)?, \(?([-\d.e]+)\)?\)", result.text)
+    height, offset = float(m.group(1)), float(m.group(2))
+    assert (height, offset) == pytest.approx((0.5 * 2.5, 0.1 - 0.25))
+    _, _, codes = decode_channel(tmp_path, result.files["scene_channel0.png"])
+    for v, c in zip(grid.values, codes):
+        assert abs(offset + height * c / 65535 - (0.1 + 0.5 * v)) <= height / 65535
+    check(shadertoy_wrapped(result.text))
+    heightmap.clear_cache()
+
+
+def test_shadertoy_channels_are_per_grid_and_at_most_four():
+    g = Graph()
+    ids = []
+    for k in range(5):
+        ids.append(g.add(f"t{k}", "heightfield", source="noise", resolution=16, seed=k % 4,
+                         center=[5.0 * k, 0.0, 0.0]))
+    g.output = ids[0]
+    for k in range(1, 5):
+        g.output = g.add(f"u{k}", "union", a=g.output, b=ids[k])
+    # t4 has t0's grid: four channels, t0 and t4 share one
+    result = export_mod.export_files(g, "shadertoy")
+    assert sorted(result.files) == [f"scene_channel{k}.png" for k in range(4)]
+    assert "grid of node t0, t4 from noise" in result.text
+    check(shadertoy_wrapped(result.text))
+    g.nodes["t4"].params["seed"] = 9
+    with pytest.raises(ExportError) as e:
+        export(g, "shadertoy")
+    assert str(e.value) == ("the scene has 5 heightfield grids and Shadertoy has 4 channels: "
+                            "use fewer, or the html export")
 
 
 def _scene_of(page):
     m = re.search(r"const SCENE = (.*);\n", page)
     return json.loads(m.group(1))
+
+
+def _floats(entry):
+    import zlib
+    data = array("f")
+    data.frombytes(zlib.decompress(base64.b64decode(entry["data"])))
+    return data
+
+
+@pytest.mark.gpu
+def test_html_embeds_the_grid_and_the_renderers_maps(renderer):
+    from glsl import heightfield as hfm
+    g = terrain()
+    s = slots(g)
+    P, grid = grid_of(g)
+    scene = _scene_of(export(g, "html", renderer=renderer))
+    tex = {tuple(t["names"]): t for t in scene["textures"]}
+    assert set(tex) == {(s["heights"].name,), (s["cones"].name,), (s["reach"].name,)}
+    for names, comps in (((s["heights"].name,), 1), ((s["cones"].name,), 2), ((s["reach"].name,), 4)):
+        assert (tex[names]["width"], tex[names]["height"], tex[names]["components"]) == (384, 384, comps)
+    maps = hfm.Textures(renderer.current())
+    try:
+        assert _floats(tex[(s["heights"].name,)]) == grid.values
+        assert list(_floats(tex[(s["reach"].name,)])) == list(maps.reach_values(grid, 1.0))
+        cones = array("f")
+        cones.frombytes(maps.cones(grid, True).read())
+        assert _floats(tex[(s["cones"].name,)]) == cones
+    finally:
+        maps.release()
+    assert f"const vec4 {s['hf'].name} = " in scene["fragment"]
+    # without cone map the cones slot reads the grid, as the renderer binds it; without a
+    # renderer given, the export opens a context of its own
+    f = function_terrain(method="sphere")
+    s = slots(f)
+    scene = _scene_of(export(f, "html", params="uniforms"))
+    assert sorted(tuple(t["names"]) for t in scene["textures"]) == [
+        (s["heights"].name, s["cones"].name), (s["reach"].name,)]
+    assert s["hf"].name in {u[0] for u in scene["uniforms"]}
 
 
 def test_html_is_self_contained():
@@ -310,9 +455,10 @@ def compare(values, channels, ref):
     return sum(diffs) / len(diffs), sum(d <= 8 for d in diffs) / len(diffs)
 
 
-def draw_es(ctx, fragment, size, uniforms):
+def draw_es(ctx, fragment, size, uniforms, textures=()):
     """Draw a GLSL ES 3.00 fragment shader over a size[0] x size[1] 8-bit target (llvmpipe
-    compiles ES 3.00 through ARB_ES3_compatibility) and read it back as 0..1 floats."""
+    compiles ES 3.00 through ARB_ES3_compatibility) and read it back as 0..1 floats.
+    textures: [(sampler names, moderngl texture)], bound to units 1 and up."""
     import moderngl
     prog = ctx.program(vertex_shader=library.read("vertex_webgl.glsl"), fragment_shader=fragment)
     tex = ctx.texture(size, 4, dtype="f1")
@@ -322,6 +468,11 @@ def draw_es(ctx, fragment, size, uniforms):
         for name, value in uniforms.items():
             if name in prog:
                 prog[name].value = value
+        for unit, (names, texture) in enumerate(textures, 1):
+            texture.use(location=unit)
+            for name in names:
+                if name in prog:
+                    prog[name].value = unit
         fbo.use()
         ctx.viewport = (0, 0) + tuple(size)
         vao.render(mode=moderngl.TRIANGLES, vertices=3)
@@ -564,3 +715,138 @@ def test_cli_export_bad_scene_one_line(content, words, tmp_path, run_cli):
         r = run_cli("glsl", "export", str(p), "--format", fmt)
         assert r.returncode == 1 and words in r.stderr, r.stderr
         assert "Traceback" not in r.stderr and len(r.stderr.strip().split("\n")) == 1
+
+
+# --- heightfield pictures -------------------------------------------------------------------------
+
+
+def float_texture(ctx, m):
+    import moderngl
+    tex = ctx.texture((m.width, m.height), m.components, data=m.data.tobytes(), dtype="f4")
+    tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    return tex
+
+
+def channel_texture(ctx, png, tmp_path):
+    """A Shadertoy channel image as a browser hands it to WebGL: 8-bit RGBA, alpha 255."""
+    import moderngl
+    from glsl.image_io import read_pixels
+    path = tmp_path / "channel.png"
+    path.write_bytes(png)
+    w, h, c, px = read_pixels(path)
+    data = bytearray(b"\xff" * (4 * w * h))
+    for k in range(3):
+        data[k::4] = bytes(round(v * 255) for v in px[k::c])
+    tex = ctx.texture((w, h), 4, data=bytes(data), dtype="f1")
+    tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    return tex
+
+
+@pytest.mark.gpu
+def test_webgl_heightfield_export_draws_the_renderers_picture(renderer):
+    """The WebGL shader with the maps the HTML page embeds (grid, relaxed cone map, reach map)
+    draws the renderer's picture of the terrain demo (measured: mean 0.03/255 at 160x120)."""
+    g = terrain()
+    w, h = 160, 120
+    source, table, (compiled, _) = webgl_program(g, params="uniforms", width=w, height=h)
+    maps = export_mod.texture_maps(g, renderer=renderer, compiled=compiled)
+    assert sorted(m.components for m in maps) == [1, 2, 4]
+    textures = [(m.names, float_texture(renderer.ctx, m)) for m in maps]
+    try:
+        uniforms = {name: (value[0] if len(value) == 1 else tuple(value)) for name, _, value in table}
+        uniforms.update({"uResolution": (float(w), float(h)), "uDrag": (0.0, 0.0)})
+        got, _ = draw_es(renderer.ctx, source, (w, h), uniforms, textures)
+    finally:
+        for _, t in textures:
+            t.release()
+    mean, within = compare(got, 4, renderer.render(g, w, h))
+    assert mean < 1.0 and within >= 0.995, (mean, within)
+    # the page sets every uniform the shader uses: the table, its own two and the samplers
+    samplers = {n for m in maps for n in m.names}
+    assert _active_uniforms(renderer.ctx, source) - {n for n, _, _ in table} == {"uResolution", "uDrag"} | samplers
+
+
+@pytest.mark.gpu
+def test_shadertoy_heightfield_draws_the_renderers_plain_bound_picture(renderer, monkeypatch, tmp_path):
+    """The Shadertoy export of the terrain demo, its channel image loaded as Shadertoy loads
+    images (8-bit RGBA), draws what the renderer draws with method `sphere` and the plain
+    bound: the renderer is handed an empty reach map (all distances 0), which leaves its
+    bound |gap|/sqrt(1+L^2) (measured: mean 0.04/255 at 160x120). Against the renderer's own
+    picture, reach map and relaxed cones included, the mean is about 16/255: AO and soft
+    shadows read the smaller plain bound as nearer surfaces (docs/heightfield.md, Exports)."""
+    from array import array as farray
+    from glsl import heightfield as hfm
+    g = terrain()
+    w, h = 160, 120
+    result = export_mod.export_files(g, "shadertoy", width=w, height=h)
+    channel = channel_texture(renderer.current(), result.files["scene_channel0.png"], tmp_path)
+
+    def empty_reach(self, grid, rho):
+        entry = self._entry(grid)
+        if "empty reach" not in entry:
+            entry["empty reach"] = self._texture(grid.width, grid.height,
+                                                 farray("f", bytes(16 * grid.width * grid.height)), 4)
+        return entry["empty reach"]
+    plain = g.copy()
+    plain.nodes["terrain"].params["method"] = "sphere"
+    monkeypatch.setattr(hfm.Textures, "reach", empty_reach)
+    ref = renderer.render(plain, w, h)
+    monkeypatch.undo()
+    try:
+        got, _ = draw_es(renderer.ctx, shadertoy_wrapped(result.text), (w, h),
+                         {"iResolution": (float(w), float(h), 1.0), "iMouse": (0.0, 0.0, 0.0, 0.0),
+                          "iFrame": 7}, [(["iChannel0"], channel)])
+    finally:
+        channel.release()
+    save_png(tmp_path / "shadertoy.png", got, w, h)
+    mean, within = compare(got, 4, ref)
+    assert mean < 1.0 and within >= 0.995, (mean, within, str(tmp_path))
+
+
+@pytest.mark.gpu
+@pytest.mark.slow
+def test_html_heightfield_export_draws_the_terrain_in_chromium(renderer, tmp_path):
+    """The terrain demo's page, its grid and maps embedded, in headless Chromium (SwiftShader)
+    against the renderer (measured: mean 0.05/255, 99.98% within 8/255 at 640x360)."""
+    from glsl.image_io import read_pixels
+    exe = chromium()
+    g = terrain()
+    w, h = 640, 360
+    page = tmp_path / "terrain.html"
+    page.write_text(export(g, "html", width=w, height=h, renderer=renderer), encoding="utf-8")
+    dom = chromium_run(exe, page, w, h, "--dump-dom")
+    assert 'data-state="drawn"' in dom.stdout, (dom.stdout[-2000:], dom.stderr[-2000:])
+    shot = tmp_path / "shot.png"
+    r = chromium_run(exe, page, w, h, f"--screenshot={shot}")
+    assert shot.exists(), r.stderr[-2000:]
+    sw, sh, channels, pixels = read_pixels(shot)
+    assert (sw, sh) == (w, h)
+    mean, within = compare(pixels, channels, renderer.render(g, w, h))
+    assert mean < 2.0 and within >= 0.99, (mean, within, str(shot))
+
+
+@pytest.mark.gpu
+def test_cli_exports_a_heightfield_scene_from_any_directory(tmp_path):
+    """Image paths are relative to the scene file (graph.base_dir), not to the working
+    directory; the Shadertoy channel image goes beside the -o file."""
+    from conftest import PYTHON, ROOT
+    python = PYTHON if os.path.exists(PYTHON) else "python3"
+    scene = os.path.relpath(os.path.join(DEMOS, "terrain.json"), tmp_path)
+    env = dict(os.environ, PYTHONPATH=ROOT)
+
+    def run(*args):
+        return subprocess.run([python, "-m", "glsl", "export", scene, *args], cwd=tmp_path, env=env,
+                              capture_output=True, text=True)
+    r = run("--format", "html", "-o", "x.html")
+    assert r.returncode == 0, r.stderr
+    assert len(_scene_of((tmp_path / "x.html").read_text(encoding="utf-8"))["textures"]) == 3
+    (tmp_path / "sub").mkdir()
+    r = run("--format", "shadertoy", "-o", os.path.join("sub", "t.glsl"))
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "wrote sub/t.glsl (shadertoy) and sub/t_channel0.png"
+    assert "// iChannel0: load t_channel0.png" in (tmp_path / "sub" / "t.glsl").read_text(encoding="utf-8")
+    assert (tmp_path / "sub" / "t_channel0.png").read_bytes().startswith(b"\x89PNG")
+    r = run("--format", "shadertoy")
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert r.stderr.strip() == ("error: the shadertoy export of this scene writes scene_channel0.png "
+                                "beside the shader: give -o FILE")

@@ -1,6 +1,7 @@
 """Export GLSL: the scene's tree as a library snippet, a Shadertoy shader, a WebGL 2 shader or
 a self-contained HTML viewer (glsl/export.py), to a file or to the clipboard."""
 import os
+import threading
 
 import bpy
 from bpy_extras.io_utils import ExportHelper
@@ -18,19 +19,37 @@ FORMATS = (
 EXTENSION = {f[0]: f[3] for f in FORMATS}
 
 
-def export_text(context, fmt, params=None):
-    """The export of the scene's tree, with the scene's camera and light."""
+def export_result(context, fmt, params=None, name="scene"):
+    """The export of the scene's tree, with the scene's camera and light, as an
+    export_mod.Export: the text and the files that go beside it (Shadertoy channel images,
+    named after `name`). Relative image paths start from the blend file's folder."""
     scene = context.scene
     graph, _ = api.scene_graph(scene)
-    graph.check()
-    options = {}
+    options = {"base_dir": bpy.path.abspath("//") or os.getcwd()}
     if params and fmt in ("snippet", "webgl", "html"):
         options["params"] = params
-    if fmt != "snippet":
-        options["base_dir"] = bpy.path.abspath("//") or os.getcwd()
     if fmt == "html":
         options["title"] = scene.sdf_raymarch.tree.name
-    return export_mod.export(graph, fmt, **options)
+    return _on_worker_thread(lambda: export_mod.export_files(graph, fmt, name=name, **options))
+
+
+def _on_worker_thread(fn):
+    """Run fn on a thread of its own and wait for it. The HTML export of a heightfield computes
+    its cone and reach maps in a GL context it opens, and making a context current on Blender's
+    main thread breaks Blender's drawing (as bake.py says); on a worker thread it is harmless."""
+    out = {}
+
+    def run():
+        try:
+            out["value"] = fn()
+        except Exception as e:  # re-raised on the caller's thread
+            out["error"] = e
+    worker = threading.Thread(target=run, name="sdf-export", daemon=True)
+    worker.start()
+    worker.join()
+    if "error" in out:
+        raise out["error"]
+    return out["value"]
 
 
 class _ExportOptions:
@@ -61,13 +80,18 @@ class SDF_OT_export_glsl(bpy.types.Operator, ExportHelper, _ExportOptions):
     def execute(self, context):
         self.check(context)
         try:
-            text = export_text(context, self.format, self.params)
+            stem = os.path.splitext(os.path.basename(self.filepath))[0]
+            result = export_result(context, self.format, self.params, stem)
             with open(self.filepath, "w", encoding="utf-8") as f:
-                f.write(text)
+                f.write(result.text)
+            for name, data in result.files.items():  # beside the shader, as its comments say
+                with open(os.path.join(os.path.dirname(self.filepath), name), "wb") as f:
+                    f.write(data)
         except (SceneError, export_mod.ExportError, OSError) as e:
             self.report({"ERROR"}, f"Export GLSL: {' '.join(str(e).split())}")
             return {"CANCELLED"}
-        self.report({"INFO"}, f"Exported {self.format} to {self.filepath}")
+        extra = f" and {', '.join(sorted(result.files))}" if result.files else ""
+        self.report({"INFO"}, f"Exported {self.format} to {self.filepath}{extra}")
         return {"FINISHED"}
 
 
@@ -78,10 +102,15 @@ class SDF_OT_copy_glsl(bpy.types.Operator, _ExportOptions):
 
     def execute(self, context):
         try:
-            text = export_text(context, self.format, self.params)
+            result = export_result(context, self.format, self.params)
         except (SceneError, export_mod.ExportError) as e:
             self.report({"ERROR"}, f"Copy GLSL: {' '.join(str(e).split())}")
             return {"CANCELLED"}
+        if result.files:
+            self.report({"ERROR"}, f"Copy GLSL: the {self.format} export of this scene needs "
+                                   f"{', '.join(sorted(result.files))} beside it: use File > Export")
+            return {"CANCELLED"}
+        text = result.text
         context.window_manager.clipboard = text
         self.report({"INFO"}, f"Copied {len(text.splitlines())} lines of {self.format} GLSL")
         return {"FINISHED"}

@@ -90,15 +90,19 @@ class SdfRenderEngine(bpy.types.RenderEngine):
             state.error = f"SDF Raymarch: {e}"  # the last good frame stays on screen
         except Exception as e:  # never let an exception reach Blender's draw loop
             state.error = f"SDF Raymarch: {type(e).__name__}: {e}"
+        if os.environ.get("SDF_RAYMARCH_DEBUG"):
+            print(f"SDF Raymarch: view_update: {state.error or 'ok'}", flush=True)
+        self.tag_redraw()  # show the new frame or the message
 
     def view_draw(self, context, depsgraph):
         try:
             viewport.draw(self._viewport_state(), self, context, depsgraph)
         except Exception as e:
             state = self._viewport_state()
-            if state.error is None:
-                print(f"SDF Raymarch: viewport drawing failed: {type(e).__name__}: {e}")
-            state.error = f"SDF Raymarch: {type(e).__name__}: {e}"
+            message = f"SDF Raymarch: viewport drawing failed: {type(e).__name__}: {e}"
+            if state.draw_failure != message:  # once per distinct failure, not every redraw
+                print(message, flush=True)
+                state.draw_failure = message
 
     def __del__(self):
         # Blender frees the engine behind Python's back: touching the removed struct raises,

@@ -150,6 +150,8 @@ class ViewportState:
         self.last_view_change = 0.0
         self.last_view_key = None
         self.refine_pending = False
+        self.draw_failure = None
+        self.render_error = None
 
 
 def view_key(region, rv3d):
@@ -198,15 +200,18 @@ def draw(state, engine, context, depsgraph):
             job, image, error = result
             if image is not None:
                 state.frame = Frame(job, image)
-                state.error = None
+                state.render_error = None
             else:
-                state.error = error
+                state.render_error = error
     request_frame(state, engine, context)
     region = context.region
     if state.frame is not None:
         draw_frame(engine, scene, state.frame, region, context.region_data)
-    if state.error:
-        draw_message(region, state.error)
+    # A problem with the scene (view_update) outranks one with rendering it (the worker); a
+    # frame that finishes later says nothing about either, so neither is cleared by it.
+    message = state.error or state.render_error
+    if message:
+        draw_message(region, message)
     elif state.frame is None:
         draw_message(region, "SDF Raymarch: rendering…", error=False)
 

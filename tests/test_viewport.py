@@ -80,6 +80,7 @@ def steps():
     yield 4.0
     g.screenshot("camera")
     g.record("view_camera", view_state(area))
+    print("SDF-TEST bad value", flush=True)
     ball.sdf_radius = -1.0            # a bad value: a message, and the last good frame stays
     yield 3.0
     g.screenshot("error")

@@ -138,9 +138,9 @@ def test_keyframed_parameter_changes_the_frames(scene, tmp_path):
     assert diff(a, again)[0] < 0.01
 
 
-def test_object_driven_shape_follows_the_object(scene, tmp_path):
+def follow_an_empty(scene, tree):
+    """Put an Object Transform following a new empty between the tree's shape and its output."""
     from sdf_raymarch.addon import ids
-    tree = demo(scene, "seed_box")
     out = next(n for n in tree.nodes if n.bl_idname == ids.OUTPUT)
     shape = out.inputs[0].links[0].from_node
     empty = bpy.data.objects.new("Mover", None)
@@ -149,6 +149,13 @@ def test_object_driven_shape_follows_the_object(scene, tmp_path):
     follow.object = empty
     tree.links.new(shape.outputs[0], follow.inputs[0])
     tree.links.new(follow.outputs[0], out.inputs[0])
+    return empty
+
+
+def test_object_driven_shape_follows_the_object(scene, tmp_path):
+    from sdf_raymarch.addon import ids
+    tree = demo(scene, "seed_box")
+    empty = follow_an_empty(scene, tree)
     a = read(render_to(scene, tmp_path / "a.png"))
     empty.location = (3.0, 0.0, 0.0)
     bpy.context.view_layer.update()
@@ -181,14 +188,7 @@ def test_animation_render_gives_every_frame_its_values(scene, tmp_path):
     ball.keyframe_insert("sdf_radius", frame=1)
     ball.sdf_radius = 1.5
     ball.keyframe_insert("sdf_radius", frame=3)
-    out = next(n for n in tree.nodes if n.bl_idname == ids.OUTPUT)
-    shape = out.inputs[0].links[0].from_node
-    empty = bpy.data.objects.new("Mover", None)
-    scene.collection.objects.link(empty)
-    follow = tree.nodes.new(ids.OBJECT_TRANSFORM)
-    follow.object = empty
-    tree.links.new(shape.outputs[0], follow.inputs[0])
-    tree.links.new(follow.outputs[0], out.inputs[0])
+    empty = follow_an_empty(scene, tree)
     empty.location = (0.0, 0.0, 0.0)
     empty.keyframe_insert("location", frame=1)
     empty.location = (0.0, 0.0, 0.8)

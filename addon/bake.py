@@ -219,13 +219,14 @@ def menu_entry(self, context):
 CLASSES = (SDF_OT_bake_mesh,)
 
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
+
+
 def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.VIEW3D_MT_object.append(menu_entry)
 
 
 def unregister():
     bpy.types.VIEW3D_MT_object.remove(menu_entry)
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()

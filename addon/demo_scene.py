@@ -138,9 +138,11 @@ def draw_menu(self, context):
 CLASSES = (SDF_OT_add_demo_scene, SDF_MT_demo_scenes)
 
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
+
+
 def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.VIEW3D_MT_add.append(draw_menu)
     bpy.types.NODE_MT_add.append(draw_menu)
 
@@ -148,5 +150,4 @@ def register():
 def unregister():
     bpy.types.NODE_MT_add.remove(draw_menu)
     bpy.types.VIEW3D_MT_add.remove(draw_menu)
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()

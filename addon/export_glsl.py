@@ -123,13 +123,14 @@ def draw_export(self, context):
 CLASSES = (SDF_OT_export_glsl, SDF_OT_copy_glsl)
 
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
+
+
 def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.TOPBAR_MT_file_export.append(draw_export)
 
 
 def unregister():
     bpy.types.TOPBAR_MT_file_export.remove(draw_export)
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()

@@ -71,9 +71,11 @@ CLASSES = (SDF_OT_preview_node, SDF_OT_preview_clear)
 _keymaps = []
 
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
+
+
 def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.NODE_MT_context_menu.append(draw_context_menu)
     kc = bpy.context.window_manager.keyconfigs.addon
     if kc is not None:
@@ -87,5 +89,4 @@ def unregister():
         km.keymap_items.remove(kmi)
     _keymaps.clear()
     bpy.types.NODE_MT_context_menu.remove(draw_context_menu)
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()

@@ -29,11 +29,11 @@ def log_timings():
 
 
 class Job:
-    __slots__ = ("key", "graph", "settings", "camera", "width", "height", "full")
+    __slots__ = ("graph", "settings", "camera", "width", "height")
 
-    def __init__(self, key, graph, settings, camera, width, height, full):
-        self.key, self.graph, self.settings, self.camera = key, graph, settings, camera
-        self.width, self.height, self.full = width, height, full
+    def __init__(self, graph, settings, camera, width, height):
+        self.graph, self.settings, self.camera = graph, settings, camera
+        self.width, self.height = width, height
 
 
 class Worker:
@@ -149,7 +149,6 @@ class ViewportState:
         self.submitted_key = None
         self.last_view_change = 0.0
         self.last_view_key = None
-        self.refine_pending = False
         self.draw_failure = None
         self.render_error = None
 
@@ -184,10 +183,9 @@ def request_frame(state, engine, context):
     if key == state.submitted_key:
         return
     if state.worker is None:
-        state.worker = Worker(lambda: _schedule_redraw())
+        state.worker = Worker(_schedule_redraw)
     state.submitted_key = key
-    state.refine_pending = moving
-    state.worker.submit(Job(key, state.graph, state.settings, viewport_camera(rv3d), width, height, not moving))
+    state.worker.submit(Job(state.graph, state.settings, viewport_camera(rv3d), width, height))
     if moving:
         _schedule_redraw(REST_SECONDS + 0.02)
 

@@ -1,54 +1,39 @@
 """The Blender layer: everything that imports bpy lives under this package.
 
-register() registers, in this order: the SDF socket, the tree type, the node classes (generated
-from the catalogue, then Output, Group, Group Input, Object Transform), the Add menus, the scene
-settings (scene.sdf_raymarch), the panels, the operators with their File menu entries and key,
-and the app handlers. unregister() takes all of it away in reverse, so register, unregister,
-register works (and leaves nothing behind).
+    node_tree/  the SDF Scene node editor: the tree type, its sockets and nodes (generated from
+                the catalogue), groups, the Add menu, change events, problems on nodes, and the
+                conversion of a tree to a Graph (convert.py)
+    render/     the render engine (F12, `blender -b`) and the live viewport, with their GL contexts
+    operators/  what the user runs: demo scenes, scene files, GLSL export, preview, mesh bake
+    api.py      a Blender scene read into a Graph, for the engine, the operators and scripts
 
-Entry points for the render engine are gathered in addon/api.py.
+Every module that adds something to Blender has register() and unregister(); register() calls
+them in the order of MODULES (sockets before the nodes that use them, the scene settings before
+the panels that draw them, the handlers last) and unregister() in reverse, so register,
+unregister, register works and leaves nothing behind.
 """
 import bpy
 
-from . import (bake, demo_scene, diagnostics, engine, events, export_glsl, groups, handlers, menus, nodes,
-               objects, operators, output, panels, preview, scene_settings, sockets, tree)
+from . import handlers, panels, scene_settings
 from .console import reset as reset_console
+from .node_tree import (add_menu, catalog_nodes, diagnostics, events, groups, object_transform, output,
+                        sockets, tree, tree_ops)
+from .operators import bake, demo_scene, export_glsl, preview, scene_files
+from .render import engine
 
-_classes = []
-_settings_class = None
-# Modules with their own register()/unregister(): the render engine (final render and viewport),
-# demo scenes, GLSL export, node preview, mesh bake.
-_MODULES = (engine, demo_scene, export_glsl, preview, bake)
-_registered_modules = []
-
-
-def _register_class(cls):
-    bpy.utils.register_class(cls)
-    _classes.append(cls)
+MODULES = (sockets, tree, catalog_nodes, output, groups, object_transform, add_menu, diagnostics,
+           scene_settings, panels, tree_ops, scene_files, engine, demo_scene, export_glsl, preview, bake,
+           handlers)
+_registered = []
 
 
 def register():
-    global _settings_class
-    if _classes:  # registered already: start clean
+    if _registered:  # registered already: start clean
         unregister()
     try:
-        for cls in sockets.CLASSES + tree.CLASSES:
-            _register_class(cls)
-        for cls in nodes.make_classes() + output.CLASSES + groups.CLASSES + objects.CLASSES:
-            _register_class(cls)
-        for cls in menus.make_classes():
-            _register_class(cls)
-        menus.register_menu()
-        _settings_class = scene_settings.make_settings_class()
-        _register_class(_settings_class)
-        bpy.types.Scene.sdf_raymarch = bpy.props.PointerProperty(type=_settings_class)
-        for cls in panels.CLASSES + operators.CLASSES:
-            _register_class(cls)
-        operators.register_menus_and_keys()
-        for module in _MODULES:
+        for module in MODULES:
             module.register()
-            _registered_modules.append(module)
-        handlers.register()
+            _registered.append(module)
         events.enabled = True
         # Bring trees already in the file up to date. While Blender starts, add-ons register
         # before any file is loaded and bpy.data is restricted; load_post runs for it later.
@@ -60,28 +45,13 @@ def register():
 
 
 def unregister():
-    global _settings_class
     events.enabled = False
-    handlers.unregister()
-    while _registered_modules:
+    while _registered:
+        module = _registered.pop()
         try:
-            _registered_modules.pop().unregister()
+            module.unregister()
         except (RuntimeError, ValueError) as e:  # half-registered after a failed register()
-            print(f"SDF Raymarch: unregister: {e}")
-    operators.unregister_menus_and_keys()
-    if hasattr(bpy.types.Scene, "sdf_raymarch"):
-        del bpy.types.Scene.sdf_raymarch
-    try:
-        menus.unregister_menu()
-    except ValueError:
-        pass  # never appended (register failed before)
-    for cls in reversed(_classes):
-        try:
-            bpy.utils.unregister_class(cls)
-        except RuntimeError:
-            pass
-    _classes.clear()
-    _settings_class = None
-    diagnostics.unregister()
+            print(f"SDF Raymarch: unregister {module.__name__}: {e}")
     events.clear()
     reset_console()
+

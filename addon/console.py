@@ -1,4 +1,5 @@
-"""Failures the user cannot act on (bugs in the add-on) go to the console, once each."""
+"""What the user reads: failures they cannot act on (bugs in the add-on) go to the console, once
+each; reports are one line."""
 import sys
 import traceback
 
@@ -18,3 +19,14 @@ def log_once(what):
 
 def reset():
     _logged.clear()
+
+
+def one_line(text):
+    """`text` (an exception's message, say) as one line, for an operator's report."""
+    return " ".join(str(text).split())
+
+
+def summary(what, messages):
+    """One report line for several messages: the first, and how many more the console has."""
+    more = f" (and {len(messages) - 1} more; see the console)" if len(messages) > 1 else ""
+    return f"{what}: {one_line(messages[0])}{more}"

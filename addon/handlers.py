@@ -9,8 +9,9 @@ All persistent (they outlive file loads) and removed by unregister.
 import bpy
 from bpy.app.handlers import persistent
 
-from . import events, ids
+from . import ids
 from .console import log_once
+from .node_tree import events
 
 
 def sdf_trees():

@@ -87,3 +87,4 @@ class SDF_PT_tree(bpy.types.Panel):
 
 
 CLASSES = (SDF_PT_render_settings, SDF_PT_tree)
+register, unregister = bpy.utils.register_classes_factory(CLASSES)

@@ -11,8 +11,9 @@ import bpy
 from mathutils import Vector
 
 from ..sdf_nodes.settings import CAMERA_PARAMS, RENDER_PARAMS
-from . import ids, properties
-from .properties import f32
+from . import ids
+from .node_tree import properties
+from .node_tree.properties import f32
 
 # RENDER_PARAMS that Blender already holds: they are read from there, not duplicated as settings.
 FROM_BLENDER = {"resolution": "Output Properties > Format"}
@@ -178,3 +179,21 @@ def camera_section(scene, camera_obj=None):
         "ortho_scale": f32(data.ortho_scale),
     }
     return {p.name: values[p.name] for p in CAMERA_PARAMS if p.name in values}
+
+_settings_class = None
+
+
+def register():
+    global _settings_class
+    _settings_class = make_settings_class()
+    bpy.utils.register_class(_settings_class)
+    bpy.types.Scene.sdf_raymarch = bpy.props.PointerProperty(type=_settings_class)
+
+
+def unregister():
+    global _settings_class
+    if hasattr(bpy.types.Scene, "sdf_raymarch"):
+        del bpy.types.Scene.sdf_raymarch
+    if _settings_class is not None:
+        bpy.utils.unregister_class(_settings_class)
+        _settings_class = None

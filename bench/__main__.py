@@ -90,7 +90,7 @@ def main(argv=None):
         # and the compile and editing figures would measure the cache. Read when the context is
         # created, so it is set before.
         os.environ["MESA_SHADER_CACHE_DISABLE"] = "true"
-    from glsl.renderer import GLUnavailable, Renderer
+    from glsl.render.renderer import GLUnavailable, Renderer
     try:
         renderer = Renderer()
     except GLUnavailable as e:

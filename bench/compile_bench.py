@@ -1,6 +1,6 @@
 """4. Compilation: graphs of 10, 100 and 1000 nodes to GLSL (aim: 1000 nodes under 50 ms),
 and the driver's compile and link time for the same shaders."""
-from glsl import codegen
+from glsl.scene import codegen
 from sdf_nodes import Graph
 
 from .timing import once, side_by_side

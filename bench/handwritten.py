@@ -1,5 +1,5 @@
 """1. Generated code against hand-written code: the city demo's generated shader against
-bench/handwritten/city.glsl, the same scene typed out by hand from the seed's pseudo-code,
+bench/handwritten/city.glsl, the same scene typed out by hand from the lecture's pseudo-code (docs/building.md),
 both through the renderer's own shading (raymarch.glsl, main_renderer.glsl) at the same size.
 Aim: the generated frame within 5 % of the hand-written one, at the same image.
 
@@ -13,7 +13,7 @@ handwritten_8_cells that of the generated code's shape, handwritten_8_cells / ha
 of the repeat_neighbors node's duplicate cells."""
 import os
 
-from glsl import codegen
+from glsl.scene import codegen
 from sdf_nodes import Graph
 
 from .scenes import ROOT

@@ -10,8 +10,8 @@ The growing series stops at two walls, and says which: the compile time (llvmpip
 large shaders slowly, growing faster than N) and the driver's uniform-block limit (every
 building's parameters live in one block; GL_MAX_UNIFORM_BLOCK_SIZE is 64 KiB on llvmpipe),
 which the renderer reports as a ShaderError before compiling."""
-from glsl import codegen
-from glsl.renderer import ShaderError
+from glsl.scene import codegen
+from glsl.render.renderer import ShaderError
 from sdf_nodes import Graph
 
 from .timing import cold_compile, image_diff, side_by_side_frames

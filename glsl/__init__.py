@@ -1,2 +1,3 @@
-"""Everything GLSL: the library of .glsl files, the code generator, the moderngl renderer and
-the exporters. Standard library plus moderngl and OpenImageIO; no bpy, no numpy."""
+"""Everything GLSL, in stages that import one way: scene (Graph to GLSL) <- heightfield
+(textures) <- render (the renderer) <- export, mesh. Standard library plus moderngl and
+OpenImageIO; no bpy, no numpy. docs/architecture.md draws the picture."""

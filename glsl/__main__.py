@@ -5,8 +5,8 @@ import argparse
 import sys
 
 from ._siblings import sdf_nodes
-from . import codegen
-from .cli_common import CliError, fail, load_scene
+from .cli_common import CliError, fail, load_scene, parse_size
+from .scene import codegen
 
 
 def cmd_compile(args):
@@ -24,17 +24,6 @@ def write_text(path, text):
             f.write(text)
     except OSError as e:
         raise CliError(f"{path}: cannot write ({e.strerror})") from None
-
-
-def parse_size(text):
-    try:
-        w, h = text.lower().split("x")
-        w, h = int(w), int(h)
-    except ValueError:
-        raise CliError(f"--size must look like 640x360, not {text!r}") from None
-    if not (0 < w <= 65536 and 0 < h <= 65536):
-        raise CliError(f"--size {text}: width and height must be between 1 and 65536")
-    return w, h
 
 
 class ProgressBar:
@@ -57,8 +46,8 @@ class ProgressBar:
 
 
 def cmd_render(args):
-    from . import image_io
-    from .renderer import Renderer, RenderError
+    from .render import image_io
+    from .render.renderer import Renderer
     graph = load_scene(args.scene)
     section = graph.sections.get("render") or {}
     if args.size:
@@ -80,7 +69,7 @@ def cmd_render(args):
 
 def cmd_probe(args):
     import json
-    from .renderer import Renderer
+    from .render.renderer import Renderer
     graph = load_scene(args.scene)
     pts = sdf_nodes.points.read_points(args.points)
     with Renderer() as r:
@@ -89,7 +78,7 @@ def cmd_probe(args):
 
 def cmd_export(args):
     import os
-    from . import export as export_mod
+    from .export import exporters as export_mod
     fmt = args.format
     if fmt not in export_mod.FORMATS:
         raise CliError(f"unknown export format {fmt!r}: choose {', '.join(export_mod.FORMATS)}")
@@ -148,8 +137,8 @@ def parse_number(text, what, kind=float):
 
 def cmd_mesh(args):
     import math
-    from . import mesh as mesh_mod, mesh_io
-    from .renderer import Renderer
+    from .mesh import bake as mesh_mod, files as mesh_io
+    from .render.renderer import Renderer
     out = args.output
     if not out.lower().endswith(mesh_io.FORMATS):
         raise CliError(f"{out}: the output must be a .obj or .ply file")
@@ -251,11 +240,11 @@ def main(argv=None):
     except (sdf_nodes.SceneError, CliError) as err:
         return fail(err)
     except Exception as err:  # renderer, image, export and mesh errors carry one readable line
-        from .export import ExportError
-        from .image_io import ImageError
-        from .mesh import MeshError
-        from .mesh_io import MeshFileError
-        from .renderer import RenderError
+        from .export.exporters import ExportError
+        from .mesh.bake import MeshError
+        from .mesh.files import MeshFileError
+        from .render.image_io import ImageError
+        from .render.renderer import RenderError
         if isinstance(err, (RenderError, ImageError, ExportError, MeshError, MeshFileError)):
             return fail(err)
         raise

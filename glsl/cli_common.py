@@ -17,3 +17,14 @@ def load_scene(path):
 def fail(message):
     print(f"error: {message}", file=sys.stderr)
     return 1
+
+
+def parse_size(text):
+    try:
+        w, h = text.lower().split("x")
+        w, h = int(w), int(h)
+    except ValueError:
+        raise CliError(f"--size must look like 640x360, not {text!r}") from None
+    if not (0 < w <= 65536 and 0 < h <= 65536):
+        raise CliError(f"--size {text}: width and height must be between 1 and 65536")
+    return w, h

@@ -16,7 +16,7 @@ Roles:
              A domain with `cells` > 1 evaluates the child at several points (points(p, P))
              and takes the smallest distance (GLSL: a loop over `glsl_cell` with {i}).
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
 from types import SimpleNamespace
 from typing import Callable, Optional
@@ -99,12 +99,12 @@ class NodeType:
     # A texture the node samples, named by one of its structural params (heightfields).
     texture_param: str = ""
     # Its GLSL side: sampler2D uniforms and vec4 uniforms of numbers taken from the texture's
-    # content (not from params), each a {name} in the templates; glsl/heightfield.py fills them.
+    # content (not from params), each a {name} in the templates; glsl/heightfield/textures.py fills them.
     samplers: tuple = ()
     texture_uniforms: tuple = ()
     # A primitive that can search a ray for its own surface (a heightfield's traversal): a GLSL
     # expression of {ro}, {rd}, {tmax} giving a t before which the ray does not touch it. The
-    # marcher calls it once per camera ray (glsl/codegen.py, ray hooks).
+    # marcher calls it once per camera ray (glsl/scene/codegen.py, ray hooks).
     glsl_trace: str = ""
     # Messages about the resolved parameters as a whole (a zero normal, a period of all zeros).
     check: Optional[Callable] = None

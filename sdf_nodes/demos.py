@@ -7,6 +7,8 @@ it) and use '/' on every platform. Pure standard library.
 import os
 from dataclasses import dataclass
 
+from .graph import Graph
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -18,7 +20,7 @@ class Demo:
 
 
 DEMOS = (
-    # The seed's sequence, in its order (docs/building.md walks through it).
+    # The lecture's sequence, in its order (docs/building.md walks through it).
     Demo("seed_union", "Seed: Union of a Box and a Sphere", "demos/seed/01-union.json"),
     Demo("seed_subtraction", "Seed: Box with a Spherical Hole", "demos/seed/02-subtraction.json"),
     Demo("seed_box", "Seed: A Box", "demos/seed/03-box.json"),
@@ -32,7 +34,7 @@ DEMOS = (
     # The same building as one node, and a city of them.
     Demo("building", "Building", "demos/building.json"),
     Demo("city", "City", "demos/city.json"),
-    # The seed's second half: a heightfield from an image, shadowed by feeler rays.
+    # The lecture's second half (docs/heightfield.md): a heightfield from an image, shadowed by feeler rays.
     Demo("terrain", "Terrain (Heightfield)", "demos/terrain.json"),
 )
 
@@ -52,5 +54,4 @@ def path(demo):
 
 def load(demo):
     """The demo's scene as a Graph."""
-    from .graph import Graph
     return Graph.load(path(demo))

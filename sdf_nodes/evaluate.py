@@ -4,7 +4,7 @@ It runs the lowered program (sdf_nodes.program) with each node type's Python ref
 functions from the catalogue. `distance(p)` gives the signed distance; `material(p)` gives
 (distance, colour), with colours carried through booleans as the shader carries them.
 """
-from . import heightmap
+from . import height_grid
 from .catalog import CATALOG
 from .nodes.primitives import box_distance
 from .program import FAR, BoundBlock, CellLoop, DistStep, PointStep, PostStep, bound_margin, lower
@@ -19,7 +19,7 @@ class Evaluator:
         self.params = {n: self.types[n].resolve(graph.nodes[n].params) for n in self.program.nodes}
         for n in self.program.nodes:
             if self.types[n].texture_param:  # a heightfield: its grid, from the file or function
-                heightmap.attach(self.params[n], graph, n)
+                height_grid.attach(self.params[n], graph, n)
         # (centre, half size, margin) of every node a BoundBlock tests
         self.boxes = {}
         node_bounds = graph.node_bounds(root) if bounds else {}

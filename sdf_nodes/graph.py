@@ -13,25 +13,15 @@ from typing import Optional
 
 from . import settings
 from .catalog import CATALOG
+from .errors import Problem, SceneError
+from .height_grid import file_message
+from .values import value_message
 
 FORMAT = "sdf-scene"
 VERSION = 1
 SUPPORTED_VERSIONS = (1,)
 SECTIONS = ("camera", "render")  # optional top-level sections, validated by their owners
 MAX_NODES = 100000
-
-
-class SceneError(Exception):
-    """A problem with a scene that the user must fix; str() is one readable line."""
-
-
-@dataclass(frozen=True)
-class Problem:
-    node: Optional[str]
-    message: str
-
-    def __str__(self):
-        return f"node '{self.node}': {self.message}" if self.node is not None else self.message
 
 
 @dataclass
@@ -61,9 +51,14 @@ class Graph:
         # to: the scene file's, set by load(); None means the working directory. It is where
         # the file is, not something written in it.
         self.base_dir = base_dir
-        self._load_problems = []
+        self._load_problems = []  # found while reading it (a file, a Blender tree): add_problem()
 
     # --- building -------------------------------------------------------------------------------
+
+    def add_problem(self, problem):
+        """Keep a Problem found while reading the graph from somewhere (a file, a Blender tree)
+        that the graph itself cannot show; validate() reports it with the rest."""
+        self._load_problems.append(problem)
 
     def add(self, node_id, type_name, label=None, **values):
         """Add a node; keyword arguments that name one of the type's inputs are links, the rest
@@ -342,58 +337,6 @@ def _plain(v):
     return v
 
 
-def _is_number(v):
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _value_message(p, v):
-    """What is wrong with value v for param p, or None."""
-    k = p.kind
-    if k in ("float", "int"):
-        if not _is_number(v):
-            return f"must be a number, found {json.dumps(v)}"
-        if not math.isfinite(v):
-            return f"must be finite, found {v}"
-        if k == "int" and float(v) != int(v):
-            return f"must be a whole number, found {v}"
-        return _range_message(p, v)
-    if k in ("vec3", "color", "int3"):
-        if not isinstance(v, (list, tuple)) or len(v) != 3 or not all(_is_number(x) for x in v):
-            return f"must be a list of 3 numbers, found {json.dumps(v)}"
-        for x in v:
-            if not math.isfinite(x):
-                return f"must be finite, found {json.dumps([float(c) for c in v])}"
-            if k == "int3" and float(x) != int(x):
-                return f"must be whole numbers, found {json.dumps(v)}"
-            m = _range_message(p, x)
-            if m:
-                return m
-        return None
-    if k == "bool":
-        return None if isinstance(v, bool) else f"must be true or false, found {json.dumps(v)}"
-    if k == "bool3":
-        ok = isinstance(v, (list, tuple)) and len(v) == 3 and all(isinstance(x, bool) for x in v)
-        return None if ok else f"must be a list of 3 true/false values, found {json.dumps(v)}"
-    if k == "enum":
-        return None if v in p.choices else f"must be one of {', '.join(p.choices)}; found {json.dumps(v)}"
-    if k == "path":
-        return None if isinstance(v, str) else f"must be a file path (text), found {json.dumps(v)}"
-    return f"has unknown kind {k}"
-
-
-MAX_MAGNITUDE = 1e15  # past this a value is no longer meaningful in the GPU's float32
-
-
-def _range_message(p, x):
-    if abs(x) > MAX_MAGNITUDE:
-        return f"is too large ({x:g}; at most {MAX_MAGNITUDE:g} in magnitude)"
-    if p.min is not None and x < p.min:
-        return f"must be at least {p.min:g}, found {x:g}"
-    if p.max is not None and x > p.max:
-        return f"must be at most {p.max:g}, found {x:g}"
-    return None
-
-
 def _node_messages(node, nodes, base_dir=None):
     t = CATALOG.get(node.type)
     if t is None:
@@ -406,7 +349,7 @@ def _node_messages(node, nodes, base_dir=None):
             yield f"{t.name} has no parameter {name!r}"
             bad = True
             continue
-        m = _value_message(t.param(name), v)
+        m = value_message(t.param(name), v)
         if m:
             yield f"{name} {m}"
             bad = True
@@ -425,7 +368,6 @@ def _node_messages(node, nodes, base_dir=None):
     if not bad and t.texture_param and node.params.get(t.texture_param):
         # Missing and empty files are found here, before anything is rendered; a file that
         # cannot be decoded (truncated, not an image) is reported when it is loaded.
-        from .heightmap import file_message
         m = file_message(node.params[t.texture_param], base_dir)
         if m:
             yield m

@@ -2,7 +2,7 @@
 import json
 import math
 
-from .graph import SceneError
+from .errors import SceneError
 
 
 def read_points(path):

@@ -15,7 +15,7 @@ input is left out, which can only lower the result. Only there is the subtree ev
 Whether a subtree is wrapped depends on the topology alone, so parameter edits never change
 the shader's text. Off by default: it pays only where the GPU skips the branch it does not
 take; a software rasteriser such as llvmpipe evaluates both sides of every branch, and there
-bounding measured 45 % slower on the city (see glsl/renderer.py, which chooses per device).
+bounding measured 45 % slower on the city (see glsl/render/renderer.py, which chooses per device).
 """
 from dataclasses import dataclass, field
 

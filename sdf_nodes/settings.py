@@ -4,6 +4,7 @@ The renderer reads its settings from here, the add-on derives its render-propert
 here, the validator checks files against here, and docs/scene-format.md lists them.
 """
 from .catalog import Param
+from .values import value_message
 
 MAX_STEPS_LIMIT = 10000  # more steps than this only burns time: clamped, with a warning
 
@@ -56,6 +57,21 @@ CAMERA_PARAMS = (
 SECTION_PARAMS = {"render": RENDER_PARAMS, "camera": CAMERA_PARAMS}
 
 
+def enum_code(section, name, value):
+    """The integer a shader gets for an enum setting: the value's position in its choices, so
+    the declaration above is the only list of them (GLSL reads the same numbers through
+    enum_defines)."""
+    return next(p for p in SECTION_PARAMS[section] if p.name == name).choices.index(value)
+
+
+def enum_defines():
+    """{SECTION_NAME_VALUE: code} for every enum setting of every section: RENDER_RELAXATION_AUTO,
+    RENDER_SHADOWS_SOFT, RENDER_VIEW_STEPS, CAMERA_SENSOR_FIT_VERTICAL, ..."""
+    return {f"{section}_{p.name}_{choice}".upper(): i
+            for section, params in SECTION_PARAMS.items() for p in params if p.kind == "enum"
+            for i, choice in enumerate(p.choices)}
+
+
 def resolve(section, values):
     """Settings of a section with defaults filled in, as a dict."""
     out = {}
@@ -67,7 +83,6 @@ def resolve(section, values):
 
 def messages(section, values):
     """Problems with a section's values, as text lines."""
-    from .graph import _value_message  # shared checks for every parameter kind
     if values is None:
         return []
     if not isinstance(values, dict):
@@ -78,7 +93,7 @@ def messages(section, values):
         if k not in known:
             out.append(f"{section}: unknown setting {k!r}")
             continue
-        m = _value_message(known[k], v)
+        m = value_message(known[k], v)
         if m:
             out.append(f"{section}: {k} {m}")
     return out

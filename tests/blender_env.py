@@ -39,7 +39,7 @@ def registered():
     """The package, registered (once per process; tests that unregister register it again)."""
     pkg = load_package()
     addon = sys.modules.get(PACKAGE + ".addon")
-    if addon is None or not addon._classes:
+    if addon is None or not addon._registered:
         pkg.register()
     return pkg
 

@@ -39,7 +39,7 @@ def run_cli():
 def renderer():
     """One EGL renderer for the session. Under CI a missing context is a failure, not a skip:
     llvmpipe is part of the machine the tests are promised."""
-    from glsl.renderer import GLUnavailable, Renderer
+    from glsl.render.renderer import GLUnavailable, Renderer
     try:
         r = Renderer()
     except GLUnavailable as e:

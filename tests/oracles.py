@@ -2,7 +2,6 @@
 test written from the shape's geometric definition (not from its distance formula), and a
 brute-force distance to a dense sampling of the surface those inside tests imply."""
 import math
-import random
 
 
 def _ln(*c):
@@ -72,7 +71,7 @@ def _grid_inside(p, n=9, size=1.2, height=0.4, offset=-0.2, base=0.2):
     """The heightfield of SHAPES: below a bilinear surface through an n x n grid of waves over a
     size x size square, above the floor. The grid values come from the node's function; the
     interpolation and the inside test are written out here."""
-    from sdf_nodes.heightmap import function_values
+    from sdf_nodes.height_grid import function_values
     vals = _grid_inside.cache.get(n)
     if vals is None:
         vals = _grid_inside.cache[n] = list(function_values("waves", n, 1.0, 1, 0.5, 0))

@@ -1,5 +1,4 @@
 """Small graphs used across the tests: one per node type, and random ones."""
-import random
 
 from sdf_nodes import CATALOG, Graph
 

@@ -27,7 +27,7 @@ def _fcurves(action, ad):
 
 
 def test_keyframed_parameter_interpolates_into_the_graph(scene):
-    from sdf_raymarch.addon import convert
+    from sdf_raymarch.addon.node_tree import convert
     tree = new_tree()
     ball = add(tree, "sphere", "Ball")
     output(tree, ball)
@@ -44,7 +44,7 @@ def test_keyframed_parameter_interpolates_into_the_graph(scene):
 
 
 def test_vector_keyframes_and_drivers(scene):
-    from sdf_raymarch.addon import convert
+    from sdf_raymarch.addon.node_tree import convert
     tree = new_tree()
     box = add(tree, "box", "Box")
     move = add(tree, "translate", "Move")
@@ -68,7 +68,8 @@ def test_vector_keyframes_and_drivers(scene):
 def test_keyframes_inside_a_group_follow_the_frame(scene):
     """A group tree is reached through a node property, which Blender's dependency graph does not
     follow; the tree's list of the groups it uses (sdf_uses) is what makes its keyframes play."""
-    from sdf_raymarch.addon import convert, ids
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import convert
     grp = new_tree("Pulse")
     ball = add(grp, "sphere", "Ball")
     output(grp, ball)
@@ -87,7 +88,8 @@ def test_keyframes_inside_a_group_follow_the_frame(scene):
 
 
 def test_shape_follows_an_animated_and_a_moved_object(scene):
-    from sdf_raymarch.addon import convert, ids
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import convert
     from sdf_raymarch.sdf_nodes.evaluate import Evaluator
     empty = bpy.data.objects.new("Mover", None)
     scene.collection.objects.link(empty)

@@ -3,7 +3,6 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-import blender_env  # noqa: E402
 from blender_env import add, link, new_tree, output, pkg, scene  # noqa: E402,F401  (fixtures)
 
 pytestmark = pytest.mark.blender
@@ -16,7 +15,7 @@ def color(node):
 
 
 def error_color():
-    from sdf_raymarch.addon.base import ERROR_COLOR
+    from sdf_raymarch.addon.node_tree.base import ERROR_COLOR
     return tuple(round(c, 4) for c in ERROR_COLOR)
 
 
@@ -106,7 +105,8 @@ def test_unconnected_group_input_shows_on_the_group_node(scene):
 
 
 def test_wrong_type_links_are_marked_invalid(scene):
-    from sdf_raymarch.addon import diagnostics, ids
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import diagnostics
     tree = new_tree()
     gi = tree.nodes.new(ids.BUILTIN_GROUP_INPUT)
     u = add(tree, "union", "U")
@@ -121,7 +121,7 @@ def test_wrong_type_links_are_marked_invalid(scene):
 
 
 def test_failures_inside_show_on_the_node_and_never_escape(scene, monkeypatch, capsys):
-    from sdf_raymarch.addon import convert, properties
+    from sdf_raymarch.addon.node_tree import convert, properties
     tree = new_tree()
     ball = add(tree, "sphere", "Ball")
     output(tree, ball)
@@ -151,7 +151,7 @@ def test_failures_inside_show_on_the_node_and_never_escape(scene, monkeypatch, c
 
 
 def test_refresh_returns_the_problems_with_node_ids(scene):
-    from sdf_raymarch.addon import diagnostics
+    from sdf_raymarch.addon.node_tree import diagnostics
     tree = new_tree()
     box = add(tree, "box", "Crate", half_size=(0.5, -1.0, 0.5))
     output(tree, box)

@@ -15,7 +15,7 @@ pytestmark = pytest.mark.blender
 
 def without_defaults(d):
     """A scene dict as the add-on writes it: params equal to their default left out."""
-    from sdf_raymarch.addon import properties
+    from sdf_raymarch.addon.node_tree import properties
     from sdf_raymarch.sdf_nodes import CATALOG
     d = json.loads(json.dumps(d))
     for n in d["nodes"].values():
@@ -29,7 +29,8 @@ def without_defaults(d):
 
 
 def test_blend_file_keeps_trees_links_params_and_settings(scene, tmp_path):
-    from sdf_raymarch.addon import convert, ids
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import convert
     tree = blender_env.build_reference_scene(scene)
     s = scene.sdf_raymarch
     s.max_steps = 123
@@ -70,7 +71,7 @@ def test_blend_file_keeps_trees_links_params_and_settings(scene, tmp_path):
 
 
 def test_json_export_import_round_trip(scene, tmp_path):
-    from sdf_raymarch.addon import convert
+    from sdf_raymarch.addon.node_tree import convert
     from sdf_raymarch.sdf_nodes import Graph
     blender_env.build_reference_scene(scene)
     scene.sdf_raymarch.max_steps = 77
@@ -116,7 +117,7 @@ def test_import_errors_are_one_line_reports(scene, tmp_path):
 
 
 def test_import_keeps_what_it_can_and_warns(scene, tmp_path):
-    from sdf_raymarch.addon import convert
+    from sdf_raymarch.addon.node_tree import convert
     path = tmp_path / "odd.json"
     path.write_text(json.dumps({"format": "sdf-scene", "version": 1, "nodes": {
         "a": {"type": "sphere", "params": {"radius": -2, "wobble": 3}},
@@ -139,7 +140,7 @@ def test_export_without_a_tree_reports(scene, tmp_path):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_graph_to_tree_to_graph_round_trips_random_graphs(scene, seed):
-    from sdf_raymarch.addon import convert
+    from sdf_raymarch.addon.node_tree import convert
     from sdf_raymarch.sdf_nodes import Graph
     source = random_graph(random.Random(seed), size=14).to_dict()
     for i, n in enumerate(source["nodes"].values()):
@@ -154,7 +155,7 @@ def test_graph_to_tree_to_graph_round_trips_random_graphs(scene, seed):
 
 
 def test_every_node_type_and_param_round_trips(scene):
-    from sdf_raymarch.addon import convert
+    from sdf_raymarch.addon.node_tree import convert
     from sdf_raymarch.sdf_nodes import CATALOG, Graph
     from scenes import random_params
     rng = random.Random(7)
@@ -172,7 +173,8 @@ def test_every_node_type_and_param_round_trips(scene):
 
 
 def test_import_lays_nodes_out_left_to_right_by_depth(scene):
-    from sdf_raymarch.addon import convert, ids
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import convert
     from sdf_raymarch.sdf_nodes import Graph
     g = Graph()
     g.add("ball", "sphere")

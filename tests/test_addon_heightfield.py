@@ -41,7 +41,7 @@ def write_image(path, fmt="uint16", channels=1, f=value, w=W, h=H):
 def stored(path):
     """The file's values as a grid holds them: grid row j = file row h-1-j, as read by the
     project's reader (the file's stored numbers, no colour management)."""
-    from sdf_raymarch.glsl import heightfield
+    from sdf_raymarch.glsl.heightfield import textures as heightfield
     w, h, data = heightfield.read_heights(path, "luminance")
     return w, h, list(data)
 
@@ -58,13 +58,13 @@ def terrain_tree(image=None, name="T", **params):
 
 
 def evaluator(graph):
-    import sdf_raymarch.glsl.heightfield  # noqa: F401  (installs the image reader)
+    import sdf_raymarch.glsl.heightfield.textures  # noqa: F401  (installs the image reader)
     from sdf_raymarch.sdf_nodes.evaluate import Evaluator
     return Evaluator(graph)
 
 
 def convert(tree):
-    from sdf_raymarch.addon import convert as conv
+    from sdf_raymarch.addon.node_tree import convert as conv
     graph, _ = conv.tree_to_graph(tree)
     assert graph.validate() == [], graph.validate()
     return graph
@@ -72,10 +72,10 @@ def convert(tree):
 
 def grid_values(graph, gid="T"):
     """(w, h, values) of the grid the renderer and the evaluator take for node `gid`."""
-    import sdf_raymarch.glsl.heightfield  # noqa: F401  (installs the image reader)
-    from sdf_raymarch.sdf_nodes import CATALOG, heightmap
+    import sdf_raymarch.glsl.heightfield.textures  # noqa: F401  (installs the image reader)
+    from sdf_raymarch.sdf_nodes import CATALOG, height_grid
     node = graph.nodes[gid]
-    g = heightmap.grid_for(CATALOG[node.type].resolve(node.params), graph.base_dir, gid)
+    g = height_grid.grid_for(CATALOG[node.type].resolve(node.params), graph.base_dir, gid)
     return g.width, g.height, list(g.values)
 
 
@@ -138,13 +138,13 @@ def test_plain_paths_are_relative_to_the_blend_file(scene, tmp_path):
 # --- packed, generated and edited images --------------------------------------------------------
 
 def cache_files():
-    from sdf_raymarch.addon import images
+    from sdf_raymarch.addon.node_tree import images
     folder = os.path.join(bpy.app.tempdir, images.CACHE_FOLDER)
     return sorted(os.listdir(folder)) if os.path.isdir(folder) else []
 
 
 def test_packed_image_converts_without_its_file(scene, tmp_path):
-    from sdf_raymarch.addon import images
+    from sdf_raymarch.addon.node_tree import images
     path = write_image(tmp_path / "packed.png")
     image = bpy.data.images.load(path)
     tree, _ = terrain_tree(image)
@@ -209,7 +209,7 @@ def test_edited_16_bit_srgb_image_keeps_its_stored_values(scene, tmp_path):
     assert_surface(convert(tree), file_order_to_grid(value), tol=2e-5)
     image.colorspace_settings.name = "ACEScg"  # a space whose conversion is not undone here
     image.pixels.foreach_set(px)
-    from sdf_raymarch.addon import diagnostics
+    from sdf_raymarch.addon.node_tree import diagnostics
     diagnostics.refresh(tree)
     assert "save the image, or use Non-Color" in tree.nodes["T"].diag_message
 
@@ -228,7 +228,7 @@ def test_top_row_of_the_image_lies_toward_plus_y(scene, tmp_path):
 # --- problems -----------------------------------------------------------------------------------
 
 def test_problems_show_on_the_node_and_clear(scene, tmp_path):
-    from sdf_raymarch.addon import base, diagnostics
+    from sdf_raymarch.addon.node_tree import base, diagnostics
     path = write_image(tmp_path / "gone.png")
     image = bpy.data.images.load(path)
     tree, node = terrain_tree(image)
@@ -270,7 +270,7 @@ def test_problems_show_on_the_node_and_clear(scene, tmp_path):
 
 
 def test_unset_and_empty_images(scene, tmp_path):
-    from sdf_raymarch.addon import diagnostics
+    from sdf_raymarch.addon.node_tree import diagnostics
     tree, node = terrain_tree()
     diagnostics.refresh(tree)
     assert node.diag_message == "source is image but no image file is set"
@@ -286,7 +286,7 @@ def test_unset_and_empty_images(scene, tmp_path):
 
 
 def test_a_failure_while_writing_pixels_shows_on_the_node(scene, monkeypatch, capsys):
-    from sdf_raymarch.addon import diagnostics, images
+    from sdf_raymarch.addon.node_tree import diagnostics, images
 
     def full(*args):
         raise OSError(28, "No space left on device")
@@ -301,7 +301,7 @@ def test_a_failure_while_writing_pixels_shows_on_the_node(scene, monkeypatch, ca
 # --- files ----------------------------------------------------------------------------------------
 
 def test_json_export_import_round_trip(scene, tmp_path):
-    from sdf_raymarch.addon import images
+    from sdf_raymarch.addon.node_tree import images
     from sdf_raymarch.sdf_nodes import Graph
     src = tmp_path / "src"
     src.mkdir()

@@ -15,7 +15,8 @@ RNA_TYPES = {"float": "FLOAT", "int": "INT", "bool": "BOOLEAN", "vec3": "FLOAT",
 
 
 def test_every_catalogue_type_is_a_node_with_its_params_and_sockets(scene):
-    from sdf_raymarch.addon import convert, ids, properties
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import convert, properties
     from sdf_raymarch.sdf_nodes import CATALOG
     tree = new_tree()
     for t in CATALOG.values():
@@ -63,7 +64,7 @@ def test_subtypes_and_units_reach_blender(scene):
 
 
 def test_reference_tree_converts_to_the_expected_graph(scene):
-    from sdf_raymarch.addon import convert
+    from sdf_raymarch.addon.node_tree import convert
     tree = blender_env.build_reference_scene(scene)
     graph, node_map = convert.tree_to_graph(tree)
     assert graph.validate() == []
@@ -78,7 +79,7 @@ def test_reference_tree_converts_to_the_expected_graph(scene):
 
 
 def test_reference_tree_distances(scene):
-    from sdf_raymarch.addon import convert
+    from sdf_raymarch.addon.node_tree import convert
     from sdf_raymarch.sdf_nodes.evaluate import Evaluator
     ev = Evaluator(convert.tree_to_graph(blender_env.build_reference_scene(scene))[0])
     expect = {
@@ -93,7 +94,8 @@ def test_reference_tree_distances(scene):
 
 
 def test_object_transform_takes_rotation_and_scale(scene):
-    from sdf_raymarch.addon import convert, ids
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import convert
     from sdf_raymarch.sdf_nodes.evaluate import Evaluator
     empty = bpy.data.objects.new("E", None)
     scene.collection.objects.link(empty)
@@ -120,7 +122,7 @@ def test_object_transform_takes_rotation_and_scale(scene):
 
 
 def test_reroutes_muted_nodes_and_muted_links(scene):
-    from sdf_raymarch.addon import convert
+    from sdf_raymarch.addon.node_tree import convert
     tree = new_tree()
     ball = add(tree, "sphere", "Ball")
     r1 = tree.nodes.new("NodeReroute")
@@ -156,7 +158,7 @@ def test_reroutes_muted_nodes_and_muted_links(scene):
 
 
 def test_active_output_among_several(scene):
-    from sdf_raymarch.addon import convert
+    from sdf_raymarch.addon.node_tree import convert
     tree = new_tree()
     a = add(tree, "sphere", "A")
     b = add(tree, "box", "B")
@@ -177,7 +179,7 @@ def test_active_output_among_several(scene):
 
 
 def test_no_output_node(scene):
-    from sdf_raymarch.addon import convert
+    from sdf_raymarch.addon.node_tree import convert
     tree = new_tree("Lonely")
     add(tree, "sphere", "Ball")
     graph, _ = convert.tree_to_graph(tree)
@@ -188,7 +190,8 @@ def test_no_output_node(scene):
 
 
 def test_ids_are_names_and_stay_unique(scene):
-    from sdf_raymarch.addon import convert, ids
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import convert
     grp = new_tree("G")
     output(grp, add(grp, "sphere", "Ball"))
     tree = new_tree()
@@ -207,7 +210,8 @@ def test_ids_are_names_and_stay_unique(scene):
 
 
 def test_group_in_group_prefixes_ids_and_follows_inputs(scene):
-    from sdf_raymarch.addon import convert, ids
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import convert
     from sdf_raymarch.sdf_nodes.evaluate import Evaluator
     inner = new_tree("Inner")
     inner.interface.new_socket("Shape", in_out="INPUT", socket_type=ids.SOCKET)
@@ -271,7 +275,8 @@ def test_group_sockets_follow_the_interface(scene):
 
 
 def test_group_poll_refuses_self_and_cycles(scene):
-    from sdf_raymarch.addon import groups, ids
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import groups
     a, b = new_tree("A"), new_tree("B")
     ga = a.nodes.new(ids.GROUP)
     ga.node_tree = b
@@ -285,7 +290,8 @@ def test_group_poll_refuses_self_and_cycles(scene):
 
 
 def test_recursive_group_is_reported_not_followed(scene):
-    from sdf_raymarch.addon import convert, ids
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import convert
     a, b = new_tree("A"), new_tree("B")
     ga = a.nodes.new(ids.GROUP)
     ga.name = "ToB"

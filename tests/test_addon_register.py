@@ -1,5 +1,4 @@
 """register() / unregister(): twice in a row, and nothing left behind."""
-import sys
 
 import pytest
 
@@ -19,7 +18,9 @@ def ours(fn):
 
 def state():
     """Everything the add-on may register, as a dict of what is there now."""
-    from sdf_raymarch.addon import ids, menus, panels, operators, diagnostics
+    from sdf_raymarch.addon import ids, panels
+    from sdf_raymarch.addon.node_tree import add_menu as menus, diagnostics, tree_ops
+    from sdf_raymarch.addon.operators import scene_files
     from sdf_raymarch.sdf_nodes import CATALOG
     node_idnames = [ids.node_idname(n) for n in CATALOG] + [ids.OUTPUT, ids.GROUP, ids.GROUP_INPUT, ids.OBJECT_TRANSFORM]
     kc = bpy.context.window_manager.keyconfigs.addon
@@ -32,7 +33,7 @@ def state():
         "menus": [m for m in (menus.menu_idname(c) for c, _ in menus.menu_entries())
                   if bpy.types.Menu.bl_rna_get_subclass_py(m) is not None],
         "panels": [p.bl_idname for p in panels.CLASSES if bpy.types.Panel.bl_rna_get_subclass_py(p.bl_idname)],
-        "operators": [o.__name__ for o in operators.CLASSES if bpy.types.Operator.bl_rna_get_subclass_py(o.__name__)],
+        "operators": [o.__name__ for o in scene_files.CLASSES + tree_ops.CLASSES if bpy.types.Operator.bl_rna_get_subclass_py(o.__name__)],
         "scene_prop": hasattr(bpy.types.Scene, "sdf_raymarch"),
         "menu_draw": [m for m in MENUS if any(ours(f) for f in getattr(bpy.types, m)._dyn_ui_initialize())],
         "handlers": [name for name in ("load_post", "frame_change_post", "depsgraph_update_post")
@@ -68,7 +69,7 @@ def test_register_unregister_twice_leaves_nothing(pkg, scene):
         pkg.register()
         assert_registered(state())
     # The data made before survives the round trips and is an SDF tree again.
-    from sdf_raymarch.addon import convert
+    from sdf_raymarch.addon.node_tree import convert
     tree = bpy.data.node_groups["Kept"]
     graph, _ = convert.tree_to_graph(tree)
     assert graph.to_dict()["nodes"] == {"Ball": {"type": "sphere", "params": {"radius": 0.75}}}
@@ -84,7 +85,8 @@ def test_register_twice_without_unregister(pkg):
 
 
 def test_unregister_removes_pending_timers(pkg, scene):
-    from sdf_raymarch.addon import diagnostics, ids
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import diagnostics
     tree = blender_env.new_tree()
     blender_env.add(tree, "sphere", "Ball")
     gi = tree.nodes.new(ids.BUILTIN_GROUP_INPUT)  # its extension socket is not an SDF shape
@@ -102,7 +104,7 @@ def test_unregister_removes_pending_timers(pkg, scene):
 
 
 def test_menus_follow_the_catalogue_categories(pkg):
-    from sdf_raymarch.addon import menus
+    from sdf_raymarch.addon.node_tree import add_menu as menus
     from sdf_raymarch.sdf_nodes import CATALOG, CATEGORIES
     cats = [c for c, _ in menus.menu_entries()]
     used = [c for c in CATEGORIES if any(t.category == c for t in CATALOG.values())]
@@ -118,7 +120,7 @@ def test_menus_follow_the_catalogue_categories(pkg):
 
 def test_new_category_gets_a_menu(pkg, monkeypatch):
     """A catalogue entry in a category brings its menu entry, derived from the catalogue."""
-    from sdf_raymarch.addon import menus
+    from sdf_raymarch.addon.node_tree import add_menu as menus
     from sdf_raymarch.sdf_nodes import CATALOG, catalog
     import dataclasses
     fake = dataclasses.replace(CATALOG["box"], name="wall_test", label="Wall", category="Heightfield")

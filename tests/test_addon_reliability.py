@@ -45,7 +45,6 @@ def test_scene_file_of_format_version_one_keeps_loading():
 
 bpy = pytest.importorskip("bpy")
 
-import blender_env  # noqa: E402
 from blender_env import pkg, scene  # noqa: E402,F401
 
 
@@ -66,23 +65,24 @@ def test_blend_file_from_add_on_0_1_0_opens_with_its_tree(pkg):
 
 @pytest.mark.blender
 def test_preview_this_node_shows_that_node(scene):
-    from sdf_raymarch.addon import demo_scene, engine
+    from sdf_raymarch.addon.operators import demo_scene
+    from sdf_raymarch.addon.render import engine
     tree, _ = demo_scene.add_demo(scene, "seed_subtraction")
-    whole = engine.scene_graph(scene, preview=True)
+    whole = engine.frame_graph(scene, preview=True)
     ball = next(n for n in tree.nodes if getattr(n, "sdf_type", "") == "sphere")
     tree.sdf_preview_node = ball.name
-    part = engine.scene_graph(scene, preview=True)
+    part = engine.frame_graph(scene, preview=True)
     assert part.output != whole.output and part.nodes[part.output].type == "sphere"
-    assert engine.scene_graph(scene).output == whole.output  # F12 renders the whole tree
+    assert engine.frame_graph(scene).output == whole.output  # F12 renders the whole tree
     tree.sdf_preview_node = "a node that was deleted"
-    assert engine.scene_graph(scene, preview=True).output == whole.output
+    assert engine.frame_graph(scene, preview=True).output == whole.output
 
 
 @pytest.mark.blender
 @pytest.mark.parametrize("fmt, marker", [("shadertoy", "void mainImage"), ("snippet", "float map(vec3"),
                                          ("webgl", "#version 300 es"), ("html", "<canvas")])
 def test_export_glsl_operator_writes_each_format(scene, tmp_path, fmt, marker):
-    from sdf_raymarch.addon import demo_scene
+    from sdf_raymarch.addon.operators import demo_scene
     demo_scene.add_demo(scene, "seed_union")
     path = tmp_path / f"out.{fmt}"
     assert bpy.ops.sdf.export_glsl(filepath=str(path), format=fmt) == {"FINISHED"}
@@ -92,7 +92,7 @@ def test_export_glsl_operator_writes_each_format(scene, tmp_path, fmt, marker):
 
 @pytest.mark.blender
 def test_copy_glsl_puts_the_shader_on_the_clipboard(scene):
-    from sdf_raymarch.addon import demo_scene
+    from sdf_raymarch.addon.operators import demo_scene
     demo_scene.add_demo(scene, "seed_union")
     assert bpy.ops.sdf.copy_glsl(format="shadertoy") == {"FINISHED"}
     # the background build's clipboard may be a no-op: the operator must not fail either way

@@ -6,7 +6,6 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-import blender_env  # noqa: E402
 from blender_env import add, new_tree, output, pkg, scene  # noqa: E402,F401  (fixtures)
 
 pytestmark = pytest.mark.blender
@@ -23,7 +22,8 @@ def sun(scene, name, rotation=(0.0, 0.0, 0.0), color=(1.0, 1.0, 1.0), energy=3.0
 
 
 def test_settings_are_generated_from_render_params(scene):
-    from sdf_raymarch.addon import properties, scene_settings
+    from sdf_raymarch.addon import scene_settings
+    from sdf_raymarch.addon.node_tree import properties
     from sdf_raymarch.sdf_nodes.settings import RENDER_PARAMS
     s = scene.sdf_raymarch
     rna = s.bl_rna.properties
@@ -48,7 +48,7 @@ def test_render_section_defaults_and_resolution(scene):
     assert list(section) == [p.name for p in RENDER_PARAMS]
     expected = {k: (list(v) if isinstance(v, tuple) else v) for k, v in settings.resolve("render", {}).items()}
     expected["resolution"] = [400, 300, 0]
-    from sdf_raymarch.addon.properties import plain
+    from sdf_raymarch.addon.node_tree.properties import plain
     expected = {p.name: plain(p, expected[p.name]) for p in RENDER_PARAMS}
     assert section == expected
     assert settings.messages("render", section) == []

@@ -91,7 +91,8 @@ def context_for(scene, tree):
 
 
 def test_every_node_draws_its_buttons(scene):
-    from sdf_raymarch.addon import ids, images, properties
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import images, properties
     from sdf_raymarch.sdf_nodes import CATALOG
     tree = blender_env.build_reference_scene(scene)
     for t in CATALOG.values():
@@ -112,8 +113,10 @@ def test_every_node_draws_its_buttons(scene):
                              for p in t.params]
     assert tree.nodes["Hole"].draw_label() == "Hollow"
     assert tree.nodes["Follow"].draw_label() == "Handle"
-    import sys
-    for cls in sys.modules["sdf_raymarch.addon"]._classes:  # the tree's and nodes' icons
+    from sdf_raymarch.addon.node_tree import catalog_nodes, groups, object_transform, output as output_mod
+    from sdf_raymarch.addon.node_tree import tree as tree_mod
+    for cls in (*tree_mod.CLASSES, *catalog_nodes.registered, *output_mod.CLASSES, *groups.CLASSES,
+                *object_transform.CLASSES):  # the tree's and nodes' icons
         assert getattr(cls, "bl_icon", "NONE") in ICONS, cls
 
 
@@ -146,7 +149,8 @@ def test_panels_draw(scene):
 
 
 def test_add_menu_lists_categories_and_nodes_in_sdf_trees_only(scene):
-    from sdf_raymarch.addon import ids, menus
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import add_menu as menus
     tree = new_tree("Here")
     other = new_tree("Reusable")
     ctx = context_for(scene, tree)
@@ -169,7 +173,8 @@ def test_add_menu_lists_categories_and_nodes_in_sdf_trees_only(scene):
 
 
 def test_group_menu_offers_trees_that_can_be_instanced(scene):
-    from sdf_raymarch.addon import ids, menus
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import add_menu as menus
     here = new_tree("Here")
     inner = new_tree("Inner")
     g = inner.nodes.new(ids.GROUP)
@@ -196,7 +201,8 @@ class FakePath(list):
 
 
 def test_group_operators(scene):
-    from sdf_raymarch.addon import ids, operators
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import tree_ops as operators
     grp = new_tree("G")
     gi = grp.nodes.new(ids.GROUP_INPUT)
     ctx = context_for(scene, grp)
@@ -219,7 +225,8 @@ def test_group_operators(scene):
 
 
 def test_listeners_hear_about_changes_of_a_tree_and_its_groups(scene):
-    from sdf_raymarch.addon import events, ids
+    from sdf_raymarch.addon import ids
+    from sdf_raymarch.addon.node_tree import events
     heard = []
 
     def listener(tree):

@@ -23,8 +23,8 @@ PRELUDE = textwrap.dedent("""
     os.symlink(sys.argv[1], os.path.join(tmp, "sdf_raymarch"))
     sys.path.insert(0, tmp)
     import bpy
-    from sdf_raymarch.addon import bake
-    from sdf_raymarch.glsl import mesh
+    from sdf_raymarch.addon.operators import bake
+    from sdf_raymarch.glsl.mesh import bake as mesh
     from sdf_raymarch.sdf_nodes import Graph
 
     def box_minus_sphere():
@@ -118,7 +118,7 @@ def test_operator_bounds_and_errors(tmp_path):
         bpy.types.Scene.sdf_raymarch = bpy.props.PointerProperty(type=Props)
         bpy.context.scene.sdf_raymarch.tree = bpy.data.node_groups.new("T", "GeometryNodeTree")
         try:
-            from sdf_raymarch.addon import convert
+            from sdf_raymarch.addon.node_tree import convert
             out["converter"] = "present"
         except ImportError:
             out["converter"] = run(resolution=16)

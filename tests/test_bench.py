@@ -8,8 +8,8 @@ import pytest
 
 from bench import handwritten, scale
 from bench.timing import image_diff
-from glsl import codegen, library
-from glsl.renderer import GLSL_VERSION, SHADING_FILES
+from glsl.scene import codegen
+from glsl.render.renderer import GLSL_VERSION, shading_source
 from sdf_nodes.evaluate import evaluate
 
 from conftest import validate_glsl
@@ -17,8 +17,7 @@ from conftest import validate_glsl
 
 def fragment(cells=None):
     """The fragment shader the renderer builds around the hand-written scene code."""
-    return "\n".join([GLSL_VERSION, handwritten.handwritten_source(cells),
-                      *(library.read(f) for f in SHADING_FILES)])
+    return "\n".join([GLSL_VERSION, handwritten.handwritten_source(cells), shading_source()])
 
 
 @pytest.mark.parametrize("cells", [None, 8])

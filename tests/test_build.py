@@ -32,10 +32,11 @@ def test_zip_contents(built_zip):
     assert built_zip == zip_path()
     assert {"blender_manifest.toml", "__init__.py", "addon/__init__.py"} <= names
     assert any(n.startswith("sdf_nodes/") and n.endswith(".py") for n in names)
-    glsl_lib = {n for n in names if n.startswith("glsl/lib/") and n.endswith(".glsl")}
-    on_disk = {f"glsl/lib/{f}" for f in os.listdir(os.path.join(ROOT, "glsl", "lib"))
-               if f.endswith(".glsl")}
-    assert glsl_lib == on_disk
+    shader_files = {n for n in names if n.endswith((".glsl", ".html"))}
+    on_disk = {os.path.relpath(os.path.join(d, f), ROOT).replace(os.sep, "/")
+               for top in ("glsl", "addon") for d, _, fs in os.walk(os.path.join(ROOT, top))
+               for f in fs if f.endswith((".glsl", ".html"))}
+    assert shader_files == on_disk
     wheels = {n for n in names if n.startswith("wheels/")}
     assert wheels == set(fetch_wheels.manifest_wheels())
     for bad in ("tests/", "tools/", ".venv/", ".git", "build/", "out/", "Makefile"):

@@ -1,4 +1,4 @@
-"""The building node types (sdf_nodes/nodes/building.py, glsl/lib/building.glsl) and the demos:
+"""The building node types (sdf_nodes/nodes/building.py, glsl/scene/building.glsl) and the demos:
 windows open and walls solid where docs/building.md says, corners and roof whole, slabs solid
 except at their holes, the distance a bound against brute force, the city periodic and free of
 the holes that naive repetition leaves, every demo valid and compiling, GLSL equal to Python."""
@@ -12,7 +12,7 @@ import pytest
 
 from building_oracles import BUILDING, building_inside
 from conftest import ROOT, validate_glsl
-from glsl import codegen
+from glsl.scene import codegen
 from oracles import brute_distance, surface_samples
 from sdf_nodes import CATALOG, Graph, demos
 from sdf_nodes.evaluate import Evaluator

@@ -4,7 +4,7 @@ import random
 import pytest
 
 from conftest import validate_glsl
-from glsl import codegen, library
+from glsl.scene import codegen, library
 from scenes import graph_for, random_graph
 from sdf_nodes import CATALOG, Graph
 
@@ -93,7 +93,7 @@ def test_compile_errors_map_to_lines_of_nodes():
     c = codegen.generate(g)
     lines = c.source.split("\n")
     for ln, node in c.line_nodes.items():
-        assert f"fSphere" in lines[ln - 1] if node == "s" else True
+        assert "fSphere" in lines[ln - 1] if node == "s" else True
     sphere_line = next(i + 1 for i, l in enumerate(lines) if "fSphere(p0" in l)
     assert c.node_at_line(sphere_line) == "s"
 

@@ -17,7 +17,7 @@ def test_demo_job_renders_saves_and_exports(tmp_path):
     for name in ("city.png", "city.blend", "city.shadertoy.glsl", "city.html", "city.snippet.glsl"):
         assert (tmp_path / name).stat().st_size > 1000, name
         assert name in r.stdout
-    from glsl import image_io
+    from glsl.render import image_io
     w, h, n, px = image_io.read_pixels(tmp_path / "city.png")
     assert (w, h) == (160, 90)
     levels = {round(v, 2) for v in px[0::4]}

@@ -1,13 +1,11 @@
 """The SDF Raymarch render engine through Blender's own render path (bpy 5.0.1, background):
 F12-style renders match the CLI render of the same scene, passes are written, keyframed node
 parameters and moving objects change the frames, and errors are reported, not raised."""
-import os
 
 import pytest
 
 bpy = pytest.importorskip("bpy")
 
-import blender_env  # noqa: E402
 from blender_env import pkg, scene  # noqa: E402,F401  (fixtures)
 
 pytestmark = [pytest.mark.blender, pytest.mark.gpu]
@@ -29,7 +27,7 @@ def render_to(scene, path, fmt="PNG"):
 
 
 def demo(scene, name="seed_subtraction"):
-    from sdf_raymarch.addon import demo_scene
+    from sdf_raymarch.addon.operators import demo_scene
     tree, messages = demo_scene.add_demo(scene, name)
     assert messages == []
     scene.render.resolution_x, scene.render.resolution_y = W, H
@@ -44,7 +42,7 @@ def demo(scene, name="seed_subtraction"):
 
 
 def read(path):
-    from sdf_raymarch.glsl import image_io
+    from sdf_raymarch.glsl.render import image_io
     w, h, n, px = image_io.read_pixels(path)
     return w, h, n, px
 
@@ -52,8 +50,8 @@ def read(path):
 def cli_render(scene, tmp_path):
     """The same scene through the project's renderer, as `python -m glsl render` would."""
     from sdf_raymarch.addon import api
-    from sdf_raymarch.glsl import image_io
-    from sdf_raymarch.glsl.renderer import Renderer
+    from sdf_raymarch.glsl.render import image_io
+    from sdf_raymarch.glsl.render.renderer import Renderer
     graph, _ = api.scene_graph(scene)
     path = tmp_path / "cli.png"
     graph.save(tmp_path / "scene.json")
@@ -70,9 +68,9 @@ def diff(a, b):
 
 
 def test_engine_is_registered_with_blender_panels(pkg):
-    from sdf_raymarch.addon import engine
-    assert engine.ENGINE_ID in {getattr(e, "bl_idname", None) for e in bpy.types.RenderEngine.__subclasses__()}
-    assert engine.ENGINE_ID in bpy.types.RENDER_PT_format.COMPAT_ENGINES
+    from sdf_raymarch.addon import ids
+    assert ids.ENGINE in {getattr(e, "bl_idname", None) for e in bpy.types.RenderEngine.__subclasses__()}
+    assert ids.ENGINE in bpy.types.RENDER_PT_format.COMPAT_ENGINES
 
 
 def test_render_matches_the_cli_render_of_the_same_scene(scene, tmp_path):
@@ -94,7 +92,7 @@ def test_depth_and_normal_passes(scene, tmp_path, monkeypatch):
     """With the view layer's Z and Normal passes on, the engine fills them: planar depth in
     front of the camera, world normals (the box's top faces +Z)."""
     from array import array
-    from sdf_raymarch.addon import engine
+    from sdf_raymarch.addon.render import engine
     demo(scene)
     vl = scene.view_layers[0]
     vl.use_pass_z = True
@@ -153,7 +151,6 @@ def follow_an_empty(scene, tree):
 
 
 def test_object_driven_shape_follows_the_object(scene, tmp_path):
-    from sdf_raymarch.addon import ids
     tree = demo(scene, "seed_box")
     empty = follow_an_empty(scene, tree)
     a = read(render_to(scene, tmp_path / "a.png"))
@@ -181,7 +178,6 @@ def test_problems_are_reported_not_raised(scene, tmp_path):
 def test_animation_render_gives_every_frame_its_values(scene, tmp_path):
     """render(animation=True), as `blender -b -a` does: no frame_set in between, so the frames'
     values must come from the depsgraph being rendered (keyframed radius, moving object)."""
-    from sdf_raymarch.addon import ids
     tree = demo(scene)
     ball = next(n for n in tree.nodes if getattr(n, "sdf_type", "") == "sphere")
     ball.sdf_radius = 0.9
@@ -195,9 +191,9 @@ def test_animation_render_gives_every_frame_its_values(scene, tmp_path):
     empty.keyframe_insert("location", frame=3)
     scene.frame_start, scene.frame_end = 1, 3
     scene.frame_set(1)
-    from sdf_raymarch.addon import engine
+    from sdf_raymarch.addon.render import engine
     seen = []
-    original = engine.scene_graph
+    original = engine.frame_graph
 
     def spy(*args, **kwargs):
         g = original(*args, **kwargs)
@@ -205,7 +201,7 @@ def test_animation_render_gives_every_frame_its_values(scene, tmp_path):
         return g
     import pytest as _pytest
     mp = _pytest.MonkeyPatch()
-    mp.setattr(engine, "scene_graph", spy)
+    mp.setattr(engine, "frame_graph", spy)
     try:
         scene.render.filepath = str(tmp_path / "anim_####")
         scene.render.image_settings.file_format = "PNG"
@@ -222,7 +218,7 @@ def test_animation_render_gives_every_frame_its_values(scene, tmp_path):
 
 
 def test_unregister_releases_the_render_contexts(scene, tmp_path):
-    from sdf_raymarch.addon import gl_context
+    from sdf_raymarch.addon.render import gl_context
     demo(scene)
     render_to(scene, tmp_path / "a.png")
     renderers = list(gl_context._all)

@@ -26,9 +26,9 @@ from array import array
 import pytest
 
 from conftest import validate_glsl
-from glsl import export as export_mod
-from glsl import codegen, library
-from glsl.export import ExportError, comment_text, export, webgl_program
+from glsl.export import exporters as export_mod
+from glsl.scene import codegen, library
+from glsl.export.exporters import ExportError, comment_text, export, webgl_program
 from scenes import graph_for, random_graph
 from sdf_nodes import CATALOG, Graph, SceneError
 
@@ -199,9 +199,9 @@ def slots(g):
 
 
 def grid_of(g, node="terrain"):
-    from sdf_nodes import heightmap
+    from sdf_nodes import height_grid
     P = CATALOG["heightfield"].resolve(g.nodes[node].params)
-    return P, heightmap.grid_for(P, g.base_dir, node)
+    return P, height_grid.grid_for(P, g.base_dir, node)
 
 
 def function_terrain(seed=3, n=48, method="cone", **params):
@@ -247,7 +247,7 @@ def test_heightfield_snippet_and_webgl_say_what_each_texture_holds():
 
 def decode_channel(tmp_path, png):
     """The 16-bit codes of a Shadertoy channel image (R high byte, G low byte), bottom row first."""
-    from glsl.image_io import read_pixels
+    from glsl.render.image_io import read_pixels
     path = tmp_path / "channel.png"
     path.write_bytes(png)
     w, h, c, px = read_pixels(path)
@@ -290,7 +290,7 @@ def test_shadertoy_heightfield_becomes_a_channel_image_with_the_plain_bound(tmp_
 
 def test_shadertoy_function_and_float_heightfields(tmp_path):
     OpenImageIO = pytest.importorskip("OpenImageIO")
-    from sdf_nodes import heightmap
+    from sdf_nodes import height_grid
     # a function source is a grid computed in Python: written as a channel image too
     g = function_terrain(method="bisection")
     result = export_mod.export_files(g, "shadertoy", name="hills")
@@ -319,7 +319,7 @@ def test_shadertoy_function_and_float_heightfields(tmp_path):
     for v, c in zip(grid.values, codes):
         assert abs(offset + height * c / 65535 - (0.1 + 0.5 * v)) <= height / 65535
     check(shadertoy_wrapped(result.text))
-    heightmap.clear_cache()
+    height_grid.clear_cache()
 
 
 def test_shadertoy_channels_are_per_grid_and_at_most_four():
@@ -357,7 +357,7 @@ def _floats(entry):
 
 @pytest.mark.gpu
 def test_html_embeds_the_grid_and_the_renderers_maps(renderer):
-    from glsl import heightfield as hfm
+    from glsl.heightfield import textures as hfm
     g = terrain()
     s = slots(g)
     P, grid = grid_of(g)
@@ -460,7 +460,7 @@ def draw_es(ctx, fragment, size, uniforms, textures=()):
     compiles ES 3.00 through ARB_ES3_compatibility) and read it back as 0..1 floats.
     textures: [(sampler names, moderngl texture)], bound to units 1 and up."""
     import moderngl
-    prog = ctx.program(vertex_shader=library.read("vertex_webgl.glsl"), fragment_shader=fragment)
+    prog = ctx.program(vertex_shader=library.read("export/vertex_webgl.glsl"), fragment_shader=fragment)
     tex = ctx.texture(size, 4, dtype="f1")
     fbo = ctx.framebuffer(color_attachments=[tex])
     vao = ctx.vertex_array(prog, [])
@@ -547,7 +547,7 @@ def test_webgl_export_draws_the_renderers_picture_with_its_uniform_table(rendere
 
 
 def _active_uniforms(ctx, source):
-    prog = ctx.program(vertex_shader=library.read("vertex_webgl.glsl"), fragment_shader=source)
+    prog = ctx.program(vertex_shader=library.read("export/vertex_webgl.glsl"), fragment_shader=source)
     try:
         return {name for name in prog if not name.startswith("gl_")}
     finally:
@@ -556,7 +556,7 @@ def _active_uniforms(ctx, source):
 
 def save_png(path, values, w, h):
     """Keep what a picture test drew, for a person to look at when it fails."""
-    from glsl import image_io
+    from glsl.render import image_io
     if image_io.oiio is None:
         return
     oiio = image_io.oiio
@@ -597,7 +597,7 @@ def chromium_run(exe, page, w, h, *args):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["sphere_on_plane", "boolean_shadows_ao"])
 def test_html_export_draws_the_scene_in_chromium(renderer, name, tmp_path):
-    from glsl.image_io import read_pixels
+    from glsl.render.image_io import read_pixels
     exe = chromium()
     g = SCENES[name]()
     w, h = 640, 480
@@ -639,7 +639,7 @@ DRAG_SCRIPT = """<script>
 def test_html_export_orbits_with_the_mouse_as_shadertoy_does(renderer, tmp_path):
     """The page's drag and Shadertoy's iMouse drive the same orbit: a drag of a quarter of the
     width and a tenth of the height shows in Chromium what the Shadertoy export shows."""
-    from glsl.image_io import read_pixels
+    from glsl.render.image_io import read_pixels
     exe = chromium()
     g = boolean_scene()
     w, h = 640, 480
@@ -730,7 +730,7 @@ def float_texture(ctx, m):
 def channel_texture(ctx, png, tmp_path):
     """A Shadertoy channel image as a browser hands it to WebGL: 8-bit RGBA, alpha 255."""
     import moderngl
-    from glsl.image_io import read_pixels
+    from glsl.render.image_io import read_pixels
     path = tmp_path / "channel.png"
     path.write_bytes(png)
     w, h, c, px = read_pixels(path)
@@ -775,7 +775,7 @@ def test_shadertoy_heightfield_draws_the_renderers_plain_bound_picture(renderer,
     picture, reach map and relaxed cones included, the mean is about 16/255: AO and soft
     shadows read the smaller plain bound as nearer surfaces (docs/heightfield.md, Exports)."""
     from array import array as farray
-    from glsl import heightfield as hfm
+    from glsl.heightfield import textures as hfm
     g = terrain()
     w, h = 160, 120
     result = export_mod.export_files(g, "shadertoy", width=w, height=h)
@@ -808,7 +808,7 @@ def test_shadertoy_heightfield_draws_the_renderers_plain_bound_picture(renderer,
 def test_html_heightfield_export_draws_the_terrain_in_chromium(renderer, tmp_path):
     """The terrain demo's page, its grid and maps embedded, in headless Chromium (SwiftShader)
     against the renderer (measured: mean 0.05/255, 99.98% within 8/255 at 640x360)."""
-    from glsl.image_io import read_pixels
+    from glsl.render.image_io import read_pixels
     exe = chromium()
     g = terrain()
     w, h = 640, 360

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from conftest import validate_glsl
-from glsl import codegen
+from glsl.scene import codegen
 from sdf_nodes import CATALOG, Graph, Problem, SceneError
 from sdf_nodes.evaluate import Evaluator
 

@@ -12,14 +12,15 @@ import re
 
 import pytest
 
-from glsl import camera as camera_mod
-from glsl import codegen
-from glsl import heightfield as hfm
-from glsl import heightfield_bench as bench_mod
+from glsl.render import camera as camera_mod
+from glsl.scene import codegen
+from glsl.heightfield import textures as hfm
+from bench import heightfield_methods as bench_mod
 from sdf_nodes import Graph, SceneError
-from sdf_nodes import heightmap
+from sdf_nodes import height_grid
 from sdf_nodes.evaluate import Evaluator
-from sdf_nodes.heightmap import HeightGrid, HeightfieldError, function_values
+from sdf_nodes.errors import HeightfieldError
+from sdf_nodes.height_grid import HeightGrid, function_values
 
 OpenImageIO = pytest.importorskip("OpenImageIO")
 
@@ -156,8 +157,8 @@ def test_relative_image_paths_follow_the_scene_file(images, tmp_path):
 
 def test_grids_are_cached_by_path_mtime_and_size(tmp_path):
     path = write_image(tmp_path / "c.png", lambda x, y: 0.25, n=5)
-    a = heightmap.grid_for(Evaluator(scene(path)).params["terrain"], None, "t")
-    assert heightmap.grid_for(Evaluator(scene(path)).params["terrain"], None, "t") is a
+    a = height_grid.grid_for(Evaluator(scene(path)).params["terrain"], None, "t")
+    assert height_grid.grid_for(Evaluator(scene(path)).params["terrain"], None, "t") is a
     write_image(tmp_path / "c.png", lambda x, y: 0.75, n=5)
     os.utime(path, ns=(os.stat(path).st_atime_ns, os.stat(path).st_mtime_ns + 10 ** 9))
     b = Evaluator(scene(path)).params["terrain"].grid
@@ -331,7 +332,7 @@ def test_gpu_reach_map_matches_cpu_and_tiles_join(renderer, monkeypatch):
         gpu, cpu = tex.reach_values(grid, rho), grid.reach(rho)
         assert len(gpu) == len(cpu) == 4 * 41 * 41
         assert all(abs(a - b) <= 1e-5 for a, b in zip(gpu, cpu))
-        assert min(cpu) == 0.0 and 5.0 < max(cpu) <= heightmap.REACH_CAP
+        assert min(cpu) == 0.0 and 5.0 < max(cpu) <= height_grid.REACH_CAP
         whole = tex.cone_ratios(grid, True)
     finally:
         tex.release()

@@ -1,13 +1,11 @@
 """Image output through OpenImageIO: sRGB PNGs (8/16 bit), linear EXRs with Z and N."""
-import subprocess
 from array import array
 
 import pytest
 
-from glsl import image_io
-from glsl.renderer import Image
+from glsl.render import image_io
+from glsl.render.renderer import Image
 
-from conftest import PYTHON, ROOT
 
 
 def flat_image(w, h, rgb, depth=3.0, normal=(0.0, 0.0, 1.0), colorspace="linear"):

@@ -15,10 +15,10 @@ import random
 
 import pytest
 
-from glsl import marching_cubes as mc
-from glsl import mesh as mesh_mod
-from glsl import mesh_io
-from glsl.mesh import Grid, Mesh, MeshError
+from glsl.mesh import marching_cubes as mc
+from glsl.mesh import bake as mesh_mod
+from glsl.mesh import files as mesh_io
+from glsl.mesh.bake import Grid, Mesh, MeshError
 from scenes import random_graph
 from sdf_nodes import Graph
 from sdf_nodes.evaluate import Evaluator
@@ -59,7 +59,8 @@ def _face_segments(key, f):
     with the face's axis bit cleared (so a cell and its neighbour name them alike)."""
     axis = f // 2
     on_face = set(e for e in range(12) if f in mc.EDGE_FACES[e])
-    name = lambda e: frozenset(c & ~(1 << axis) for c in mc.EDGES[e][:2])
+    def name(e):
+        return frozenset(c & ~(1 << axis) for c in mc.EDGES[e][:2])
     segs = set()
     for loop in mc.polygons(key):
         for i in range(len(loop)):
@@ -227,12 +228,12 @@ def test_mesh_file_errors_are_one_line(tmp_path, small_mesh):
         mesh_io.read_mesh(tmp_path / "bad.obj")
 
 
-@pytest.mark.parametrize("name, with_scene", [("bake_sample.glsl", True), ("bake_classify.glsl", False),
-                                              ("bake_normals.glsl", True)])
+@pytest.mark.parametrize("name, with_scene", [("mesh/sample.glsl", True), ("mesh/classify.glsl", False),
+                                              ("mesh/normals.glsl", True)])
 def test_bake_shaders_validate(tmp_path, name, with_scene):
     """The bake passes are GLSL 330 core as written (checked without a GPU)."""
     from conftest import validate_glsl
-    from glsl import codegen, library
+    from glsl.scene import codegen, library
     scene = codegen.generate(box_minus_sphere(), params="block", material=False).source if with_scene else ""
     ok, log = validate_glsl("\n".join(["#version 330 core", scene, library.read(name)]), "frag", tmp_path)
     assert ok, log
@@ -342,7 +343,7 @@ def test_clipped_shape_closes_with_flat_caps(renderer):
     assert m.volume() == pytest.approx(4 + 4 / 3 * math.pi * 0.6 ** 3 - cap, rel=0.02)
     on_cap = 0
     for i in range(0, len(m.vertices), 3):
-        x, y = m.vertices[i], m.vertices[i + 1]
+        x = m.vertices[i]
         if abs(x) > 1 - 0.05 * h and abs(m.vertices[i + 2]) < 0.9:  # inside a side cap
             on_cap += 1
             assert m.normals[i:i + 3] == array("f", [math.copysign(1.0, x), 0.0, 0.0])
@@ -371,7 +372,7 @@ def test_box_outside_the_shape_gives_an_empty_mesh_and_a_warning(renderer):
 
 @pytest.mark.gpu
 def test_bench_bake_reports_counts(renderer):
-    from glsl import mesh_bench
+    from bench import mesh_bake as mesh_bench
     b = mesh_bench.bench_bake(mesh_bench.building(), 48, renderer=renderer)
     assert b["triangles"] > 0 and b["vertices"] > 0 and b["seconds"] > 0
 

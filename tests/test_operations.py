@@ -6,7 +6,6 @@ import pytest
 
 from sdf_nodes import Graph
 from sdf_nodes.evaluate import Evaluator
-from sdf_nodes.nodes.booleans import smin
 from sdf_nodes.vec import euler_xyz_matrix, mat3_mul
 
 RNG = random.Random(3)

@@ -10,8 +10,8 @@ import random
 
 import pytest
 
-from glsl import camera as camera_mod
-from glsl.renderer import Renderer, RenderError, ShaderError, GLUnavailable
+from glsl.render import camera as camera_mod
+from glsl.render.renderer import Renderer, RenderError, ShaderError, GLUnavailable
 from scenes import graph_for, random_graph
 from sdf_nodes import CATALOG, Graph
 from sdf_nodes.evaluate import Evaluator
@@ -208,7 +208,7 @@ def test_parameter_change_needs_no_compile_and_changes_the_image(renderer):
 def test_large_final_renders_fold_parameters_on_software_and_match(renderer):
     """On llvmpipe a final render of FOLD_MIN_PIXELS or more compiles the parameters in as
     constants (several times faster there); the picture is the interactive one."""
-    from glsl.renderer import FOLD_MIN_PIXELS
+    from glsl.render.renderer import FOLD_MIN_PIXELS
     g = sphere_on_plane()
     assert 320 * 180 >= FOLD_MIN_PIXELS
     live = renderer.render(g, 320, 180, interactive=True)
@@ -358,7 +358,7 @@ def test_bounding_volumes_are_safe_and_match_on_the_gpu():
 
 
 def codegen_source(g, bounds):
-    from glsl import codegen
+    from glsl.scene import codegen
     return codegen.generate(g, bounds=bounds).source
 
 

@@ -5,7 +5,7 @@ import gc
 
 import pytest
 
-from glsl.renderer import FRAMEBUFFER_CACHE, Renderer
+from glsl.render.renderer import FRAMEBUFFER_CACHE, Renderer
 from sdf_nodes import Graph
 
 pytestmark = pytest.mark.gpu
@@ -31,7 +31,7 @@ def scene(k):
 
 
 def test_a_thousand_renders_switching_scenes_and_sizes_hold_steady(monkeypatch):
-    import glsl.renderer as renderer_mod
+    import glsl.render.renderer as renderer_mod
     monkeypatch.setattr(renderer_mod, "PROGRAM_CACHE", 4)  # evict often, compile little
     with Renderer() as r:
         scenes = [scene(k) for k in range(6)]

@@ -2,7 +2,6 @@
 from the built zip as a user installs it, a demo scene, a 3D view switched to Rendered with the
 SDF Raymarch engine, and screenshots of the X screen compared with the project's renderer
 drawing the same view. Needs root (see tests/gui_harness.py); `make test-gui` runs it."""
-import math
 import re
 
 import pytest
@@ -100,8 +99,8 @@ def crop_region(img, view, window_size):
 
 def reference(graph, view, radius=None):
     """The project's renderer drawing the same view: sRGB bytes, top row first."""
-    from glsl import camera as camera_mod
-    from glsl.renderer import Renderer
+    from glsl.render import camera as camera_mod
+    from glsl.render.renderer import Renderer
     w, h = view["width"], view["height"]
     cam = camera_mod.Camera(tuple(map(tuple, view["view"])), tuple(map(tuple, view["window"])),
                             (0.0, 0.0, 0.0))

@@ -1,4 +1,4 @@
-"""make gallery: render every demo (sdf_nodes/demos.py) and the seed's maxSteps comparison.
+"""make gallery: render every demo (sdf_nodes/demos.py) and the maxSteps comparison of docs/building.md's lecture.
 
     .venv/bin/python tools/gallery.py [--out DIR] [--size WxH] [--samples N]
 
@@ -14,17 +14,16 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)  # a tool run from the checkout, not part of the extension
 
-from glsl import image_io  # noqa: E402
-from glsl.renderer import Renderer  # noqa: E402
+from glsl.render import image_io  # noqa: E402
+from glsl.render.renderer import Renderer  # noqa: E402
 from sdf_nodes import demos  # noqa: E402
 
 STRIP_STEPS = (32, 64, 128, 256, 512)
 
 
 def strip(renderer, graph, width, height, path):
-    """The seed's maxSteps comparison: beauty on top, step heatmap below."""
+    """The lecture's maxSteps comparison: beauty on top, step heatmap below."""
     import OpenImageIO as oiio
-    from array import array
     n = len(STRIP_STEPS)
     canvas = oiio.ImageBuf(oiio.ImageSpec(width * n, height * 2, 4, "float"))
     for i, steps in enumerate(STRIP_STEPS):

@@ -1,9 +1,9 @@
 // demos/city.json written by hand, for the benchmark "generated code against hand-written
-// code" (bench/handwritten.py). It is the seed's building pseudo-code ("Cutting with Booleans"
-// to "Repeating the Space", /work/shared/seed/raymarching-distance-fields.txt) typed out the way
+// code" (bench/handwritten.py). It is the lecture's building pseudo-code ("Cutting with Booleans"
+// to "Repeating the Space", walked through in docs/building.md) typed out the way
 // a graphics programmer would for this one scene: the city's numbers as constants, one
-// function per step of the seed, no uniform block, no code for cases the city does not have.
-// The slips in the seed's pseudo-code are read as docs/building.md reads them (exact box,
+// function per step of the lecture, no uniform block, no code for cases the city does not have.
+// The slips in that pseudo-code are read as docs/building.md reads them (exact box,
 // centred clamped cells, windows on all four facades), since the picture must be the demo's.
 //
 // It must render the same image as the generated shader: bench/handwritten.py and
@@ -24,7 +24,7 @@ const float BLOCK = 34.0;      // pos.xy = frac(pos.xy): one block every 34 m, 1
 const float CUT = 0.6;         // a window reaches this far either side of the facade plane:
                                // through the 0.3 m wall and as far again into the room
 
-// One house: the seed's Box(pos) and the numbers its cuts need, worked out from the demo's
+// One house: Box(pos) and the numbers its cuts need, worked out from the demo's
 // artist parameters (sdf_nodes/nodes/building.py does the same sums on the CPU).
 struct House {
     vec3 centre;    // the box's centre: footprint centre, half the height above the pavement
@@ -62,21 +62,21 @@ const vec3 PAVEMENT_HALF = vec3(12.0, 12.0, 0.075);
 const vec3 PAVEMENT_COLOR = vec3(0.55, 0.55, 0.53);
 const vec3 STREET_COLOR = vec3(0.16, 0.16, 0.17);
 
-// Box(pos, size), mended: centred on the origin, and exact outside the edges (the seed's
+// Box(pos, size), mended: centred on the origin, and exact outside the edges (the lecture's
 // max(a.x, a.y, a.z) is only a bound there, and steps slowly past them).
 float box(vec3 p, vec3 size) {
     vec3 a = abs(p) - size;
     return length(max(a, vec3(0.0))) + min(max(a.x, max(a.y, a.z)), 0.0);
 }
 
-// The seed's fmod(pos * A, B) as one cell of n, spaced `pitch`, centred on 0, the cell index
+// fmod(pos * A, B) as one cell of n, spaced `pitch`, centred on 0, the cell index
 // clamped so that nothing repeats past the last window or room.
 float clampedCell(float x, float pitch, float n) {
     float first = 0.5 * (n - 1.0);
     return x - pitch * (clamp(floor(x / pitch + first + 0.5), 0.0, n - 1.0) - first);
 }
 
-// One opening in the facade plane (q across, up), centred. The seed's subD = max(c.y, c.x) is
+// One opening in the facade plane (q across, up), centred. subD = max(c.y, c.x) is
 // the row slab intersected with the column slab: the rectangle, measured exactly. Its arched
 // top, min(subD, cylinder(c)), is the circle through both springing points and the crown; above
 // the springing line only what is inside that circle is open.
@@ -105,7 +105,7 @@ float windows(float u, float v, float n, float facade, float pitch, float column
     return min(max(e.x, e.y), 0.0) + length(max(e, vec2(0.0)));
 }
 
-// The seed's "Combined Result" for one house, p relative to the house's centre. Returns the
+// "Combined Result" for one house, p relative to the house's centre. Returns the
 // distance, and in y 1.0 where the nearest surface is one the cuts made (reveals, rooms).
 vec2 house(vec3 p, House h) {
     float d = box(p, h.halfSize);                                          // d = Box(pos)

@@ -1,4 +1,4 @@
-"""Booleans on two distances, with the colour rule of each (see glsl/lib/booleans.glsl).
+"""Booleans on two distances, with the colour rule of each (see glsl/scene/booleans.glsl).
 
 Colour rules: union takes the colour of the nearer shape; subtraction keeps the colour of the
 shape being cut (a hole drilled in wood is lined with wood); intersection takes the colour of

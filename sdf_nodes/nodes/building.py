@@ -1,20 +1,20 @@
-"""The building of the seed's "Cutting with Booleans" sequence, as three node types:
+"""The building of docs/building.md ("Cutting with Booleans"), as three node types:
 
-  window_grid  the window cutter (the seed's subD): a grid of openings with arched tops, limited
+  window_grid  the window cutter (subD in docs/building.md): a grid of openings with arched tops, limited
                to the facades of a box so that corners, roof and base stay whole. Subtract it
                from a box with the same centre and half size.
-  floors       the hollow (the seed's floorD): one room per storey with a hole through the slabs
+  floors       the hollow (floorD in docs/building.md): one room per storey with a hole through the slabs
                between them. Subtract it from the box to leave walls and floor slabs.
   building     both, cut from a box, in one node with an artist's parameters (storeys, windows
                per facade, ...) and one GLSL function, fBuilding.
 
 The first two are primitives that make the cutter solid, not operations on an input, because
 the cut depends on the box's size (the facades it must stay on) and a primitive shows in the
-node editor exactly what the seed's code computes: the solid you subtract. docs/building.md
-sets out these choices and the slips in the seed's pseudo-code.
+node editor exactly what that pseudo-code computes: the solid you subtract. docs/building.md
+sets out these choices and the slips in the pseudo-code.
 
 Every function below is the Python twin of the function of the same meaning in
-glsl/lib/building.glsl, line for line. Sizes that depend only on the parameters (how many
+glsl/scene/building.glsl, line for line. Sizes that depend only on the parameters (how many
 windows fit, the clamped window size) are computed once here, as derived uniforms.
 """
 import math
@@ -31,7 +31,7 @@ FAR = 1e10
 FIT_TOLERANCE = 1e-6
 
 
-# --- the twins of glsl/lib/building.glsl ----------------------------------------------------------
+# --- the twins of glsl/scene/building.glsl ----------------------------------------------------------
 
 def repeat_clamped(x, s, n):
     """pRepeatClamped: offset of x from the nearest of n cell centres spaced s apart, centred on 0."""
@@ -66,14 +66,14 @@ def window_rows(u, v, n, half_depth, spacing, count, w, depth):
 
 
 def window_grid(p, half, spacing, count, wx, wy, depth):
-    """fWindowGrid: the window cutter of a box of half extents `half` (the seed's subD)."""
+    """fWindowGrid: the window cutter of a box of half extents `half` (subD)."""
     front = window_rows(p[0], p[2], p[1], half[1], (spacing[0], spacing[2]), (count[0], count[2]), wx, depth)
     side = window_rows(p[1], p[2], p[0], half[0], (spacing[1], spacing[2]), (count[1], count[2]), wy, depth)
     return min(front, side)
 
 
 def floors(p, room, pitch, count, hole):
-    """fFloors: the storeys' hollow with its holes (the seed's floorD)."""
+    """fFloors: the storeys' hollow with its holes (floorD)."""
     if count < 0.5:
         return FAR
     e = (p[0], p[1], repeat_clamped(p[2], pitch, count))
@@ -85,7 +85,7 @@ def floors(p, room, pitch, count, hole):
 
 
 def building(p, half, room, spacing, count, wx, wy, depth, hole):
-    """fBuilding: the seed's "Combined Result"."""
+    """fBuilding: "Combined Result", the box cut by both."""
     d = box_distance(p, half)
     sub_d = window_grid(p, half, spacing, count, wx, wy, depth)
     floor_d = floors(p, room, spacing[2], count[2], hole)
@@ -206,7 +206,7 @@ def _grid_distance(p, P):
 
 primitive(
     "window_grid", "Window Grid",
-    "The window cutter of a box (the seed's subD): openings with arched tops in rows and columns "
+    "The window cutter of a box: openings with arched tops in rows and columns "
     "on all four facades, as many as fit with `margin` of wall between them, at the corners, under "
     "the roof and above the base. Subtract it from a box with the same `center` and `half_size`.",
     "bound",
@@ -237,7 +237,7 @@ def _floors_distance(p, P):
 
 primitive(
     "floors", "Floors (Hollow)",
-    "The hollow inside a box, storey by storey (the seed's floorD): one room per storey inside "
+    "The hollow inside a box, storey by storey: one room per storey inside "
     "walls of `wall_thickness`, between slabs of `floor_thickness`, joined by a round hole "
     "through the slabs between storeys (not the ground slab or the roof). Subtract it from a "
     "box with the same `center` and `half_size` to leave walls and floors.",
@@ -267,7 +267,7 @@ primitive(
     "A building: a box of `storeys` storeys, hollowed into rooms between floor slabs, with "
     "`windows_x` arched windows on each facade facing ±Y and `windows_y` on each facing ±X, "
     "spread evenly and kept off the corners and the roof. Height: storeys × storey_height + "
-    "floor_thickness (the roof slab). The seed's whole cutting sequence in one node.",
+    "floor_thickness (the roof slab). The whole cutting sequence of docs/building.md in one node.",
     "bound",
     [Param("center", "vec3", (0.0, 0.0, 0.0), doc="centre of the footprint, at ground level",
            subtype="TRANSLATION"),

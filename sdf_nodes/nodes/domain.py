@@ -1,5 +1,5 @@
 """Domain operations (the query point is moved into the child's space) and distance modifiers
-(the child's distance is reshaped). GLSL twins live in glsl/lib/domain.glsl."""
+(the child's distance is reshaped). GLSL twins live in glsl/scene/domain.glsl."""
 import math
 
 from ..catalog import Derived, Param, UNBOUNDED, domain
@@ -239,7 +239,7 @@ domain("elongate", "Elongate",
        point=lambda p, P: tuple(p[i] - clamp(p[i], -P.amount[i], P.amount[i]) for i in range(3)),
        post=lambda d, p, P: d + min(maxcomp(sub(vabs(p), P.amount)), 0.0),
        glsl_point="{p} - clamp({p}, -{amount}, {amount})",
-       glsl_post="{d} + min(fMaxComp(abs({p}) - {amount}), 0.0)")
+       glsl_post="{d} + min(maxComp(abs({p}) - {amount}), 0.0)")
 
 
 def twist_point(p, P):
@@ -279,7 +279,7 @@ domain("bend", "Bend",
 
 # --- distance modifiers -------------------------------------------------------------------------
 
-domain("unsigned", "Unsigned", "The seed's unsigned distance: max(d, 0).", "exact", [],
+domain("unsigned", "Unsigned", "The unsigned distance outside, 0 inside: max(d, 0).", "exact", [],
        lambda P, c: c["shape"], post=lambda d, p, P: max(d, 0.0), glsl_post="max({d}, 0.0)")
 
 domain("round", "Round", "Grows the surface outward by `radius`, rounding its edges: d − r.", "exact",

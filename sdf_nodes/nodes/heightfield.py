@@ -11,10 +11,10 @@ shading reads it as a distance (AO, soft shadows): the vertical gap g to the sur
 gentler (HeightGrid.bound; docs/heightfield.md), and for an open extent the larger of that and
 the distance to the heightfield's box. `method` picks how camera rays find
 the surface first (docs/heightfield.md); map() is the same bound for every method.
-The GLSL twin is glsl/lib/heightfield.glsl.
+The GLSL twin is glsl/scene/heightfield.glsl.
 """
 from ..catalog import COLOR, Param, UNBOUNDED, declare
-from ..heightmap import CHANNELS, SOURCES
+from ..height_grid import CHANNELS, SOURCES
 from ..vec import sub
 from .primitives import CENTER, box_distance
 
@@ -24,7 +24,7 @@ METHODS = ("sphere", "bisection", "cone", "relaxed_cone")
 def _distance(p, P):
     grid = getattr(P, "grid", None)
     if grid is None:
-        raise RuntimeError("a heightfield needs its grid: sdf_nodes.heightmap.attach(P, graph, node_id)")
+        raise RuntimeError("a heightfield needs its grid: sdf_nodes.height_grid.attach(P, graph, node_id)")
     q = sub(p, P.center)
     u, v = grid.texel_coords(q[0], q[1], P.size)
     gap = q[2] - (P.offset + P.height * grid.sample(u, v))

@@ -1,6 +1,6 @@
 """Primitive shapes. Distances follow Inigo Quilez's formulas, turned so that every axis-aligned
 shape has its axis along Blender's Z. Each Python function mirrors its GLSL twin in
-glsl/lib/primitives.glsl line for line."""
+glsl/scene/primitives.glsl line for line."""
 import math
 
 from ..catalog import Derived, Param, UNBOUNDED, centered_bounds, primitive
@@ -107,6 +107,7 @@ def _torus(p, P):
 
 
 def _torus_bounds(P, _):
+    """The box around a torus in the XY plane, and around any arc of one (capped torus)."""
     r = P.major_radius + P.minor_radius
     return centered_bounds(P.center, (r, r, P.minor_radius))
 
@@ -356,11 +357,6 @@ def _capped_torus(p, P):
     return math.sqrt(max(x * x + y * y + z * z + ra * ra - 2.0 * ra * k, 0.0)) - rb
 
 
-def _torus_like_bounds(P, _):
-    r = P.major_radius + P.minor_radius
-    return centered_bounds(P.center, (r, r, P.minor_radius))
-
-
 primitive(
     "capped_torus", "Capped Torus",
     "Arc of a torus in the XY plane, open toward -Y, spanning ±`aperture` radians from +Y.", "exact",
@@ -369,7 +365,7 @@ primitive(
      Param("aperture", "float", 2.0, 0.0, math.pi, subtype="ANGLE")],
     _capped_torus,
     "fCappedTorus({p} - {center}, {aperture_sc}.xy, {major_radius}, {minor_radius})",
-    _torus_like_bounds,
+    _torus_bounds,
     derived=[Derived("aperture_sc", "vec3",
                      lambda P: (math.sin(P.aperture), math.cos(P.aperture), 0.0))])
 

@@ -1,0 +1,97 @@
+"""Node classes generated from the catalogue: one per sdf_nodes.CATALOG entry, none written out.
+
+`make_node_class(node_type)` builds the class with type(): its bl_idname (ids.node_idname), its
+label and doc, one property per Param (addon/node_tree/properties.py), an Image pointer beside a Param that
+names an image file (addon/node_tree/images.py), and one SDF input socket per catalogue input. Every SDF node has one SDF output.
+"""
+import bpy
+
+from ...sdf_nodes import CATALOG
+from .. import ids
+from . import events, images, properties
+from .base import SdfNode
+
+OUTPUT_NAME = "SDF"
+OUTPUT_IDENTIFIER = "sdf"
+
+
+def input_label(name):
+    return name.replace("_", " ").title()
+
+
+class CatalogNode(SdfNode):
+    """Behaviour shared by the generated classes; `sdf_type` names the catalogue entry."""
+    sdf_type = ""
+    bl_width_default = 180
+
+    @property
+    def node_type(self):
+        return CATALOG[self.sdf_type]
+
+    def init(self, context):
+        for name in self.node_type.inputs:
+            self.inputs.new(ids.SOCKET, input_label(name), identifier=name)
+        self.outputs.new(ids.SOCKET, OUTPUT_NAME, identifier=OUTPUT_IDENTIFIER)
+        self.apply_tint()
+
+    def draw_buttons(self, context, layout):
+        self.draw_problems(layout)
+        col = layout.column()
+        image_params = images.image_params(self.node_type)
+        for p in self.node_type.params:
+            if p in image_params:
+                images.draw(self, col, p)
+            else:
+                col.prop(self, properties.attr_name(p))
+
+    def draw_buttons_ext(self, context, layout):
+        t = self.node_type
+        self.draw_all_problems(layout)
+        box = layout.box()
+        box.label(text=t.doc.replace("`", ""), icon="INFO")
+        box.label(text=f"Distance: {t.exactness}")
+        col = layout.column()
+        col.use_property_split = True
+        image_params = images.image_params(t)
+        for p in t.params:
+            if p in image_params:
+                images.draw(self, col, p, full=True)
+            else:
+                col.prop(self, properties.attr_name(p))
+
+
+def make_node_class(t):
+    annotations = {properties.attr_name(p): properties.make_property(p, update=events.node_changed) for p in t.params}
+    # Blender-only extras: an Image pointer beside each parameter that names an image file.
+    annotations.update(images.node_properties(t, update=events.node_changed))
+    namespace = {
+        "bl_idname": ids.node_idname(t.name),
+        "bl_label": t.label,
+        "bl_description": t.doc.replace("`", ""),
+        "sdf_type": t.name,
+        "sdf_category": t.category,
+        "__annotations__": annotations,
+        "__doc__": t.doc.replace("`", ""),
+        "__module__": __name__,
+    }
+    if images.image_params(t):
+        namespace["bl_width_default"] = 240  # room for the image selector, as Image Texture nodes have
+    return type(ids.node_idname(t.name), (CatalogNode, bpy.types.Node), namespace)
+
+
+def make_classes():
+    """Fresh classes for every catalogue entry, in catalogue order (deterministic registration)."""
+    return tuple(make_node_class(t) for t in CATALOG.values())
+
+registered = []   # the classes register() made, in order
+
+
+def register():
+    for cls in make_classes():
+        bpy.utils.register_class(cls)
+        registered.append(cls)
+
+
+def unregister():
+    while registered:
+        bpy.utils.unregister_class(registered.pop())

@@ -1,0 +1,143 @@
+"""File > Import/Export > SDF Scene (.json): scene files in and out of Blender.
+
+Every operator reports a failure as one line (self.report({'ERROR'}, ...)) and returns
+CANCELLED; none lets an exception reach Blender.
+"""
+import os
+
+import bpy
+from bpy_extras.io_utils import ExportHelper, ImportHelper
+
+from ...sdf_nodes import Graph, SceneError
+from .. import ids, scene_settings
+from ..console import log_once, one_line, summary
+from ..node_tree import convert, images
+from ..node_tree.tree_ops import editor_tree
+
+
+class SDF_OT_import_scene(bpy.types.Operator, ImportHelper):
+    """Build an SDF node tree from a scene file (.json)"""
+    bl_idname = "sdf.import_scene"
+    bl_label = "Import SDF Scene (.json)"
+    bl_options = {"REGISTER", "UNDO"}
+
+    filename_ext = ".json"
+    filter_glob: bpy.props.StringProperty(default="*.json", options={"HIDDEN"})
+    use_as_scene_tree: bpy.props.BoolProperty(
+        name="Render This Tree", default=True, description="Make the imported tree the one the scene renders")
+    use_render_settings: bpy.props.BoolProperty(
+        name="Render Settings", default=True, description="Take the file's render section into the scene settings")
+
+    def execute(self, context):
+        try:
+            graph = Graph.load(self.filepath)
+        except SceneError as e:
+            self.report({"ERROR"}, one_line(e))
+            return {"CANCELLED"}
+        try:
+            name = os.path.splitext(os.path.basename(self.filepath))[0] or "SDF Scene"
+            tree, messages = convert.graph_to_tree(graph, name=name)
+            render = graph.sections.get("render")
+            if self.use_render_settings and isinstance(render, dict):
+                messages += scene_settings.apply_render_section(context.scene, render)
+            if self.use_as_scene_tree:
+                context.scene.sdf_raymarch.tree = tree
+            space = context.space_data
+            if space is not None and getattr(space, "tree_type", None) == ids.TREE:
+                space.node_tree = tree
+            messages += [str(p) for p in graph.validate()]
+        except Exception as e:
+            log_once("importing a scene file")
+            self.report({"ERROR"}, one_line(f"Could not import {self.filepath}: {type(e).__name__}: {e}"))
+            return {"CANCELLED"}
+        for m in messages:
+            print(f"SDF Raymarch import {self.filepath}: {m}")
+        if messages:
+            self.report({"WARNING"}, summary(f"Imported '{tree.name}' with {len(messages)} problem(s)", messages))
+        else:
+            self.report({"INFO"}, f"Imported '{tree.name}' ({len(graph.nodes)} nodes)")
+        return {"FINISHED"}
+
+
+class SDF_OT_export_scene(bpy.types.Operator, ExportHelper):
+    """Write the SDF tree (the node editor's, else the scene's) as a scene file (.json), packed images beside it"""
+    bl_idname = "sdf.export_scene"
+    bl_label = "Export SDF Scene (.json)"
+
+    filename_ext = ".json"
+    filter_glob: bpy.props.StringProperty(default="*.json", options={"HIDDEN"})
+    use_render_settings: bpy.props.BoolProperty(
+        name="Render Settings", default=True, description="Write the scene's render section")
+    use_camera: bpy.props.BoolProperty(
+        name="Camera", default=True, description="Write the scene camera as the camera section")
+    tree_name: bpy.props.StringProperty(
+        name="Tree", default="", options={"HIDDEN", "SKIP_SAVE"},
+        description="Name of the SDF tree to export (default: the node editor's, else the scene's)")
+
+    def _tree(self, context):
+        if self.tree_name:
+            return bpy.data.node_groups.get(self.tree_name)
+        return editor_tree(context) or context.scene.sdf_raymarch.tree
+
+    def invoke(self, context, event):
+        tree = self._tree(context)
+        if tree is not None and not self.filepath:
+            folder = os.path.dirname(bpy.data.filepath) if bpy.data.filepath else ""
+            self.filepath = os.path.join(folder, bpy.path.clean_name(tree.name) + self.filename_ext)
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def execute(self, context):
+        tree = self._tree(context)
+        if tree is None or tree.bl_idname != ids.TREE:
+            self.report({"ERROR"}, "No SDF tree to export: open one in the node editor or choose the "
+                                   "scene's tree in Render Properties > SDF Raymarch")
+            return {"CANCELLED"}
+        try:
+            graph, node_map = convert.tree_to_graph(tree)
+            # Image paths relative to the file; packed, generated and edited images written beside it.
+            image_messages = images.export_paths(graph, node_map, self.filepath)
+            if self.use_render_settings:
+                graph.sections["render"] = scene_settings.render_section(context.scene, context.view_layer)
+            if self.use_camera:
+                camera = scene_settings.camera_section(context.scene)
+                if camera:
+                    graph.sections["camera"] = camera
+            problems = image_messages + [str(p) for p in graph.validate()]
+            graph.save(self.filepath)
+        except OSError as e:
+            self.report({"ERROR"}, one_line(f"Could not write {self.filepath}: {e.strerror or e}"))
+            return {"CANCELLED"}
+        except Exception as e:
+            log_once("exporting a scene file")
+            self.report({"ERROR"}, one_line(f"Could not export '{tree.name}': {type(e).__name__}: {e}"))
+            return {"CANCELLED"}
+        if problems:
+            self.report({"WARNING"}, summary(f"Exported '{tree.name}', which has {len(problems)} problem(s)", problems))
+        else:
+            self.report({"INFO"}, f"Exported '{tree.name}' to {self.filepath}")
+        return {"FINISHED"}
+
+
+def draw_import(self, context):
+    self.layout.operator(SDF_OT_import_scene.bl_idname, text="SDF Scene (.json)")
+
+
+def draw_export(self, context):
+    self.layout.operator(SDF_OT_export_scene.bl_idname, text="SDF Scene (.json)")
+
+
+CLASSES = (SDF_OT_import_scene, SDF_OT_export_scene)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
+
+
+def register():
+    _register_classes()
+    bpy.types.TOPBAR_MT_file_import.append(draw_import)
+    bpy.types.TOPBAR_MT_file_export.append(draw_export)
+
+
+def unregister():
+    bpy.types.TOPBAR_MT_file_import.remove(draw_import)
+    bpy.types.TOPBAR_MT_file_export.remove(draw_export)
+    _unregister_classes()

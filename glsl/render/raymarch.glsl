@@ -1,0 +1,183 @@
+// The sphere tracer and its shading, shared by every view: the renderer (GLSL 330 core) and
+// the exports (WebGL 2 and Shadertoy, GLSL ES 3.00). Kept to what both languages accept: no
+// declarations of its own beyond types and functions, explicit int/float conversions, no
+// recursion, no layout qualifiers. What differs lives around it:
+//   before it: the scene's map() and mapMaterial() (glsl/scene/codegen.py) and the settings it reads
+//              (render_settings.glsl, as uniforms or as constants);
+//   after it:  an entry point (main_renderer.glsl, main_webgl.glsl, main_shadertoy.glsl) that
+//              defines the two prototypes below and calls shade() per sample.
+
+struct Ray {
+    vec3 origin;
+    vec3 dir;
+    float tMax;
+};
+
+// The camera's ray through a pixel position (in pixels from the image's lower-left corner),
+// and the planar depth of a world point in front of that camera: defined by the entry point.
+Ray cameraRay(vec2 pixel);
+float viewDepth(vec3 p);
+
+float hitEpsilon(float t) {
+    return uEpsilonRelative != 0 ? uEpsilon * max(t, 1e-3) : uEpsilon;
+}
+
+// The seed's loop, with over-relaxation as an option. A step of omega times the distance is
+// tried; if its sphere does not overlap the sphere around the point it came from
+// (d > r_here + r_there), the step overshot and is redone as a plain step of r_here.
+//   RENDER_RELAXATION_FIXED: Keinert et al. 2014, "Enhanced Sphere Tracing": a fixed omega,
+//                         and after the first overshoot the ray goes on with omega = 1.
+//   RENDER_RELAXATION_AUTO:  Balint and Valasek 2018, "Accelerating Sphere Tracing": omega from
+//                         the running slope m of the distance along the ray, 2 / (1 - m)
+//                         capped at uOverRelax, re-estimated after an overshoot.
+// omega = 1 is the seed's plain loop. One map() call per iteration keeps the compiled code
+// small (drivers inline every call site). Returns (t, steps, hit).
+vec3 march(Ray r) {
+#ifdef SDF_RAY_HOOKS
+    // Shapes that search a ray themselves (heightfields) do it once here; map() then steps
+    // straight to what they found unless something else is nearer (glsl/scene/codegen.py).
+    sdfRayBegin(r.origin, r.dir, r.tMax);
+#endif
+    float t = 0.0;
+    float d = 0.0;          // the step being tried from t
+    float here = 0.0;       // |distance| at t
+    float fsign = 1.0;      // rays that start inside a shape march on -map()
+    float slope = -1.0;
+    float omega = 1.0;
+    bool relax = uOverRelax > 1.0;
+    int steps = 0;
+    bool hit = false;
+    for (int i = 0; i < uMaxSteps; i++) {
+        steps = i + 1;
+        float raw = map(r.origin + r.dir * (t + d));
+        if (i == 0) fsign = raw < 0.0 ? -1.0 : 1.0;
+        float there = fsign * raw;
+        if (omega > 1.0 && d > here + abs(there)) {
+            omega = 1.0;
+            slope = -1.0;
+            if (uRelaxation == RENDER_RELAXATION_FIXED) relax = false;
+            d = here;
+            continue;
+        }
+        if (i > 0) slope = mix(slope, (there - here) / max(d, 1e-9), 0.3);
+        t += d;
+        here = there;
+        if (abs(here) < hitEpsilon(t)) {
+            hit = true;
+            break;
+        }
+        if (t > r.tMax) break;
+        if (relax) omega = uRelaxation == RENDER_RELAXATION_FIXED ? uOverRelax : clamp(2.0 / (1.0 - slope), 1.0, uOverRelax);
+        d = here * omega;
+    }
+#ifdef SDF_RAY_HOOKS
+    sdfRayEnd();
+#endif
+    return vec3(t, float(steps), hit ? 1.0 : 0.0);
+}
+
+// Tetrahedral central differences (Quilez): four samples at the corners of a tetrahedron, no
+// bias toward an axis. Written as a loop the compiler cannot unroll (its start is a uniform
+// that is always 0) so the scene's code is inlined once here, not four times.
+vec3 sceneNormal(vec3 p, float h) {
+    vec3 n = vec3(0.0);
+    for (int i = min(uMaxSteps, 0); i < 4; i++) {
+        vec3 e = 0.5773 * (2.0 * vec3(float(((i + 3) >> 1) & 1), float((i >> 1) & 1), float(i & 1)) - 1.0);
+        n += e * map(p + e * h);
+    }
+    return normalize(n);
+}
+
+// The seed's AO: sample the field along the normal; where dist(P + t n) < t something is in
+// the way, occluding in proportion to t - dist. Samples nearer the surface weigh more; the
+// sum is normalised by its largest possible value so ao_strength 1 can reach black.
+float ambientOcclusion(vec3 p, vec3 n) {
+    float occlusion = 0.0;
+    float most = 0.0;
+    float weight = 1.0;
+    for (int i = 1; i <= uAoSamples; i++) {
+        float t = uAoStep * float(i);
+        occlusion += weight * max(t - map(p + n * t), 0.0);
+        most += weight * t;
+        weight *= 0.6;
+    }
+    return clamp(1.0 - uAoStrength * occlusion / most, 0.0, 1.0);
+}
+
+// Shadow feeler toward the sun. Hard: blocked or not. Soft: the penumbra estimate
+// min(k h / t) of the closest miss (Quilez), refined with the previous step's distance.
+float shadow(vec3 p, vec3 l, float tStart) {
+    float res = 1.0;
+    float t = tStart;
+    float previous = 1e20;
+    int steps = min(uMaxSteps, 256);
+    for (int i = 0; i < steps; i++) {
+        float h = map(p + l * t);
+        if (h < hitEpsilon(t) * 0.5) return 0.0;
+        if (uShadows == RENDER_SHADOWS_SOFT) {
+            float y = h * h / (2.0 * previous);
+            float d = sqrt(max(h * h - y * y, 0.0));
+            res = min(res, uShadowSoftness * d / max(t - y, 1e-6));
+            previous = h;
+        }
+        // The penumbra is the closest miss along the ray, found only where the ray samples:
+        // capping the step keeps the samples dense enough that the minimum does not band;
+        // the floor keeps grazing rays from spending every step in one place.
+        t += clamp(h, 0.002 * (1.0 + t), uShadowMaxStep);
+        if (t > uMaxDistance) break;
+    }
+    return clamp(res, 0.0, 1.0);
+}
+
+// Blue (few steps) through cyan, green and yellow to red (the ray ran out of steps).
+vec3 heat(float x) {
+    x = clamp(x, 0.0, 1.0);
+    return clamp(vec3(4.0 * x - 2.0, 2.0 - abs(4.0 * x - 2.0), 2.0 - 4.0 * x), 0.0, 1.0);
+}
+
+struct Sample {
+    vec3 color;
+    vec3 normal;
+    float depth;
+    float steps;
+    float t;
+    float hit;
+    float ao;
+};
+
+Sample shade(vec2 pixel) {
+    Ray r = cameraRay(pixel);
+    vec3 m = march(r);
+    Sample s;
+    s.steps = m.y;
+    s.t = m.x;
+    s.hit = m.z;
+    s.normal = vec3(0.0);
+    s.depth = 1e10;
+    s.ao = 1.0;
+    s.color = uBackground;
+    if (m.z > 0.5) {
+        vec3 p = r.origin + r.dir * m.x;
+        float eps = hitEpsilon(m.x);
+        vec3 n = sceneNormal(p, max(eps, 1e-4));
+        s.normal = n;
+        s.depth = viewDepth(p);
+        s.ao = uAo != 0 ? ambientOcclusion(p, n) : 1.0;
+        vec3 albedo = mapMaterial(p).yzw;
+        float sun = max(dot(n, uSunDirection), 0.0);
+        if (sun > 0.0 && uShadows != RENDER_SHADOWS_OFF) sun *= shadow(p + n * eps * 4.0, uSunDirection, 10.0 * eps);
+        vec3 sky = uSkyColor * (0.6 + 0.4 * n.z) * s.ao;
+        s.color = albedo * (uSunColor * sun + sky);
+    }
+    if (uDebugView == RENDER_VIEW_STEPS) s.color = heat(s.steps / float(uMaxSteps));
+    else if (uDebugView == RENDER_VIEW_DEPTH) s.color = vec3(m.z > 0.5 ? clamp(1.0 - s.depth / uDepthRange, 0.0, 1.0) : 0.0);
+    else if (uDebugView == RENDER_VIEW_NORMAL) s.color = m.z > 0.5 ? s.normal * 0.5 + 0.5 : vec3(0.0);
+    else if (uDebugView == RENDER_VIEW_AO) s.color = vec3(m.z > 0.5 ? s.ao : 0.0);
+    return s;
+}
+
+// Sample k of n inside the pixel: the centre first, then the R2 low-discrepancy sequence.
+vec2 sampleOffset(int k) {
+    if (k == 0) return vec2(0.5);
+    return fract(vec2(0.5) + float(k) * vec2(0.7548776662466927, 0.5698402909980532));
+}

@@ -1,0 +1,95 @@
+// The building (docs/building.md, "Cutting with Booleans"): a box, cut by
+// a grid of windows with arched tops, hollowed storey by storey, with holes through the floors.
+// Every point arrives relative to the shape's centre, Z up. Each function has a Python twin in
+// sdf_nodes/nodes/building.py, line for line. All of them are bounds, not exact distances:
+// they are built with max and min, which keep a bound but lose exactness at the creases.
+
+// Limited repetition on one axis (Quilez's clamped repetition): the offset of x from the
+// nearest of n cell centres spaced s apart, centred on 0. The clamp on the cell index is what
+// keeps the windows off the corners and out of the roof; an unlimited fmod() would repeat forever.
+float pRepeatClamped(float x, float s, float n) {
+    float o = 0.5 * (n - 1.0);
+    return x - s * (clamp(floor(x / s + o + 0.5), 0.0, n - 1.0) - o);
+}
+
+// One window opening in the facade plane: q.x across the facade, q.y up, centred.
+// w = (half width, half height, rise of the arch above its springing line). A rise of 0 is a
+// square top, a rise of the half width a semicircle (a cylinder's top), anything between a
+// segmental arch: the circle through both springing points and the crown, of radius
+// (half width^2 + rise^2) / (2 rise).
+float fWindowProfile(vec2 q, vec3 w) {
+    vec2 e = abs(q) - w.xy;
+    float rect = length(max(e, vec2(0.0))) + min(max(e.x, e.y), 0.0);
+    // A flatter arch than this is a square top; its circle would be too large for float32.
+    if (w.z <= 1e-3 * w.x) return rect;
+    float r = (w.x * w.x + w.z * w.z) / (2.0 * w.z);
+    float arch = min(q.y - (w.y - w.z), length(vec2(q.x, q.y - (w.y - r))) - r);
+    return max(rect, arch);
+}
+
+// The windows of one pair of opposite facades, at +-halfDepth along the facade normal: u runs
+// along the facades, v up, n along the normal. count = (columns, rows), spacing = their pitch.
+// The opening reaches `depth` into the wall from the facade plane (and as far out of it).
+// This is max(c.z, min(c.x, c.y)) of docs/building.md for one facade: a column slab and a row slab
+// intersected, here limited to the windows' own size, and to the wall by the depth.
+float fWindowRows(float u, float v, float n, float halfDepth, vec2 spacing, vec2 count, vec3 w, float depth) {
+    if (min(count.x, count.y) < 0.5) return 1e10;  // no window fits this facade
+    float cu = pRepeatClamped(u, spacing.x, count.x);
+    float o = 0.5 * (count.y - 1.0);
+    float row = clamp(floor(v / spacing.y + o + 0.5), 0.0, count.y - 1.0);
+    float cv = v - spacing.y * (row - o);
+    // The arch makes a window unsymmetric top to bottom, so the nearest opening may be in the
+    // row across the nearer cell border (Quilez's caveat on repetition): measure that one too.
+    float nearRow = clamp(row + (cv >= 0.0 ? 1.0 : -1.0), 0.0, count.y - 1.0);
+    float cvNear = v - spacing.y * (nearRow - o);
+    float profile = min(fWindowProfile(vec2(cu, cv), w), fWindowProfile(vec2(cu, cvNear), w));
+    // Extrude the profile through the wall: exact extrusion of the 2D distance.
+    vec2 e = vec2(profile, abs(abs(n) - halfDepth) - depth);
+    return min(max(e.x, e.y), 0.0) + length(max(e, vec2(0.0)));
+}
+
+// The window cutter of a box of half extents halfSize (subD in docs/building.md). count = (columns along
+// X on the +-Y facades, columns along Y on the +-X facades, rows); wx and wy are the openings of
+// those two facade pairs (each clamped on the CPU to fit its own spacing).
+float fWindowGrid(vec3 p, vec3 halfSize, vec3 spacing, vec3 count, vec3 wx, vec3 wy, float depth) {
+    float front = fWindowRows(p.x, p.z, p.y, halfSize.y, spacing.xz, count.xz, wx, depth);
+    float side = fWindowRows(p.y, p.z, p.x, halfSize.x, spacing.yz, count.yz, wy, depth);
+    return min(front, side);
+}
+
+// The hollow of a building (floorD in docs/building.md): one room of half extents `room` per storey,
+// `count` storeys spaced `pitch` along Z and centred on z = 0, joined by a round hole of radius
+// `hole` through the slabs between them. The hole stops at the lowest floor and the highest
+// ceiling, so the ground slab and the roof stay whole.
+float fFloors(vec3 p, vec3 room, float pitch, float count, float hole) {
+    if (count < 0.5) return 1e10;  // no storey fits
+    vec3 e = vec3(p.xy, pRepeatClamped(p.z, pitch, count));  // e = fmod(pos + N, M) in docs/building.md
+    float floorD = fBox(e, room);                             // floorD = Box(e)
+    if (hole <= 0.0) return floorD;
+    float shaft = max(length(p.xy) - hole, abs(p.z) - (0.5 * (count - 1.0) * pitch + room.z));
+    return min(floorD, shaft);                                // floorD = min(floorD, holes())
+}
+
+// "Combined Result": the box, cut by the windows and hollowed by the floors.
+// p is relative to the centre of the box; `spacing.z` is the storey height and `count.z` the
+// number of storeys, shared by the window rows and the rooms so that they line up.
+float fBuilding(vec3 p, vec3 halfSize, vec3 room, vec3 spacing, vec3 count, vec3 wx, vec3 wy,
+                float depth, float hole) {
+    float d = fBox(p, halfSize);                                           // d = Box(pos)
+    float subD = fWindowGrid(p, halfSize, spacing, count, wx, wy, depth);  // subD: the windows
+    float floorD = fFloors(p, room, spacing.z, count.z, hole);             // floorD: the storeys
+    d = max(d, -subD);                                                     // d = max(d, -subD)
+    d = max(d, -floorD);                                                   // d = max(d, -floorD)
+    return d;
+}
+
+// fBuilding with its colour: the wall colour where the box's own surface is the nearest, the
+// interior colour on every surface the cuts made (window reveals, rooms, the edges of slabs).
+vec4 mBuilding(vec3 p, vec3 halfSize, vec3 room, vec3 spacing, vec3 count, vec3 wx, vec3 wy,
+               float depth, float hole, vec3 wallColor, vec3 interiorColor) {
+    float d = fBox(p, halfSize);
+    float subD = fWindowGrid(p, halfSize, spacing, count, wx, wy, depth);
+    float floorD = fFloors(p, room, spacing.z, count.z, hole);
+    float cut = -min(subD, floorD);
+    return cut > d ? vec4(cut, interiorColor) : vec4(d, wallColor);
+}

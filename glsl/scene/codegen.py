@@ -1,0 +1,357 @@
+"""The GLSL generator: a Graph becomes `float map(vec3 p)` and `vec4 mapMaterial(vec3 p)`
+(distance, rgb colour), plus the library functions they use.
+
+Topology decides the text; numbers become uniforms, so moving a slider never recompiles:
+  params="block"      one std140 uniform block `SdfParams { vec4 sdf_params[N]; }` (the renderer:
+                      an edit is one buffer write; scales past the per-uniform limits)
+  params="uniforms"   one named uniform per parameter (snippets for other engines)
+  params="constants"  values folded into the text (Shadertoy, which has no custom uniforms)
+Identifiers come from the order nodes are reached, never from node ids or labels, so the same
+topology always gives the same text and user text cannot reach the code.
+
+Nodes that sample textures (heightfields) get `uniform sampler2D u<i>_<name>` and `uniform vec4`
+declarations in every mode; Compiled.textures lists them for the renderer to fill. Primitives
+that can search a ray themselves (a `glsl_trace` template) get ray hooks: see _ray_hooks.
+"""
+import hashlib
+import re
+from array import array
+from dataclasses import dataclass, field
+
+from .._siblings import sdf_nodes
+from . import library
+
+CATALOG = sdf_nodes.catalog.CATALOG
+program_mod = sdf_nodes.program
+
+BLOCK_NAME = "SdfParams"
+BLOCK_ARRAY = "sdf_params"
+SLOTS = {"float": 1, "vec3": 1, "mat3": 3}
+_TEMPLATE_FIELD = re.compile(r"\{(\w+)\}")
+# Combiners through which a distance along the current ray stays valid: the ray reaches
+# neither of two shapes sooner than min of the two free lengths, nor both sooner than their max.
+# (A negation, a smooth blend or a domain change would not keep it: those get the plain bound.)
+RAY_SAFE_COMBINERS = ("union", "intersection")
+
+
+@dataclass
+class Uniform:
+    name: str          # GLSL name in "uniforms" mode
+    glsl_type: str
+    value: tuple       # floats; mat3 column-major
+    node: str
+    param: str
+    slot: int          # first vec4 of the uniform block it occupies
+
+
+@dataclass
+class TextureSlot:
+    """A texture-derived uniform of one node: a sampler2D to bind, or a vec4 of numbers taken
+    from the texture's content. `role` is the name in the node type's templates."""
+    name: str          # GLSL uniform name
+    node: str
+    role: str          # e.g. "heights", "cones", "hf"
+    glsl_type: str     # "sampler2D" or "vec4"
+
+
+@dataclass
+class Compiled:
+    source: str                      # declarations, library functions, map() and mapMaterial()
+    uniforms: list
+    params: str
+    block_size: int                  # vec4 slots in the uniform block
+    line_nodes: dict = field(default_factory=dict)  # source line (1-based) -> node id
+    nodes: list = field(default_factory=list)       # node ids in index order
+    textures: list = field(default_factory=list)    # TextureSlot per texture-derived uniform
+    ray_nodes: list = field(default_factory=list)   # node id per ray hook (sdfRayHit<k>), in order
+
+    @property
+    def key(self):
+        return hashlib.sha1(self.source.encode()).hexdigest()
+
+    def pack(self):
+        """The uniform block's contents as float32s (std140: every entry a vec4)."""
+        data = array("f", bytes(16 * max(self.block_size, 1)))
+        for u in self.uniforms:
+            vals = u.value
+            if u.glsl_type == "mat3":
+                for col in range(3):
+                    base = 4 * (u.slot + col)
+                    data[base:base + 3] = array("f", vals[3 * col:3 * col + 3])
+            else:
+                base = 4 * u.slot
+                data[base:base + len(vals)] = array("f", vals)
+        return data
+
+    def node_at_line(self, line):
+        """The node whose code is on (or nearest above) a source line, for compiler errors."""
+        best = None
+        for ln in sorted(self.line_nodes):
+            if ln <= line:
+                best = self.line_nodes[ln]
+        return best
+
+
+def literal(glsl_type, value):
+    def f(x):
+        x = float(x)
+        s = repr(x)
+        if "e" not in s and "." not in s:
+            s += ".0"
+        return f"({s})" if x < 0 else s
+    if glsl_type == "float":
+        return f(value[0])
+    if glsl_type == "vec3":
+        return f"vec3({', '.join(f(x) for x in value)})"
+    if glsl_type == "mat3":
+        return f"mat3({', '.join(f(x) for x in value)})"
+    raise ValueError(glsl_type)
+
+
+def _as_floats(glsl_type, v):
+    if glsl_type == "float":
+        return (float(v),)
+    return tuple(float(x) for x in v)
+
+
+class _Generator:
+    def __init__(self, graph, root, params, bounds):
+        self.graph, self.params_mode = graph, params
+        self.program = program_mod.lower(graph, root, bounds)
+        self.uniforms = []
+        self.textures = []
+        self.slot = 0
+        self.refs = {}  # node id -> {field: expression}
+        bounded = _bounded_nodes(self.program.steps)
+        node_bounds = graph.node_bounds(root) if bounded else {}
+        for idx, node_id in enumerate(self.program.nodes):
+            self.refs[node_id] = self._node_refs(idx, node_id)
+            if node_id in bounded:
+                self.refs[node_id].update(self._bound_refs(idx, node_id, node_bounds[node_id]))
+
+    def _bound_refs(self, idx, node_id, box):
+        """Uniforms of a node's bounding box: computed from its parameters, so an edit that
+        resizes the shape moves its box without touching the shader."""
+        lo, hi = box
+        values = {"bound_center": ("vec3", tuple((a + b) / 2 for a, b in zip(lo, hi))),
+                  "bound_half": ("vec3", tuple((b - a) / 2 for a, b in zip(lo, hi))),
+                  "bound_margin": ("float", (program_mod.bound_margin(lo, hi),))}
+        refs = {}
+        for name, (gtype, value) in values.items():
+            u = Uniform(f"u{idx}_{name}", gtype, value, node_id, name, self.slot)
+            self.slot += SLOTS[gtype]
+            self.uniforms.append(u)
+            refs[name] = self._ref(u)
+        return refs
+
+    def _node_refs(self, idx, node_id):
+        node = self.graph.nodes[node_id]
+        t = CATALOG[node.type]
+        P = t.resolve(node.params)
+        refs = {}
+        entries = [(p.name, p.glsl_type) for p in t.params if not p.structural]
+        entries += [(d.name, d.glsl_type) for d in t.derived]
+        for p in t.params:
+            if p.structural:
+                refs[p.name] = str(getattr(P, p.name))
+        for name, gtype in entries:
+            value = _as_floats(gtype, getattr(P, name))
+            u = Uniform(f"u{idx}_{name}", gtype, value, node_id, name, self.slot)
+            self.slot += SLOTS[gtype]
+            self.uniforms.append(u)
+            refs[name] = self._ref(u)
+        for role, gtype in [(r, "sampler2D") for r in t.samplers] + [(r, "vec4") for r in t.texture_uniforms]:
+            slot = TextureSlot(f"u{idx}_{role}", node_id, role, gtype)
+            self.textures.append(slot)
+            refs[role] = slot.name
+        return refs
+
+    def _ref(self, u):
+        if self.params_mode == "constants":
+            return literal(u.glsl_type, u.value)
+        if self.params_mode == "uniforms":
+            return u.name
+        a, s = BLOCK_ARRAY, u.slot
+        if u.glsl_type == "float":
+            return f"{a}[{s}].x"
+        if u.glsl_type == "vec3":
+            return f"{a}[{s}].xyz"
+        return f"mat3({a}[{s}].xyz, {a}[{s + 1}].xyz, {a}[{s + 2}].xyz)"
+
+    def fill(self, template, node_id, extra):
+        refs = self.refs[node_id]
+
+        def sub(m):
+            k = m.group(1)
+            return extra[k] if k in extra else refs[k]
+        return _TEMPLATE_FIELD.sub(sub, template)
+
+    def ray_steps(self):
+        """DistSteps whose node has a trace and whose distance reaches the result through
+        ray-safe combiners only, at the query point itself (no domain operation between)."""
+        steps = self.program.steps
+        safe = {self.program.result: True}
+        consumers = {}
+        for s in steps:
+            if isinstance(s, program_mod.DistStep) and s.args:
+                name = self.graph.nodes[s.node].type
+                for a in s.args:
+                    consumers.setdefault(a, []).append((name, s.out))
+            elif isinstance(s, program_mod.PostStep):
+                consumers.setdefault(s.arg, []).append((None, s.out))
+        for s in reversed(steps):  # every consumer of a variable comes after its definition
+            out = getattr(s, "out", None)
+            if out is None or out in safe:
+                continue
+            uses = consumers.get(out, [])
+            safe[out] = bool(uses) and all(n in RAY_SAFE_COMBINERS and safe.get(o, False) for n, o in uses)
+        return [s for s in steps if isinstance(s, program_mod.DistStep) and not s.args and s.point == 0
+                and CATALOG[self.graph.nodes[s.node].type].glsl_trace and safe.get(s.out, False)]
+
+    def body(self, material, ray=()):
+        lines, line_nodes = [], []
+        ray = {id(s): k for k, s in enumerate(ray)}
+        dv = "m" if material else "d"
+        dtype = "vec4" if material else "float"
+
+        def emit(steps, indent):
+            pad = "    " * indent
+            for s in steps:
+                t = CATALOG[self.graph.nodes[s.node].type]
+                if isinstance(s, program_mod.PointStep):
+                    expr = self.fill(t.glsl_point, s.node, {"p": f"p{s.src}"})
+                    lines.append(f"{pad}vec3 p{s.out} = {expr};")
+                elif isinstance(s, program_mod.DistStep):
+                    if t.role == "primitive" and material and t.glsl_material:
+                        expr = self.fill(t.glsl_material, s.node, {"p": f"p{s.point}"})
+                    elif t.role == "primitive":
+                        expr = self.fill(t.glsl, s.node, {"p": f"p{s.point}"})
+                        if material:
+                            expr = f"vec4({expr}, {self.refs[s.node]['color']})"
+                        elif id(s) in ray:
+                            # Inside march(), until the ray reaches the hit its trace found, the
+                            # rest of that hit's distance along the ray is a safe step.
+                            k = ray[id(s)]
+                            lines.append(f"{pad}float a{s.out} = sdfRayAhead(sdfRayHit{k}, p{s.point});")
+                            expr = f"a{s.out} > 0.0 ? a{s.out} : {expr}"
+                    else:
+                        args = {name: f"{dv}{a}" for name, a in zip(t.inputs, s.args)}
+                        expr = self.fill(t.glsl_material if material else t.glsl, s.node, args)
+                    lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")
+                elif isinstance(s, program_mod.PostStep):
+                    src = f"{dv}{s.arg}.x" if material else f"{dv}{s.arg}"
+                    expr = self.fill(t.glsl_post, s.node, {"d": src, "p": f"p{s.point}"})
+                    if material:
+                        expr = f"vec4({expr}, {dv}{s.arg}.yzw)"
+                    lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")
+                elif isinstance(s, program_mod.BoundBlock):
+                    r = self.refs[s.node]
+                    far = f"{program_mod.FAR:.0e}".replace("+", "") if s.ignore else f"b{s.out}"
+                    far = f"vec4({far}, 0.0, 0.0, 0.0)" if material else far
+                    lines.append(f"{pad}{dtype} {dv}{s.out};")
+                    line_nodes.append((len(lines), s.node))
+                    lines.append(f"{pad}float b{s.out} = fBox(p{s.point} - {r['bound_center']}, {r['bound_half']});")
+                    lines.append(f"{pad}if (b{s.out} > {r['bound_margin']}) {{")
+                    lines.append(f"{pad}    {dv}{s.out} = {far};")
+                    lines.append(f"{pad}}} else {{")
+                    emit(s.body, indent + 1)
+                    lines.append(f"{pad}    {dv}{s.out} = {dv}{s.result};")
+                    lines.append(f"{pad}}}")
+                    continue
+                elif isinstance(s, program_mod.CellLoop):
+                    init = "vec4(1e20, 0.0, 0.0, 0.0)" if material else "1e20"
+                    lines.append(f"{pad}{dtype} {dv}{s.out} = {init};")
+                    line_nodes.append((len(lines), s.node))
+                    i = f"i{s.cell}"
+                    count = self.fill(t.glsl_cells, s.node, {}) if t.glsl_cells else str(t.cells)
+                    lines.append(f"{pad}for (int {i} = 0; {i} < {count}; {i}++) {{")
+                    cell = self.fill(t.glsl_cell, s.node, {"p": f"p{s.src}", "i": i})
+                    lines.append(f"{pad}    vec3 p{s.cell} = {cell};")
+                    emit(s.body, indent + 1)
+                    res = f"{dv}{s.result}"
+                    comb = f"mOpUnion({dv}{s.out}, {res})" if material else f"min({dv}{s.out}, {res})"
+                    lines.append(f"{pad}    {dv}{s.out} = {comb};")
+                    lines.append(f"{pad}}}")
+                    continue
+                line_nodes.append((len(lines), s.node))
+
+        emit(self.program.steps, 1)
+        return lines, line_nodes, f"{dv}{self.program.result}"
+
+
+def _bounded_nodes(steps):
+    out, stack = set(), [steps]
+    while stack:
+        for s in stack.pop():
+            if isinstance(s, program_mod.BoundBlock):
+                out.add(s.node)
+                stack.append(s.body)
+            elif isinstance(s, program_mod.CellLoop):
+                stack.append(s.body)
+    return out
+
+
+def generate(graph, root=None, params="block", material=True, bounds=False):
+    """Compile a valid graph (call graph.check() first for readable errors). bounds: wrap
+    expensive subtrees in bounding-box tests (sdf_nodes.program)."""
+    if params not in ("block", "uniforms", "constants"):
+        raise ValueError(f"params must be block, uniforms or constants, not {params!r}")
+    gen = _Generator(graph, root, params, bounds)
+    parts = []
+    if params == "block":
+        parts.append(f"layout(std140) uniform {BLOCK_NAME} {{\n    vec4 {BLOCK_ARRAY}[{max(gen.slot, 1)}];\n}};")
+    elif params == "uniforms":
+        parts.extend(f"uniform {u.glsl_type} {u.name};" for u in gen.uniforms)
+    # Texture data is not a parameter: it is a uniform in every mode, constants included.
+    parts.extend(f"uniform {t.glsl_type} {t.name};" for t in gen.textures)
+    header = "\n".join(parts)
+
+    ray = gen.ray_steps()
+    hooks = _ray_hooks(gen, ray)
+    funcs = [hooks]
+    bodies = []
+    for mat in ((False, True) if material else (False,)):
+        lines, line_nodes, result = gen.body(mat, ray if not mat else ())
+        bodies.append((mat, lines, line_nodes, result))
+        funcs.append("\n".join(lines))
+    used = library.used_in("\n".join(funcs))
+    lib = "\n\n".join(library.functions()[n] for n in used)
+
+    out = [header] if header else []
+    out.append(lib)
+    out.append(hooks)
+    text = "\n\n".join(x for x in out if x) + "\n\n"
+    line_map = {}
+    for mat, lines, line_nodes, result in bodies:
+        sig = "vec4 mapMaterial(vec3 p0) {" if mat else "float map(vec3 p0) {"
+        start = text.count("\n") + 2  # 1-based line of the first body line
+        for idx, node_id in line_nodes:
+            line_map[start + idx - 1] = node_id
+        text += sig + "\n" + "\n".join(lines) + f"\n    return {result};\n}}\n\n"
+    return Compiled(text.rstrip() + "\n", gen.uniforms, params, gen.slot, line_map, gen.program.nodes,
+                    gen.textures, [s.node for s in ray])
+
+
+def _ray_hooks(gen, ray):
+    """The ray hooks that glsl/render/raymarch.glsl's march() calls when SDF_RAY_HOOKS is defined:
+    sdfRayBegin runs each eligible primitive's own search (a heightfield's traversal method)
+    along the camera ray once; until sdfRayEnd, map() returns the remaining distance to that
+    hit in place of the primitive's bound (a step along this ray that cannot pass it), so a
+    heightfield costs the marcher a step or two, while other shapes in front of it still stop
+    the ray. Normals, AO and shadows run after sdfRayEnd on the plain bound. Empty when the
+    scene has no such primitive, so other scenes' text is unchanged."""
+    if not ray:
+        return ""
+    lines = ["#define SDF_RAY_HOOKS 1", "vec3 sdfRayOrigin;", "vec3 sdfRayDir;", "bool sdfRayOn = false;"]
+    lines += [f"float sdfRayHit{k} = 1e20;" for k in range(len(ray))]
+    lines.append("void sdfRayBegin(vec3 ro, vec3 rd, float tMax) {")
+    lines += ["    sdfRayOrigin = ro;", "    sdfRayDir = rd;"]
+    for k, s in enumerate(ray):
+        t = CATALOG[gen.graph.nodes[s.node].type]
+        expr = gen.fill(t.glsl_trace, s.node, {"ro": "ro", "rd": "rd", "tmax": "tMax"})
+        lines.append(f"    sdfRayHit{k} = {expr};")
+    lines += ["    sdfRayOn = true;", "}", "void sdfRayEnd() {", "    sdfRayOn = false;", "}",
+              "// How far the ray still is from a hit its trace found; <= 0 outside march() and past it.",
+              "float sdfRayAhead(float hit, vec3 p) {",
+              "    return sdfRayOn ? hit - dot(p - sdfRayOrigin, sdfRayDir) : -1.0;", "}"]
+    return "\n".join(lines)

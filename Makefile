@@ -4,7 +4,7 @@ PY := .venv/bin/python
 SETUP_STAMP := .venv/.requirements.sha
 
 .DEFAULT_GOAL := help
-.PHONY: help setup build test test-gui test-unit docs clean
+.PHONY: help setup build lint test test-gui test-unit docs clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | awk -F'\t' '{printf "  make %-12s %s\n", $$1, $$2}'
@@ -18,9 +18,12 @@ $(SETUP_STAMP): requirements.txt
 build: setup  ## the extension zip build/sdf_raymarch-VERSION.zip, wheels bundled and validated
 	$(PY) tools/build_extension.py
 
+lint: setup  ## ruff (pyproject.toml says which checks) over the whole checkout
+	$(PY) -m ruff check .
+
 # The GUI tests run once, in their own step: they need root and the chroot, and a machine that
 # cannot run them says so and goes on (unless CI is set, see tests/gui_harness.py).
-test: setup  ## run every test: the pytest suite, then the real-window tests (test-gui)
+test: setup lint  ## run every test: lint, the pytest suite, then the real-window tests (test-gui)
 	$(PY) -m pytest -q -m "not gui"
 	@$(MAKE) --no-print-directory test-gui
 

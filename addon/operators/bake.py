@@ -18,6 +18,7 @@ from ...glsl.mesh import bake as mesh_mod
 from ...glsl.render.renderer import Renderer, RenderError
 from ...sdf_nodes import SceneError
 from .. import api
+from ..registration import registration
 
 READABLE = (SceneError, mesh_mod.MeshError, RenderError)  # errors whose str() is one line for the user
 
@@ -205,16 +206,4 @@ def menu_entry(self, context):
 
 
 CLASSES = (SDF_OT_bake_mesh,)
-
-
-_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
-
-
-def register():
-    _register_classes()
-    bpy.types.VIEW3D_MT_object.append(menu_entry)
-
-
-def unregister():
-    bpy.types.VIEW3D_MT_object.remove(menu_entry)
-    _unregister_classes()
+register, unregister = registration(CLASSES, menus=[("VIEW3D_MT_object", menu_entry)])

@@ -10,6 +10,7 @@ from ...glsl.export import exporters as export_mod
 from ...sdf_nodes import SceneError
 from .. import api
 from ..console import one_line
+from ..registration import registration
 
 FORMATS = (
     ("shadertoy", "Shadertoy", "A complete Image tab shader: paste into shadertoy.com (drag to orbit)", ".glsl"),
@@ -122,16 +123,4 @@ def draw_export(self, context):
 
 
 CLASSES = (SDF_OT_export_glsl, SDF_OT_copy_glsl)
-
-
-_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
-
-
-def register():
-    _register_classes()
-    bpy.types.TOPBAR_MT_file_export.append(draw_export)
-
-
-def unregister():
-    bpy.types.TOPBAR_MT_file_export.remove(draw_export)
-    _unregister_classes()
+register, unregister = registration(CLASSES, menus=[("TOPBAR_MT_file_export", draw_export)])

@@ -3,13 +3,8 @@ output, as artists know it from the node editor's viewer (Ctrl+Shift+Click a nod
 import bpy
 
 from .. import ids
-
-
-def _tree(context):
-    space = context.space_data
-    if space is None or getattr(space, "tree_type", None) != ids.TREE:
-        return None
-    return space.edit_tree
+from ..node_tree.tree_ops import editor_tree
+from ..registration import registration
 
 
 class SDF_OT_preview_node(bpy.types.Operator):
@@ -20,7 +15,7 @@ class SDF_OT_preview_node(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        tree = _tree(context)
+        tree = editor_tree(context)
         return tree is not None and tree.nodes.active is not None
 
     def invoke(self, context, event):
@@ -29,7 +24,7 @@ class SDF_OT_preview_node(bpy.types.Operator):
         return self.execute(context)
 
     def execute(self, context):
-        tree = _tree(context)
+        tree = editor_tree(context)
         node = tree.nodes.active
         if node.bl_idname in (ids.OUTPUT,) or not node.outputs:
             tree.sdf_preview_node = ""
@@ -50,43 +45,25 @@ class SDF_OT_preview_clear(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        tree = _tree(context)
+        tree = editor_tree(context)
         return tree is not None and bool(tree.sdf_preview_node)
 
     def execute(self, context):
-        tree = _tree(context)
+        tree = editor_tree(context)
         tree.sdf_preview_node = ""
         tree.update_tag()
         return {"FINISHED"}
 
 
 def draw_context_menu(self, context):
-    if _tree(context) is not None:
+    if editor_tree(context) is not None:
         self.layout.separator()
         self.layout.operator(SDF_OT_preview_node.bl_idname, icon="HIDE_OFF")
         self.layout.operator(SDF_OT_preview_clear.bl_idname)
 
 
 CLASSES = (SDF_OT_preview_node, SDF_OT_preview_clear)
-_keymaps = []
-
-
-_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
-
-
-def register():
-    _register_classes()
-    bpy.types.NODE_MT_context_menu.append(draw_context_menu)
-    kc = bpy.context.window_manager.keyconfigs.addon
-    if kc is not None:
-        km = kc.keymaps.new(name="Node Editor", space_type="NODE_EDITOR")
-        kmi = km.keymap_items.new(SDF_OT_preview_node.bl_idname, "LEFTMOUSE", "PRESS", ctrl=True, shift=True)
-        _keymaps.append((km, kmi))
-
-
-def unregister():
-    for km, kmi in _keymaps:
-        km.keymap_items.remove(kmi)
-    _keymaps.clear()
-    bpy.types.NODE_MT_context_menu.remove(draw_context_menu)
-    _unregister_classes()
+# Ctrl+Shift+Click previews a node, as it does in Blender's shader editor with Node Wrangler.
+register, unregister = registration(
+    CLASSES, menus=[("NODE_MT_context_menu", draw_context_menu)],
+    node_editor_keys=[(SDF_OT_preview_node.bl_idname, "LEFTMOUSE", "PRESS", {"ctrl": True, "shift": True})])

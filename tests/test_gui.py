@@ -115,3 +115,27 @@ def test_read_png(tmp_path):
     assert img.size == (2, 2) and img.channels == 3
     assert img.pixel(1, 0) == (0, 255, 0) and img.pixel(0, 1) == (0, 0, 255)
     assert img.distinct_colours() == 4
+
+
+NODE_EDITOR_SHOT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                                "tools", "gui", "node_editor_shot.py")
+
+
+@pytest.mark.gui
+def test_a_demo_opens_framed_in_the_node_editor():
+    """Add > SDF Demo Scenes > City from the 3D viewport, with an SDF node editor open beside it:
+    the editor shows the new tree, every node inside its region (framed as after Home), the
+    building nodes collapsed and nothing selected (README's screenshot is this session's)."""
+    with open(NODE_EDITOR_SHOT, encoding="utf-8") as f:
+        script = f.read().replace("WAIT_SECONDS = 40", "WAIT_SECONDS = 0")
+    r = run_blender_session(script, timeout=120)
+    assert r.ok, r.summary()
+    d = r.data
+    assert d["editor_tree"] == "City"
+    w, h = d["editor_region"]
+    corners = d["node_corners"]
+    assert len(corners) == 13  # 12 nodes of demos/city.json and the SDF Output
+    assert all(0 <= x <= w and 0 <= y <= h for x, y in corners), (corners, w, h)
+    xs = [x for x, _ in corners]
+    assert max(xs) - min(xs) > w / 4  # framed: the tree is not a speck in a corner
+    assert d["collapsed"] == ["a", "b", "c", "d"] and d["selected"] == []

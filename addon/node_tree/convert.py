@@ -362,10 +362,12 @@ COLUMN_WIDTH = 260
 ROW_GAP = 30
 
 
-def graph_to_tree(graph, tree=None, name="SDF Scene"):
+def graph_to_tree(graph, tree=None, name="SDF Scene", collapse_rows=None):
     """Build an SdfSceneTree from `graph` (or fill `tree`, which is emptied first) and link its
-    output to a new SDF Output node, laying nodes out left to right by depth. Returns
-    (tree, messages): what could not be carried over, one readable line each."""
+    output to a new SDF Output node, laying nodes out left to right by depth. collapse_rows:
+    nodes taller than this many rows are collapsed to their header (as H does), so a tree of
+    big nodes reads at a glance; their values stay in the sidebar. Returns (tree, messages):
+    what could not be carried over, one readable line each."""
     messages = []
     with events.batch():
         if tree is None:
@@ -413,14 +415,23 @@ def graph_to_tree(graph, tree=None, name="SDF Scene"):
             tree.links.new(made[graph.output].outputs[0], out.inputs[0])
         elif graph.output is not None:
             messages.append(f"the output names node '{graph.output}', which was not made")
+        for node in (*made.values(), out):
+            node.select = False  # a new tree opens with nothing selected, as a loaded file does
+            if collapse_rows is not None and node is not out:
+                node.hide = _rows(node) > collapse_rows
         _layout(graph, made, out)
     return tree, messages
 
 
-def _estimated_height(node):
+def _rows(node):
+    """How many rows the node draws: header and output, its inputs, its parameters (a vector
+    takes a label and three fields)."""
     t = CATALOG[node.sdf_type]
-    rows = 2 + len(t.inputs) + sum(4 if p.kind in properties.VECTOR_KINDS else 1 for p in t.params)
-    return 40 + rows * 22
+    return 2 + len(t.inputs) + sum(4 if p.kind in properties.VECTOR_KINDS else 1 for p in t.params)
+
+
+def _estimated_height(node):
+    return 40 if node.hide else 40 + _rows(node) * 22
 
 
 def _layout(graph, made, out):

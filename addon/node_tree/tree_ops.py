@@ -3,6 +3,7 @@ Blender's own groups), adding a group input."""
 import bpy
 
 from .. import ids
+from ..registration import registration
 
 
 def editor_tree(context):
@@ -11,6 +12,34 @@ def editor_tree(context):
     if space is not None and getattr(space, "tree_type", None) == ids.TREE and space.edit_tree is not None:
         return space.edit_tree
     return None
+
+
+def show_tree(context, tree):
+    """Show `tree` in every node editor of the window that edits SDF trees (and in the one the
+    operator runs in), framed so the whole tree fits, as after Home. The framing waits for the
+    editors' next redraw: nodes that were never drawn have no size to frame."""
+    screen = getattr(context, "screen", None)
+    if screen is None:  # background mode: no editors
+        return
+    areas = [a for a in screen.areas
+             if a.type == "NODE_EDITOR" and getattr(a.spaces.active, "tree_type", None) == ids.TREE]
+    for area in areas:
+        area.spaces.active.node_tree = tree
+        area.tag_redraw()
+    if areas:
+        window = context.window
+        bpy.app.timers.register(lambda: _frame(window, areas), first_interval=0.1)
+
+
+def _frame(window, areas):
+    for area in areas:
+        try:
+            region = next(r for r in area.regions if r.type == "WINDOW")
+            with bpy.context.temp_override(window=window, area=area, region=region):
+                bpy.ops.node.view_all()
+        except (ReferenceError, RuntimeError, StopIteration):
+            pass  # the area was closed or changed in the meantime: nothing to frame
+    return None  # once
 
 
 class SDF_OT_use_tree(bpy.types.Operator):
@@ -75,26 +104,6 @@ class SDF_OT_group_input_add(bpy.types.Operator):
 
 
 CLASSES = (SDF_OT_use_tree, SDF_OT_edit_group, SDF_OT_group_input_add)
-_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
-_keymap_items = []
-
-
-def register():
-    _register_classes()
-    kc = bpy.context.window_manager.keyconfigs.addon
-    if kc is not None:  # None when Blender runs without a window manager's key configs
-        km = kc.keymaps.new(name="Node Editor", space_type="NODE_EDITOR")
-        # Tab enters an SDF Group as it enters Blender's own groups; elsewhere the operator
-        # passes the key through to Blender's.
-        kmi = km.keymap_items.new(SDF_OT_edit_group.bl_idname, "TAB", "PRESS")
-        _keymap_items.append((km, kmi))
-
-
-def unregister():
-    for km, kmi in _keymap_items:
-        try:
-            km.keymap_items.remove(kmi)
-        except (ReferenceError, RuntimeError):
-            pass
-    _keymap_items.clear()
-    _unregister_classes()
+# Tab enters an SDF Group as it enters Blender's own groups; elsewhere the operator passes the
+# key through to Blender's.
+register, unregister = registration(CLASSES, node_editor_keys=[(SDF_OT_edit_group.bl_idname, "TAB", "PRESS", {})])

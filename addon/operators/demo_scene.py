@@ -7,9 +7,11 @@ from mathutils import Matrix, Vector
 from ...glsl.render import camera as camera_mod
 from ...sdf_nodes import SceneError, demos, settings
 from .. import ids, scene_settings
-from ..node_tree import convert
+from ..registration import registration
+from ..node_tree import convert, tree_ops
 
 SUN_NAME = "SDF Sun"
+DEMO_COLLAPSE_ROWS = 16  # a box (14 rows) stays open, a building (over 30) collapses
 CAMERA_NAME = "SDF Camera"
 
 
@@ -86,7 +88,9 @@ def add_demo(scene, name):
     """Build demo `name` into `scene`; returns (tree, messages)."""
     graph = demos.load(name).with_absolute_paths()  # the demo's images, wherever Blender runs
     graph.check()
-    tree, messages = convert.graph_to_tree(graph, name=demos.by_name(name).title)
+    # Demos collapse their biggest nodes so the whole tree
+    # reads at a glance when it opens; the values are in the sidebar's Node tab.
+    tree, messages = convert.graph_to_tree(graph, name=demos.by_name(name).title, collapse_rows=DEMO_COLLAPSE_ROWS)
     render = graph.sections.get("render") or {}
     messages += scene_settings.apply_render_section(scene, render)
     scene.sdf_raymarch.tree = tree
@@ -116,6 +120,7 @@ class SDF_OT_add_demo_scene(bpy.types.Operator):
         space = context.space_data
         if space is not None and getattr(space, "type", None) == "NODE_EDITOR":
             space.node_tree = tree
+        tree_ops.show_tree(context, tree)
         self.report({"INFO"}, f"SDF Raymarch: added {tree.name}")
         return {"FINISHED"}
 
@@ -137,18 +142,4 @@ def draw_menu(self, context):
 
 
 CLASSES = (SDF_OT_add_demo_scene, SDF_MT_demo_scenes)
-
-
-_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
-
-
-def register():
-    _register_classes()
-    bpy.types.VIEW3D_MT_add.append(draw_menu)
-    bpy.types.NODE_MT_add.append(draw_menu)
-
-
-def unregister():
-    bpy.types.NODE_MT_add.remove(draw_menu)
-    bpy.types.VIEW3D_MT_add.remove(draw_menu)
-    _unregister_classes()
+register, unregister = registration(CLASSES, menus=[("VIEW3D_MT_add", draw_menu), ("NODE_MT_add", draw_menu)])

@@ -12,6 +12,8 @@ from ...sdf_nodes import Graph, SceneError
 from .. import ids, scene_settings
 from ..console import log_once, one_line, summary
 from ..node_tree import convert, images
+from ..node_tree import tree_ops
+from ..registration import registration
 from ..node_tree.tree_ops import editor_tree
 
 
@@ -45,6 +47,7 @@ class SDF_OT_import_scene(bpy.types.Operator, ImportHelper):
             space = context.space_data
             if space is not None and getattr(space, "tree_type", None) == ids.TREE:
                 space.node_tree = tree
+            tree_ops.show_tree(context, tree)
             messages += [str(p) for p in graph.validate()]
         except Exception as e:
             log_once("importing a scene file")
@@ -128,16 +131,5 @@ def draw_export(self, context):
 
 
 CLASSES = (SDF_OT_import_scene, SDF_OT_export_scene)
-_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
-
-
-def register():
-    _register_classes()
-    bpy.types.TOPBAR_MT_file_import.append(draw_import)
-    bpy.types.TOPBAR_MT_file_export.append(draw_export)
-
-
-def unregister():
-    bpy.types.TOPBAR_MT_file_import.remove(draw_import)
-    bpy.types.TOPBAR_MT_file_export.remove(draw_export)
-    _unregister_classes()
+register, unregister = registration(CLASSES, menus=[("TOPBAR_MT_file_import", draw_import),
+                                                    ("TOPBAR_MT_file_export", draw_export)])

@@ -587,3 +587,27 @@ def test_bench_reports_every_method(renderer):
         assert v["trace_lookups_per_pixel"] > 0 and v["frame_lookups_per_pixel"] > 0
         assert v["trace_ms"] >= 0 and v["frame_ms"] > 0 and v["trace_max_error"] >= 0
     assert res["relaxed_cone"]["trace_lookups_per_pixel"] < res["bisection"]["trace_lookups_per_pixel"]
+
+
+def default_heightfield(method):
+    g = Graph()
+    g.output = g.add("terrain", "heightfield", method=method)
+    g.sections["camera"] = {"location": [4.0, -5.0, 3.0], "look_at": [0.0, 0.0, 0.3]}
+    return g
+
+
+@pytest.mark.gpu
+def test_sky_behind_the_heightfield_is_clean_for_every_method(renderer):
+    """Default parameters, default shading: the rays that miss the heightfield's box show the
+    background, as with plain sphere tracing (they once stepped to the traversal's 'nothing
+    ahead' 1e20, where the relative epsilon counted a hit and the shading gave NaN)."""
+    w, h = 160, 90
+    ref = renderer.render(default_heightfield("sphere"), w, h)
+    sky = [i for i in range(w * h) if ref.stats[4 * i + 2] < 0.5]
+    assert 0.1 * w * h < len(sky) < 0.9 * w * h
+    for method in ("cone", "bisection", "relaxed_cone"):
+        img = renderer.render(default_heightfield(method), w, h)
+        # `not <=` so that NaN counts as a difference
+        bad = [i for i in sky if not all(abs(img.color[4 * i + c] - ref.color[4 * i + c]) <= 1 / 255
+                                         for c in range(3))]
+        assert bad == [], (method, len(bad), [tuple(img.color[4 * i:4 * i + 3]) for i in bad[:3]])

@@ -62,11 +62,14 @@ vec3 march(Ray r) {
         if (i > 0) slope = mix(slope, (there - here) / max(d, 1e-9), 0.3);
         t += d;
         here = there;
+        // The far limit first: a step that crosses it and lands on a surface beyond it is no
+        // hit (clip_end cuts there), nor is a jump far past it (a ray hook that found nothing
+        // ahead steps 1e20, where the relative epsilon would accept any distance).
+        if (t > r.tMax) break;
         if (abs(here) < hitEpsilon(t)) {
             hit = true;
             break;
         }
-        if (t > r.tMax) break;
         if (relax) omega = uRelaxation == 0 ? uOverRelax : clamp(2.0 / (1.0 - slope), 1.0, uOverRelax);
         d = here * omega;
     }

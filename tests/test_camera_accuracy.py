@@ -42,3 +42,60 @@ def test_surfaces_past_clip_end_are_not_drawn(renderer, cam_type):
     # 0.2 m before it: every pixel.
     img = renderer.render(wall_scene(9.8, cam_type), W, H, max_distance=1000.0, **QUIET)
     assert hits(img) == 1.0
+
+
+@pytest.mark.parametrize("cam_type", ["perspective", "orthographic"])
+def test_clip_start_cuts_at_its_plane(renderer, cam_type):
+    """A wall whose front face is just inside clip_start: the rays start in it and see its back
+    face, 4 m deeper, as Cycles sees the inside of a mesh that the near plane cuts open."""
+    g = wall_scene(0.08, cam_type, thickness=4.0)
+    img = renderer.render(g, W, H, max_distance=1000.0, **QUIET)
+    depths = img.normal_depth[3::4]
+    assert hits(img) == 1.0
+    assert min(depths) == pytest.approx(4.08, rel=1e-4) and max(depths) == pytest.approx(4.08, rel=1e-4)
+    # Just beyond clip_start: the front face, at its depth.
+    img = renderer.render(wall_scene(0.12, cam_type), W, H, max_distance=1000.0, **QUIET)
+    depths = img.normal_depth[3::4]
+    assert min(depths) == pytest.approx(0.12, rel=1e-4) and max(depths) == pytest.approx(0.12, rel=1e-4)
+
+
+def sphere_depths(cam, w, h, center, radius):
+    """Planar depth per pixel centre of the exact ray-sphere intersection (None: a miss or a
+    ray within 2 % of the radius from the silhouette, where a pixel may go either way)."""
+    inv = camera_mod.invert(cam.view_projection)
+    out = []
+    for y in range(h):
+        for x in range(w):
+            ndc = ((x + 0.5) / w * 2 - 1, (y + 0.5) / h * 2 - 1)
+            near = camera_mod.transform_point(inv, (ndc[0], ndc[1], -1.0))
+            far = camera_mod.transform_point(inv, (ndc[0], ndc[1], 1.0))
+            d = [b - a for a, b in zip(near, far)]
+            L = math.sqrt(sum(v * v for v in d))
+            d = [v / L for v in d]
+            oc = [a - c for a, c in zip(near, center)]
+            b = sum(o * v for o, v in zip(oc, d))
+            disc = b * b - (sum(o * o for o in oc) - radius * radius)
+            if disc < (0.2 * radius) ** 2:  # |b|^2 - dist^2 with the ray 2 % of r from grazing
+                out.append(None)
+                continue
+            t = -b - math.sqrt(disc)
+            p = [a + v * t for a, v in zip(near, d)]
+            out.append(-camera_mod.transform_point(cam.view, p)[2])
+    return out
+
+
+@pytest.mark.parametrize("epsilon", [0.0005, 0.005])
+def test_depth_lies_on_the_surface(renderer, epsilon):
+    """The hit is refined onto the surface: depth within 1e-4 relative of the exact sphere,
+    whatever the hit epsilon (which only decides when the march stops)."""
+    g = Graph()
+    center, radius = (0.3, 0.2, 1.0), 1.2
+    g.output = g.add("ball", "sphere", center=list(center), radius=radius)
+    g.sections["camera"] = {"location": [1.0, -9.0, 2.0], "look_at": [0.3, 0.2, 1.0], "lens": 85.0}
+    cam = camera_mod.from_section(g.sections["camera"], W, H)
+    img = renderer.render(g, W, H, epsilon=epsilon, **QUIET)
+    ref = sphere_depths(cam, W, H, center, radius)
+    errors = [abs(img.normal_depth[4 * i + 3] - r) / r for i, r in enumerate(ref) if r is not None]
+    assert len(errors) > 0.2 * W * H
+    errors.sort()
+    assert errors[len(errors) // 2] < 1e-5 and errors[-1] < 1e-4, (errors[len(errors) // 2], errors[-1])

@@ -69,6 +69,13 @@ def cpu_trace(ev, origin, direction, t_max, eps, steps):
     for _ in range(steps):
         d = ev.distance(tuple(origin[i] + direction[i] * t for i in range(3)))
         if d < eps * max(t, 1e-3):
+            # The renderer refines its hits onto the surface: go on to where the distance
+            # vanishes (sphere tracing never passes it), in double precision.
+            for _ in range(10000):
+                d = ev.distance(tuple(origin[i] + direction[i] * t for i in range(3)))
+                if d < 1e-9 * max(t, 1.0):
+                    break
+                t += d
             return t
         t += d
         if t > t_max:
@@ -103,7 +110,7 @@ def test_depth_image_matches_cpu_sphere_tracing(renderer):
                 p = tuple(o[i] + d[i] * t for i in range(3))
                 depth = -camera_mod.transform_point(cam.view, p)[2]
                 gpu_depth = img.pixel(x, y, "normal_depth")[3]
-                assert gpu_depth == pytest.approx(depth, rel=2e-3, abs=2e-3), (x, y)
+                assert gpu_depth == pytest.approx(depth, rel=1e-4), (x, y)
                 checked += 1
     assert checked > 200
 

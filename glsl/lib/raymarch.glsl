@@ -22,6 +22,36 @@ float hitEpsilon(float t) {
     return uEpsilonRelative != 0 ? uEpsilon * max(t, 1e-3) : uEpsilon;
 }
 
+// The march stops within the hit epsilon of a surface: short of it by up to epsilon times the
+// distance (0.05 % by default), more on a slanted surface. Enough for shading, not for a Depth
+// pass or a world position that is Z-combined with another renderer's. Secant steps on
+// f(t) = fsign * map() along the ray, from the stop and one sphere step on (which cannot
+// cross the surface), find f's zero: exact for a plane, a few ulps for smooth surfaces. The
+// sample with the smallest |f| is kept, so a ray that grazes a rim closer than epsilon
+// without crossing it (f has no zero there and the secant runs off) stays where it stopped.
+// Runs after the ray hooks have ended: the plain distance, whose zero is the surface itself.
+// The loop's start is a uniform that is always 0 so the compiler keeps one map() call site.
+float refineHit(Ray r, float t, float f, float fsign) {
+    float best = t;
+    float bestF = abs(f);
+    float ta = t;
+    float fa = f;
+    float tb = t + f;
+    for (int i = min(uMaxSteps, 0); i < 4; i++) {
+        float fb = fsign * map(r.origin + r.dir * tb);
+        if (abs(fb) < bestF) {
+            best = tb;
+            bestF = abs(fb);
+        }
+        if (fb == fa || bestF == 0.0) break;
+        float tn = max(tb - fb * (tb - ta) / (fb - fa), 0.0);
+        ta = tb;
+        fa = fb;
+        tb = tn;
+    }
+    return best;
+}
+
 // The seed's loop, with over-relaxation as an option. A step of omega times the distance is
 // tried; if its sphere does not overlap the sphere around the point it came from
 // (d > r_here + r_there), the step overshot and is redone as a plain step of r_here.
@@ -76,6 +106,10 @@ vec3 march(Ray r) {
 #ifdef SDF_RAY_HOOKS
     sdfRayEnd();
 #endif
+    if (hit) {
+        t = refineHit(r, t, here, fsign);
+        hit = t <= r.tMax;
+    }
     return vec3(t, float(steps), hit ? 1.0 : 0.0);
 }
 

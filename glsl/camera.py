@@ -24,6 +24,12 @@ class Camera:
     def view_projection(self):
         return matmul(self.projection, self.view)
 
+    def clip(self):
+        """(clip start, clip end): the distances of the near and far planes along the view
+        axis, read back from the projection (double precision, as the matrix was made)."""
+        inv = invert(self.projection)
+        return tuple(-transform_point(inv, (0.0, 0.0, z))[2] for z in (-1.0, 1.0))
+
 
 def matmul(a, b):
     return tuple(tuple(sum(a[i][k] * b[k][j] for k in range(4)) for j in range(4)) for i in range(4))

@@ -420,8 +420,11 @@ class Renderer:
     def _set_uniforms(self, prog, s, cam, width, height, graph):
         values = shading_uniforms(s, graph, cam)
         values.update({
-            "uInvViewProj": camera_mod.flat_column_major(camera_mod.invert(cam.view_projection)),
+            "uInvProj": camera_mod.flat_column_major(camera_mod.invert(cam.projection)),
+            "uCamToWorld": camera_mod.flat_column_major(camera_mod.invert(cam.view)),
             "uView": camera_mod.flat_column_major(cam.view),
+            "uOrtho": int(cam.ortho),
+            "uClip": cam.clip(),
             "uResolution": (float(width), float(height)),
             "uTileOffset": (0.0, 0.0),
         })

@@ -45,6 +45,17 @@ def test_surfaces_past_clip_end_are_not_drawn(renderer, cam_type):
 
 
 @pytest.mark.parametrize("cam_type", ["perspective", "orthographic"])
+@pytest.mark.parametrize("clip", [(0.01, 1000.0), (0.001, 10000.0)])
+def test_clip_end_is_exact_for_wide_clip_ranges(renderer, cam_type, clip):
+    """1e-4 of clip_end either side of the far plane, with clip_end / clip_start up to 1e7."""
+    for rel, expected in ((-1e-4, 1.0), (1e-4, 0.0)):
+        g = wall_scene(clip[1] * (1 + rel), cam_type, thickness=clip[1])
+        g.sections["camera"].update(clip_start=clip[0], clip_end=clip[1])
+        img = renderer.render(g, W, H, max_distance=1e6, **QUIET)
+        assert hits(img) == expected, rel
+
+
+@pytest.mark.parametrize("cam_type", ["perspective", "orthographic"])
 def test_clip_start_cuts_at_its_plane(renderer, cam_type):
     """A wall whose front face is just inside clip_start: the rays start in it and see its back
     face, 4 m deeper, as Cycles sees the inside of a mesh that the near plane cuts open."""

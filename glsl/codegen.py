@@ -319,6 +319,7 @@ def generate(graph, root=None, params="block", material=True, bounds=False):
     lib = "\n\n".join(library.functions()[n] for n in used)
 
     out = [header] if header else []
+    out.append(_ray_lookups(ray))
     out.append(lib)
     out.append(hooks)
     text = "\n\n".join(x for x in out if x) + "\n\n"
@@ -331,6 +332,15 @@ def generate(graph, root=None, params="block", material=True, bounds=False):
         text += sig + "\n" + "\n".join(lines) + f"\n    return {result};\n}}\n\n"
     return Compiled(text.rstrip() + "\n", gen.uniforms, params, gen.slot, line_map, gen.program.nodes,
                     gen.textures, [s.node for s in ray])
+
+
+def _ray_lookups(ray):
+    """Before the library: the counter of the lookups the ray hooks' searches make (heightfield.glsl
+    counts them under SDF_RAY_LOOKUPS), which march() adds to its steps so the `steps` view
+    and the steps per pixel show what a traversal costs."""
+    if not ray:
+        return ""
+    return "#define SDF_RAY_LOOKUPS 1\nint sdfRayLookups = 0;"
 
 
 def _ray_hooks(gen, ray):
@@ -346,7 +356,7 @@ def _ray_hooks(gen, ray):
     lines = ["#define SDF_RAY_HOOKS 1", "vec3 sdfRayOrigin;", "vec3 sdfRayDir;", "bool sdfRayOn = false;"]
     lines += [f"float sdfRayHit{k} = 1e20;" for k in range(len(ray))]
     lines.append("void sdfRayBegin(vec3 ro, vec3 rd, float tMax) {")
-    lines += ["    sdfRayOrigin = ro;", "    sdfRayDir = rd;"]
+    lines += ["    sdfRayOrigin = ro;", "    sdfRayDir = rd;", "    sdfRayLookups = 0;"]
     for k, s in enumerate(ray):
         t = CATALOG[gen.graph.nodes[s.node].type]
         expr = gen.fill(t.glsl_trace, s.node, {"ro": "ro", "rd": "rd", "tmax": "tMax"})

@@ -564,7 +564,9 @@ def test_demo_terrain_renders(renderer, run_cli, tmp_path):
     g = Graph.load(os.path.join(ROOT, "demos", "terrain.json"))
     assert g.validate() == [] and codegen.generate(g).ray_nodes == ["terrain"]
     img = renderer.render(g, 80, 45)
-    assert 0.6 < img.hit_fraction() < 0.95 and img.mean_steps() < 20
+    # Steps count the traversal's lookups too: together still fewer than sphere tracing's.
+    sphere = renderer.render(bench_mod.with_method(g, "terrain", "sphere"), 80, 45)
+    assert 0.6 < img.hit_fraction() < 0.95 and img.mean_steps() < sphere.mean_steps()
     r = run_cli("sdf_nodes", "validate", os.path.join(ROOT, "demos", "terrain.json"))
     assert r.returncode == 0, r.stderr
 
@@ -611,3 +613,19 @@ def test_sky_behind_the_heightfield_is_clean_for_every_method(renderer):
         bad = [i for i in sky if not all(abs(img.color[4 * i + c] - ref.color[4 * i + c]) <= 1 / 255
                                          for c in range(3))]
         assert bad == [], (method, len(bad), [tuple(img.color[4 * i:4 * i + 3]) for i in bad[:3]])
+
+
+@pytest.mark.gpu
+def test_steps_view_counts_the_traversal_lookups(renderer):
+    """The steps view of a traversal method shows its lookups: rays that search the terrain
+    cost more than those that miss its box, and the image is a heatmap, not one colour."""
+    w, h = 80, 45
+    for method in ("cone", "bisection", "relaxed_cone"):
+        img = renderer.render(default_heightfield(method), w, h, view="steps")
+        steps = img.stats[0::4]
+        hit = img.stats[2::4]
+        terrain = [s for s, k in zip(steps, hit) if k > 0.5]
+        sky = [s for s, k in zip(steps, hit) if k < 0.5]
+        assert sum(terrain) / len(terrain) > 2 * sum(sky) / len(sky) + 4, method
+        colours = {tuple(round(c, 3) for c in img.color[4 * i:4 * i + 3]) for i in range(w * h)}
+        assert len(colours) > 20, (method, len(colours))

@@ -50,8 +50,12 @@ float hfSurface(vec2 q, sampler2D heights, vec4 shape) {
     return shape.w + shape.z * hfValue(heights, hfTexelCoord(q, shape.xy, textureSize(heights, 0)));
 }
 
-// Vertical gap between a point and the surface below it: > 0 above, <= 0 in the solid.
+// Vertical gap between a point and the surface below it: > 0 above, <= 0 in the solid. Only
+// the traversals call it: one lookup of theirs each, counted for the `steps` view.
 float hfGap(vec3 q, sampler2D heights, vec4 shape) {
+#ifdef SDF_RAY_LOOKUPS
+    sdfRayLookups += 1;
+#endif
     return q.z - hfSurface(q.xy, heights, shape);
 }
 
@@ -214,6 +218,9 @@ float hfTrace_bisection(vec3 ro, vec3 rd, vec2 seg, sampler2D heights, sampler2D
 vec2 hfConeValue(sampler2D cones, vec2 uv, float scale) {
 #ifdef SDF_COUNT_FETCHES
     sdfFetches += 1;
+#endif
+#ifdef SDF_RAY_LOOKUPS
+    sdfRayLookups += 1;
 #endif
     ivec2 n = textureSize(cones, 0);
     vec2 c = clamp(uv, vec2(0.0), vec2(n - 1));

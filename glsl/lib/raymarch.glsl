@@ -106,6 +106,10 @@ vec3 march(Ray r) {
 #ifdef SDF_RAY_HOOKS
     sdfRayEnd();
 #endif
+#ifdef SDF_RAY_LOOKUPS
+    // The hooks' own search costs lookups that are not march steps: count them as steps.
+    steps += sdfRayLookups;
+#endif
     if (hit) {
         t = refineHit(r, t, here, fsign);
         hit = t <= r.tMax;

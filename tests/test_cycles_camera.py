@@ -1,0 +1,260 @@
+"""The SDF engine against Cycles, camera by camera, in bpy: the same shapes as SDF nodes and as
+meshes made to match (an icosphere, a cube, a torus, a cube with a Boolean bite), rendered
+through each engine with the same camera and compared on the Depth pass.
+
+Cycles runs on the CPU with one sample, a pixel filter so narrow that the sample sits at the
+pixel centre (where the SDF engine's first sample is), no bounces: each render takes tens of
+milliseconds at these sizes. Coverage is where Depth is finite; masks must agree (IoU) outside
+a one-pixel band around Cycles' silhouettes, and planar depth where both cover, which faceting
+of the meshes (edges of 1/60 of a sphere's radius) keeps below 1e-5 of the distance."""
+import math
+
+import pytest
+
+bpy = pytest.importorskip("bpy")
+np = pytest.importorskip("numpy")
+oiio = pytest.importorskip("OpenImageIO")
+
+import blender_env  # noqa: E402
+from blender_env import pkg  # noqa: E402,F401  (fixture)
+
+pytestmark = [pytest.mark.blender, pytest.mark.gpu]
+
+MISS = 1e9          # Depth at or beyond this: nothing was hit (Cycles writes 1e10, so do we)
+IOU = 0.98
+DEPTH_MEDIAN = 1e-4
+
+# (SDF node type, node params) and the mesh built to match; all coordinates in metres.
+SPHERE = dict(center=(0.0, 0.0, 0.8), radius=0.8)
+BOX = dict(center=(-1.7, 0.6, 0.5), half_size=(0.5, 0.4, 0.5))
+TORUS = dict(center=(1.6, 0.6, 0.3), major_radius=0.6, minor_radius=0.22)
+BITE_BOX = dict(center=(0.2, 2.4, 0.6), half_size=(0.6, 0.6, 0.6))
+BITE_BALL = dict(center=(0.2, 1.8, 1.0), radius=0.5)
+TARGET = (0.0, 0.6, 0.5)
+
+
+def _mesh_object(name):
+    obj = bpy.context.active_object
+    obj.name = name
+    return obj
+
+
+def build_scene():
+    """Both versions of the shapes in a fresh file: the SDF tree as the scene's tree, the
+    meshes as objects (which the SDF engine does not draw). Returns the scene."""
+    scene = blender_env.fresh_file()
+    tree = blender_env.new_tree()
+    add = blender_env.add
+    ball = add(tree, "sphere", "Ball", **SPHERE)
+    box = add(tree, "box", "Box", **BOX)
+    torus = add(tree, "torus", "Torus", **TORUS)
+    bite_box = add(tree, "box", "BiteBox", **BITE_BOX)
+    bite_ball = add(tree, "sphere", "BiteBall", **BITE_BALL)
+    bite = add(tree, "subtraction", "Bite")
+    blender_env.link(tree, bite_box, bite, "a")
+    blender_env.link(tree, bite_ball, bite, "b")
+    u = ball
+    for other in (box, torus, bite):
+        nu = add(tree, "union")
+        blender_env.link(tree, u, nu, "a")
+        blender_env.link(tree, other, nu, "b")
+        u = nu
+    blender_env.output(tree, u)
+    scene.sdf_raymarch.tree = tree
+    scene.sdf_raymarch.ao = False
+    scene.sdf_raymarch.shadows = "off"
+
+    # Icospheres: as fine as a 256-segment UV sphere (edges of 1/60 of the radius), and made in
+    # milliseconds where the UV sphere operator takes seconds.
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=6, radius=SPHERE["radius"], location=SPHERE["center"])
+    _mesh_object("BallMesh")
+    bpy.ops.mesh.primitive_cube_add(size=2.0, location=BOX["center"], scale=BOX["half_size"])
+    _mesh_object("BoxMesh")
+    bpy.ops.mesh.primitive_torus_add(major_segments=256, minor_segments=96, location=TORUS["center"],
+                                     major_radius=TORUS["major_radius"], minor_radius=TORUS["minor_radius"])
+    _mesh_object("TorusMesh")
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=6, radius=BITE_BALL["radius"],
+                                          location=BITE_BALL["center"])
+    cutter = _mesh_object("BiteCutter")
+    cutter.hide_render = True
+    bpy.ops.mesh.primitive_cube_add(size=2.0, location=BITE_BOX["center"], scale=BITE_BOX["half_size"])
+    bite_mesh = _mesh_object("BiteMesh")
+    mod = bite_mesh.modifiers.new("Bite", "BOOLEAN")
+    mod.operation = "DIFFERENCE"
+    mod.object = cutter
+    mod.solver = "MANIFOLD"  # both operands are closed manifolds; seconds faster than EXACT
+
+    data = bpy.data.cameras.new("Cam")
+    cam = bpy.data.objects.new("Cam", data)
+    scene.collection.objects.link(cam)
+    scene.camera = cam
+    aim(cam, (5.0, -7.0, 4.0))
+
+    r = scene.render
+    r.resolution_x, r.resolution_y, r.resolution_percentage = 64, 64, 100
+    r.film_transparent = True
+    r.use_compositing = False
+    r.use_sequencer = False
+    scene.view_layers[0].use_pass_z = True
+    c = scene.cycles
+    c.device = "CPU"
+    c.samples = 1
+    c.use_adaptive_sampling = False
+    c.use_denoising = False
+    c.max_bounces = 0
+    c.filter_width = 0.01  # the one sample at the pixel centre, as the SDF engine's
+    return scene
+
+
+def aim(cam, location, target=TARGET):
+    from mathutils import Vector
+    cam.location = location
+    cam.rotation_euler = (Vector(target) - Vector(location)).to_track_quat("-Z", "Y").to_euler()
+    bpy.context.view_layer.update()
+
+
+def read_exr(path):
+    """{pass.channel: 2D array} of a multilayer EXR (one part, or one part per pass)."""
+    out = {}
+    inp = oiio.ImageInput.open(str(path))
+    assert inp is not None, oiio.geterror()
+    try:
+        i = 0
+        while inp.seek_subimage(i, 0):
+            spec = inp.spec()
+            px = inp.read_image(oiio.FLOAT)
+            for k, name in enumerate(spec.channelnames):
+                out[name.split(".", 1)[1]] = np.array(px[..., k])
+            i += 1
+    finally:
+        inp.close()
+    return out
+
+
+def render_depth(scene, engine, path):
+    """The Depth pass of a render through `engine`, top row first (as the EXR stores it)."""
+    r = scene.render
+    r.engine = engine
+    r.filepath = str(path)
+    s = r.image_settings
+    if hasattr(s, "media_type"):
+        s.media_type = "MULTI_LAYER_IMAGE"
+    s.file_format = "OPEN_EXR_MULTILAYER"
+    s.color_depth = "32"
+    # One part for all passes: Blender 5.0 cannot write the multi-part file when the pixel
+    # aspect is not 1 ("Conflicting attributes ... pixelAspectRatio").
+    s.use_exr_interleave = True
+    bpy.ops.render.render(write_still=True)
+    return read_exr(path)["Depth.Z"]
+
+
+def both(scene, tmp_path, name="case"):
+    from sdf_raymarch.addon import engine
+    cycles = render_depth(scene, "CYCLES", tmp_path / f"{name}_cycles.exr")
+    ours = render_depth(scene, engine.ENGINE_ID, tmp_path / f"{name}_sdf.exr")
+    assert cycles.shape == ours.shape
+    return cycles, ours
+
+
+def silhouette_band(mask):
+    """Pixels within one pixel of a change of coverage (8-neighbourhood)."""
+    p = np.pad(mask, 1, mode="edge")
+    h, w = mask.shape
+    band = np.zeros_like(mask)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            band |= p[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] != mask
+    return band
+
+
+def compare(cycles, ours):
+    """(IoU of the coverage outside Cycles' silhouette band, median and 90th percentile
+    relative depth error where both cover, covered pixels)."""
+    a, b = cycles < MISS, ours < MISS
+    keep = ~silhouette_band(a)
+    union = (a | b) & keep
+    iou = ((a & b) & keep).sum() / max(union.sum(), 1)
+    inside = a & b & keep
+    rel = np.abs(ours[inside] - cycles[inside]) / cycles[inside]
+    med = float(np.median(rel)) if rel.size else float("nan")
+    p90 = float(np.percentile(rel, 90)) if rel.size else float("nan")
+    return float(iou), med, p90, int(a.sum())
+
+
+def check(scene, tmp_path, name, min_cover=40):
+    cycles, ours = both(scene, tmp_path, name)
+    iou, med, p90, cover = compare(cycles, ours)
+    assert cover >= min_cover, f"{name}: the shapes cover only {cover} pixels in Cycles"
+    assert iou >= IOU and med <= DEPTH_MEDIAN, f"{name}: IoU {iou:.4f}, depth median {med:.2e}, p90 {p90:.2e}"
+    return iou, med
+
+
+@pytest.fixture
+def scene(pkg):
+    return build_scene()
+
+
+def cam_data(scene):
+    return scene.camera.data
+
+
+@pytest.mark.parametrize("lens", [35.0, 85.0])
+def test_perspective_lenses(scene, tmp_path, lens):
+    cam_data(scene).lens = lens
+    if lens > 50:
+        aim(scene.camera, (8.0, -11.0, 6.0))
+    check(scene, tmp_path, f"lens{lens:.0f}")
+
+
+def test_orthographic(scene, tmp_path):
+    cam_data(scene).type = "ORTHO"
+    cam_data(scene).ortho_scale = 6.0
+    check(scene, tmp_path, "ortho")
+
+
+@pytest.mark.parametrize("fit,size", [("AUTO", (64, 40)), ("AUTO", (40, 64)), ("HORIZONTAL", (40, 64)),
+                                      ("VERTICAL", (64, 40)), ("VERTICAL", (40, 64))])
+def test_sensor_fit_and_orientation(scene, tmp_path, fit, size):
+    d = cam_data(scene)
+    d.sensor_fit = fit
+    d.sensor_width, d.sensor_height = 36.0, 20.0
+    scene.render.resolution_x, scene.render.resolution_y = size
+    check(scene, tmp_path, f"fit_{fit}_{size[0]}x{size[1]}")
+
+
+@pytest.mark.parametrize("cam_type", ["PERSP", "ORTHO"])
+def test_shift(scene, tmp_path, cam_type):
+    d = cam_data(scene)
+    d.type = cam_type
+    d.ortho_scale = 7.0
+    d.shift_x, d.shift_y = 0.18, -0.12
+    scene.render.resolution_x, scene.render.resolution_y = 64, 48
+    check(scene, tmp_path, f"shift_{cam_type}")
+
+
+@pytest.mark.parametrize("cam_type", ["PERSP", "ORTHO"])
+def test_clip_start_and_end_cut_the_shapes(scene, tmp_path, cam_type):
+    """clip_start through the ball (its inside shows), clip_end through the bitten cube and
+    the box behind: both engines cut at the same planes."""
+    d = cam_data(scene)
+    d.type = cam_type
+    d.ortho_scale = 6.0
+    loc = scene.camera.matrix_world.translation
+    forward = -scene.camera.matrix_world.col[2].xyz
+    to_depth = lambda p: (np.array(p) - np.array(loc)) @ np.array(forward)  # noqa: E731
+    d.clip_start = float(to_depth(SPHERE["center"]) - 0.3)
+    d.clip_end = float(to_depth(BITE_BOX["center"]) + 0.1)
+    cycles, ours = both(scene, tmp_path, f"clip_{cam_type}")
+    iou, med, p90, cover = compare(cycles, ours)
+    assert iou >= IOU and med <= DEPTH_MEDIAN, (iou, med, p90)
+    # the cuts are there: nothing nearer than clip_start or farther than clip_end
+    hit = cycles[cycles < MISS]
+    assert hit.min() >= d.clip_start - 1e-4 and hit.max() <= d.clip_end + 1e-4
+
+
+def test_resolution_percentage(scene, tmp_path):
+    r = scene.render
+    r.resolution_x, r.resolution_y, r.resolution_percentage = 128, 96, 50
+    cycles, _ = both(scene, tmp_path, "percent")
+    assert cycles.shape == (48, 64)
+    check(scene, tmp_path, "percent")

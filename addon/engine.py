@@ -55,10 +55,15 @@ def preview_root(tree, node_map):
     return None
 
 
-def blender_camera(depsgraph, camera_obj, width, height):
-    """The scene camera exactly as Blender projects it (sensor fit, shift, clipping, ortho)."""
-    proj = camera_obj.calc_matrix_camera(depsgraph, x=width, y=height, scale_x=1.0, scale_y=1.0)
-    world = camera_obj.matrix_world
+def blender_camera(depsgraph, camera_obj, width, height, pixel_aspect=(1.0, 1.0)):
+    """The scene camera exactly as Blender projects it (sensor fit, shift, clipping, ortho,
+    the render's pixel aspect, which frames the image as Blender's calc_matrix_camera does)."""
+    proj = camera_obj.calc_matrix_camera(depsgraph, x=width, y=height,
+                                         scale_x=float(pixel_aspect[0]), scale_y=float(pixel_aspect[1]))
+    # The object's scale is not the camera's: Blender's renderers normalise the matrix
+    # (BKE_camera_multiview_model_matrix, Cycles' transform_clear_scale), so a camera scaled 2x
+    # frames and measures depth as an unscaled one.
+    world = camera_obj.matrix_world.normalized()
     return camera_mod.Camera(rows(world.inverted()), rows(proj), tuple(world.translation),
                              camera_obj.data.type == "ORTHO")
 
@@ -146,7 +151,8 @@ class SdfRenderEngine(bpy.types.RenderEngine):
                 print(f"SDF Raymarch: frame {scene.frame_current}: {graph.dumps()}", flush=True)
             if scene.camera is None:
                 raise SceneError("the scene has no camera")
-            cam = blender_camera(depsgraph, scene.camera, width, height)
+            aspect = (scene.render.pixel_aspect_x, scene.render.pixel_aspect_y)
+            cam = blender_camera(depsgraph, scene.camera, width, height, aspect)
             r = gl_context.get_renderer()
             self.update_stats("", f"SDF Raymarch: rendering {width}x{height} on {r.device}")
             image = r.render(graph, width, height, camera=cam, settings=graph.sections["render"],

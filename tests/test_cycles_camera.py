@@ -258,3 +258,24 @@ def test_resolution_percentage(scene, tmp_path):
     cycles, _ = both(scene, tmp_path, "percent")
     assert cycles.shape == (48, 64)
     check(scene, tmp_path, "percent")
+
+
+@pytest.mark.parametrize("aspect", [(2.0, 1.0), (1.0, 2.0)])
+def test_pixel_aspect(scene, tmp_path, aspect):
+    r = scene.render
+    r.pixel_aspect_x, r.pixel_aspect_y = aspect
+    check(scene, tmp_path, f"aspect_{aspect[0]:.0f}x{aspect[1]:.0f}")
+
+
+@pytest.mark.parametrize("cam_type", ["PERSP", "ORTHO"])
+def test_scaled_camera_object(scene, tmp_path, cam_type):
+    """Blender and Cycles ignore the camera object's scale (they normalise its matrix)."""
+    d = cam_data(scene)
+    d.type = cam_type
+    d.ortho_scale = 6.0
+    scene.camera.scale = (2.0, 2.0, 2.0)
+    bpy.context.view_layer.update()
+    check(scene, tmp_path, f"scaled_{cam_type}")
+    scene.camera.scale = (0.5, 1.5, 3.0)
+    bpy.context.view_layer.update()
+    check(scene, tmp_path, f"scaled_nonuniform_{cam_type}")

@@ -1,6 +1,8 @@
 """Cameras as Blender computes them: view and projection matrices from a scene file's `camera`
 section (location with look_at or Euler rotation, lens, sensor and fit, shift, clipping,
-orthographic scale), or a camera that frames the scene's bounds when there is none.
+orthographic scale), or a camera that frames the scene's bounds when there is none; and what
+a matrix cannot hold, as Cycles takes it: panoramic projections (equirectangular, fisheye
+equidistant and equisolid) and depth of field (a thin lens with aperture blades).
 
 Matrices are row-major 4x4 tuples of tuples here; `flat_column_major` gives what GLSL takes.
 """
@@ -13,12 +15,45 @@ vec = sdf_nodes.vec
 settings = sdf_nodes.settings
 
 
+# Panoramic projections the renderer draws, by Blender's names, with the index the shader's
+# uCamType takes (glsl/lib/main_renderer.glsl).
+PANORAMAS = {"EQUIRECTANGULAR": 1, "FISHEYE_EQUIDISTANT": 2, "FISHEYE_EQUISOLID": 3}
+
+
+@dataclass
+class Panorama:
+    """A panoramic projection with Cycles' parameters (kernel/camera/projection.h):
+    EQUIRECTANGULAR  params = (lon_min - lon_max, -lon_min, lat_min - lat_max, pi/2 - lat_min)
+    FISHEYE_EQUIDISTANT  params = (fov, 0, 0, 0)
+    FISHEYE_EQUISOLID    params = (lens mm, fov, sensor width mm, sensor height mm), the sensor
+                         fitted to the image as Cycles fits it
+    shift moves the image over the projection, in units of the image's width and height."""
+    kind: str
+    params: tuple
+    shift: tuple = (0.0, 0.0)
+    clip: tuple = (0.01, 1000.0)  # spherical: distances from the camera along each ray
+
+
+@dataclass
+class Aperture:
+    """A thin lens as Cycles' (camera_sample_aperture): rays leave a disk (blades < 3) or a
+    regular polygon of `blades` corners turned by `rotation`, `radius` metres across (squeezed
+    to radius / ratio horizontally), and meet on the plane of focus `focus` metres away."""
+    radius: float
+    focus: float
+    blades: int = 0
+    rotation: float = 0.0
+    ratio: float = 1.0
+
+
 @dataclass
 class Camera:
-    view: tuple          # world -> camera, row-major 4x4
-    projection: tuple    # camera -> clip, row-major 4x4
+    view: tuple          # world -> camera, row-major 4x4 (orthonormal)
+    projection: tuple    # camera -> clip, row-major 4x4 (the identity for a panorama)
     location: tuple
     ortho: bool = False
+    panorama: Panorama = None
+    aperture: Aperture = None   # depth of field; None: a pinhole
 
     @property
     def view_projection(self):
@@ -26,9 +61,46 @@ class Camera:
 
     def clip(self):
         """(clip start, clip end): the distances of the near and far planes along the view
-        axis, read back from the projection (double precision, as the matrix was made)."""
+        axis, read back from the projection (double precision, as the matrix was made); a
+        panorama's are distances along its rays."""
+        if self.panorama is not None:
+            return tuple(float(x) for x in self.panorama.clip)
         inv = invert(self.projection)
         return tuple(-transform_point(inv, (0.0, 0.0, z))[2] for z in (-1.0, 1.0))
+
+
+IDENTITY = tuple(tuple(1.0 if i == j else 0.0 for j in range(4)) for i in range(4))
+
+
+def panorama(kind, width, height, clip, fisheye_fov=math.pi, fisheye_lens=10.5, latitude=(-math.pi / 2, math.pi / 2),
+             longitude=(-math.pi, math.pi), sensor=(36.0, 24.0), sensor_fit="AUTO", shift=(0.0, 0.0),
+             pixel_aspect=(1.0, 1.0)):
+    """The Panorama of a Blender panoramic camera for a width x height image, as Cycles'
+    blender_camera_sync sets it up. Raises ValueError for a kind the renderer does not draw."""
+    if kind not in PANORAMAS:
+        raise ValueError(f"panoramic camera type {kind} is not supported "
+                         f"(supported: {', '.join(sorted(PANORAMAS))})")
+    if kind == "EQUIRECTANGULAR":
+        params = (longitude[0] - longitude[1], -longitude[0], latitude[0] - latitude[1], math.pi / 2 - latitude[0])
+    elif kind == "FISHEYE_EQUIDISTANT":
+        params = (fisheye_fov, 0.0, 0.0, 0.0)
+    else:
+        xr, yr = width * pixel_aspect[0], height * pixel_aspect[1]
+        horizontal = xr > yr if sensor_fit == "AUTO" else sensor_fit == "HORIZONTAL"
+        size = sensor[1] if sensor_fit == "VERTICAL" else sensor[0]
+        sw, sh = (size, size * yr / xr) if horizontal else (size * xr / yr, size)
+        params = (fisheye_lens, fisheye_fov, sw, sh)
+    return Panorama(kind, tuple(float(x) for x in params), tuple(float(x) for x in shift),
+                    tuple(float(x) for x in clip))
+
+
+def aperture(ortho, lens, fstop, focus, blades=0, rotation=0.0, ratio=1.0):
+    """The Aperture of Blender's Depth of Field panel as Cycles computes it: radius
+    lens / (2 f-stop) (lens in mm, radius in m), or 1 / (2 f-stop) m for orthographic cameras;
+    fewer than 3 blades is a round aperture."""
+    fstop = max(float(fstop), 1e-5)
+    radius = 1.0 / (2.0 * fstop) if ortho else float(lens) * 1e-3 / (2.0 * fstop)
+    return Aperture(radius, float(focus), int(blades) if blades >= 3 else 0, float(rotation), float(ratio))
 
 
 def matmul(a, b):
@@ -127,8 +199,18 @@ def from_section(section, width, height, bounds=None):
         return framing(bounds, width, height)
     cam, location, rot = _section_camera(section, width, height)
     to_world = world_matrix(location, rot)
-    return Camera(invert(to_world), projection_matrix(cam, width, height), tuple(location),
-                  cam["type"] == "orthographic")
+    ortho = cam["type"] == "orthographic"
+    lens = None
+    if cam["use_dof"]:
+        lens = aperture(ortho, cam["lens"], cam["aperture_fstop"], cam["focus_distance"],
+                        cam["aperture_blades"], cam["aperture_rotation"], cam["aperture_ratio"])
+    if cam["type"] == "panoramic":
+        pano = panorama(cam["panorama_type"], width, height, (cam["clip_start"], cam["clip_end"]),
+                        cam["fisheye_fov"], cam["fisheye_lens"], (cam["latitude_min"], cam["latitude_max"]),
+                        (cam["longitude_min"], cam["longitude_max"]), (cam["sensor_width"], cam["sensor_height"]),
+                        cam["sensor_fit"], (cam["shift_x"], cam["shift_y"]))
+        return Camera(invert(to_world), IDENTITY, tuple(location), False, pano, lens)
+    return Camera(invert(to_world), projection_matrix(cam, width, height), tuple(location), ortho, None, lens)
 
 
 def _section_camera(section, width, height):

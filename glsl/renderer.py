@@ -26,7 +26,7 @@ DEFAULT_TILE = 512
 GLSL_VERSION = "#version 330 core"
 # The fragment shader after the scene code: the settings, the shading shared with the exports
 # (glsl/export.py), and the renderer's own entry point with its three outputs.
-SHADING_FILES = ("render_settings.glsl", "raymarch.glsl", "main_renderer.glsl")
+SHADING_FILES = ("render_settings.glsl", "raymarch.glsl", "camera_models.glsl", "main_renderer.glsl")
 
 VERTEX_SHADER = """#version 330 core
 // One triangle that covers the viewport; no vertex buffer needed.
@@ -199,6 +199,19 @@ def shading_uniforms(s, graph, cam):
         "uSunColor": tuple(float(c) * s["sun_strength"] for c in s["sun_color"]),
         "uSkyColor": tuple(float(c) * s["sky_strength"] for c in s["sky_color"]),
         "uDepthRange": float(max(depth_range, 1e-3)),
+    }
+
+
+def camera_uniforms(cam):
+    """main_renderer.glsl's panorama and depth-of-field uniforms for a glsl.camera.Camera."""
+    pano, lens = cam.panorama, cam.aperture
+    return {
+        "uCamType": camera_mod.PANORAMAS[pano.kind] if pano is not None else 0,
+        "uPano": tuple(pano.params) if pano is not None else (0.0, 0.0, 0.0, 0.0),
+        "uPanoShift": tuple(pano.shift) if pano is not None else (0.0, 0.0),
+        "uDof": (lens.radius, lens.focus, float(lens.blades), lens.rotation) if lens is not None and lens.radius > 0
+                else (0.0, 0.0, 0.0, 0.0),
+        "uDofInvRatio": 1.0 / lens.ratio if lens is not None else 1.0,
     }
 
 
@@ -425,6 +438,7 @@ class Renderer:
             "uView": camera_mod.flat_column_major(cam.view),
             "uOrtho": int(cam.ortho),
             "uClip": cam.clip(),
+            **camera_uniforms(cam),
             "uResolution": (float(width), float(height)),
             "uTileOffset": (0.0, 0.0),
         })

@@ -36,7 +36,8 @@ RENDER_PARAMS = (
 )
 
 CAMERA_PARAMS = (
-    Param("type", "enum", "perspective", choices=("perspective", "orthographic")),
+    Param("type", "enum", "perspective", choices=("perspective", "orthographic", "panoramic"),
+          doc="panoramic: final renders only (the exports refuse it), see panorama_type"),
     Param("location", "vec3", (6.0, -6.0, 4.0), subtype="TRANSLATION"),
     Param("look_at", "vec3", (0.0, 0.0, 0.0), doc="point the camera aims at (ignored if rotation is given)",
           subtype="TRANSLATION"),
@@ -51,6 +52,32 @@ CAMERA_PARAMS = (
     Param("clip_start", "float", 0.01, 1e-6, None, subtype="DISTANCE"),
     Param("clip_end", "float", 1000.0, 1e-6, None, subtype="DISTANCE"),
     Param("ortho_scale", "float", 10.0, 1e-6, None, doc="width of the orthographic view (m)"),
+    # Panoramic cameras, by Blender's (and Cycles') names and defaults. The angle limits are
+    # Blender's in float32 (as its files and properties hold them), so its values validate.
+    Param("panorama_type", "enum", "FISHEYE_EQUISOLID",
+          choices=("EQUIRECTANGULAR", "FISHEYE_EQUIDISTANT", "FISHEYE_EQUISOLID"),
+          doc="the projection of a panoramic camera"),
+    Param("fisheye_fov", "float", 3.141592653589793, 0.1745, 6.2832,
+          doc="fisheye field of view (radians)", subtype="ANGLE"),
+    Param("fisheye_lens", "float", 10.5, 0.01, 100.0, doc="equisolid fisheye focal length (mm)"),
+    Param("latitude_min", "float", -1.5707963267948966, -1.5707964, 1.5707964,
+          doc="equirectangular: lowest latitude shown (radians)", subtype="ANGLE"),
+    Param("latitude_max", "float", 1.5707963267948966, -1.5707964, 1.5707964,
+          doc="equirectangular: highest latitude shown (radians)", subtype="ANGLE"),
+    Param("longitude_min", "float", -3.141592653589793, -3.1415927, 3.1415927,
+          doc="equirectangular: leftmost longitude shown (radians)", subtype="ANGLE"),
+    Param("longitude_max", "float", 3.141592653589793, -3.1415927, 3.1415927,
+          doc="equirectangular: rightmost longitude shown (radians)", subtype="ANGLE"),
+    # Depth of field, as Blender's Depth of Field panel (a focus object becomes its distance).
+    Param("use_dof", "bool", False, doc="depth of field: final renders sample the lens across `samples`"),
+    Param("focus_distance", "float", 10.0, 0.0, None, doc="distance to the plane in focus (m)",
+          subtype="DISTANCE"),
+    Param("aperture_fstop", "float", 2.8, 1e-5, None,
+          doc="f-stop: aperture radius = lens / (2 f-stop), or 1 / (2 f-stop) m orthographic"),
+    Param("aperture_blades", "int", 0, 0, 100, doc="polygonal aperture corners (below 3: round)"),
+    Param("aperture_rotation", "float", 0.0, -3.1415927, 3.1415927,
+          doc="rotation of the blades (radians)", subtype="ANGLE"),
+    Param("aperture_ratio", "float", 1.0, 0.01, None, doc="anamorphic bokeh: width = height / ratio"),
 )
 
 SECTION_PARAMS = {"render": RENDER_PARAMS, "camera": CAMERA_PARAMS}

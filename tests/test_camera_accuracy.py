@@ -110,3 +110,48 @@ def test_depth_lies_on_the_surface(renderer, epsilon):
     assert len(errors) > 0.2 * W * H
     errors.sort()
     assert errors[len(errors) // 2] < 1e-5 and errors[-1] < 1e-4, (errors[len(errors) // 2], errors[-1])
+
+
+def inside_a_shell(camera):
+    """The camera at the centre of a hollow ball (radius 5, 0.1 thick): every direction meets
+    its inner surface 4.9 m away."""
+    g = Graph()
+    g.add("ball", "sphere", radius=5.0)
+    g.output = g.add("shell", "onion", shape="ball", thickness=0.1)
+    g.sections["camera"] = {"location": [0.0, 0.0, 0.0], "rotation": [1.2, 0.3, 0.4], **camera}
+    return g
+
+
+def test_equirectangular_sees_all_around_and_measures_distance(renderer):
+    img = renderer.render(inside_a_shell({"type": "panoramic", "panorama_type": "EQUIRECTANGULAR"}),
+                          64, 32, **QUIET)
+    assert hits(img) == 1.0
+    depths = img.normal_depth[3::4]
+    # Depth of a panorama is the distance (Cycles' camera_z_depth), here the inner radius
+    assert min(depths) == pytest.approx(4.9, rel=1e-4) and max(depths) == pytest.approx(4.9, rel=1e-4)
+
+
+@pytest.mark.parametrize("kind,extra", [("FISHEYE_EQUIDISTANT", {}),
+                                        ("FISHEYE_EQUISOLID", {"sensor_width": 29.7, "fisheye_lens": 10.5})])
+def test_fisheye_draws_its_circle_only(renderer, kind, extra):
+    """A 180 degree fisheye on a square image: the image circle touches the edges (equisolid:
+    radius 2 lens sin(45 deg) = 14.85 mm on a 29.7 mm sensor), and outside it nothing is drawn."""
+    n = 64
+    img = renderer.render(inside_a_shell({"type": "panoramic", "panorama_type": kind, **extra}), n, n, **QUIET)
+    inside = sum((x + 0.5 - n / 2) ** 2 + (y + 0.5 - n / 2) ** 2 <= (n / 2) ** 2 for y in range(n) for x in range(n))
+    assert abs(sum(img.stats[2::4]) - inside) <= 4
+
+
+def test_depth_of_field_keeps_the_plane_of_focus_sharp(renderer):
+    """A ball at the focus distance looks the same through a wide aperture as through a pinhole
+    (the lens rays through a pixel meet there); one twice as far does not."""
+    def ball_at(depth, dof):
+        g = wall_scene(depth)
+        g.output = g.add("ball", "sphere", center=[0.4, depth, 0.0], radius=0.5)
+        g.sections["camera"].update(dof)
+        return renderer.render(g, W, H, samples=16, **QUIET)
+    lens = {"use_dof": True, "focus_distance": 4.0, "aperture_fstop": 0.1}
+    diff = max(abs(a - b) for a, b in zip(ball_at(4.0, {}).color, ball_at(4.0, lens).color))
+    assert diff < 0.05
+    diff = max(abs(a - b) for a, b in zip(ball_at(8.0, {}).color, ball_at(8.0, lens).color))
+    assert diff > 0.1

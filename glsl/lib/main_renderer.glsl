@@ -1,46 +1,111 @@
 // The renderer's entry point: camera rays from the inverse projection matrix, so Blender
-// cameras (perspective, orthographic, shift), the viewport and tiles all share one path; three
-// outputs (colour, normal and depth, statistics) that the renderer reads back.
+// cameras (perspective, orthographic, shift), the viewport and tiles all share one path, or
+// from a panoramic projection; depth of field on either (camera_models.glsl, before this);
+// three outputs (colour, normal and depth, statistics) that the renderer reads back.
 // Comes after raymarch.glsl, whose prototypes cameraRay() and viewDepth() it defines.
 
 uniform mat4 uInvProj;         // clip space -> camera
 uniform mat4 uCamToWorld;      // camera -> world (orthonormal)
 uniform mat4 uView;            // world -> camera (planar depth)
 uniform int uOrtho;            // 1: orthographic projection (parallel rays along -Z)
-uniform vec2 uClip;            // clip start and end: planar distances along the view axis
+uniform vec2 uClip;            // clip start and end: planar along the view axis (panoramas: along the ray)
+uniform int uCamType;          // 0 the projection above, 1 equirectangular, 2 fisheye equidistant, 3 fisheye equisolid
+uniform vec4 uPano;            // the panorama's parameters (glsl/camera.py Panorama)
+uniform vec2 uPanoShift;       // shift_x, shift_y of a panorama, in image widths and heights
+uniform vec4 uDof;             // aperture radius (m; 0: a pinhole), focus distance (m), blades, rotation
+uniform float uDofInvRatio;    // 1 / aperture ratio: the bokeh's horizontal squeeze
 uniform vec2 uResolution;      // the whole image, in pixels
 uniform vec2 uTileOffset;      // this tile's lower-left pixel within the image
 
 layout(location = 0) out vec4 outColor;
-layout(location = 1) out vec4 outNormalDepth;  // world normal, planar depth (1e10 on a miss)
+layout(location = 1) out vec4 outNormalDepth;  // world normal, depth (1e10 on a miss)
 layout(location = 2) out vec4 outStats;        // steps, ray distance, hit, ambient occlusion
 
-// The ray starts on the near plane and ends on the far one, both planes perpendicular to the
-// view axis as Cycles clips (tmax = clip length / cos of the ray's angle to the axis). Built in
+// This sample's position on the lens, in [0, 1)^2: set by main() before each shade(), since
+// cameraRay()'s signature is shared with the exports.
+vec2 camLens = vec2(0.5);
+
+// Rays as Cycles' camera_sample_perspective / _orthographic / _panorama make them. A
+// projection's ray starts on the near plane and ends on the far one, both perpendicular to the
+// view axis (tmax = clip length / cos of the pinhole ray's angle to the axis); it is built in
 // camera space from the near point alone: the far point of a whole inverse view-projection
 // loses its precision in float when clip_end / clip_start is large (0.01 to 1000 missed a
-// wall a metre inside the far plane).
+// wall a metre inside the far plane). A panorama's rays clip at distances along themselves.
+// With depth of field a ray leaves a point on the aperture toward where the pinhole ray meets
+// the plane of focus (a panorama's: the sphere of focus).
 Ray cameraRay(vec2 pixel) {
-    vec2 ndc = pixel / uResolution * 2.0 - 1.0;
-    vec4 nearH = uInvProj * vec4(ndc, -1.0, 1.0);
-    vec3 nearC = nearH.xyz / nearH.w;
-    vec3 dirC = uOrtho != 0 ? vec3(0.0, 0.0, -1.0) : normalize(nearC);
+    vec3 P = vec3(0.0);
+    vec3 D;
+    float tMax;
+    bool lens = uDof.x > 0.0;
+    vec2 l = lens ? apertureSample(camLens, uDof, uDofInvRatio) : vec2(0.0);
+    if (uCamType == 0) {
+        vec2 ndc = pixel / uResolution * 2.0 - 1.0;
+        vec4 nearH = uInvProj * vec4(ndc, -1.0, 1.0);
+        vec3 nearC = nearH.xyz / nearH.w;
+        if (uOrtho != 0) {
+            D = vec3(0.0, 0.0, -1.0);
+            P = nearC;
+            if (lens) {
+                D = normalize(vec3(-l, -uDof.y));
+                P = vec3(nearC.xy + l, 0.0) + D * (uClip.x / -D.z);
+            }
+            tMax = uClip.y - uClip.x;
+        } else {
+            vec3 pin = normalize(nearC);
+            D = pin;
+            if (lens) {
+                P = vec3(l, 0.0);
+                D = normalize(pin * (uDof.y / -pin.z) - P);
+            }
+            float zInv = 1.0 / -pin.z;
+            P += D * (uClip.x * zInv);
+            tMax = (uClip.y - uClip.x) * zInv;
+        }
+    } else {
+        D = panoramaDirection(uCamType, uPano, pixel / uResolution + uPanoShift);
+        if (D == vec3(0.0)) {
+            // outside the fisheye's circle: a ray that ends before it starts, a miss
+            Ray none;
+            none.origin = uCamToWorld[3].xyz;
+            none.dir = mat3(uCamToWorld) * vec3(0.0, 0.0, -1.0);
+            none.tMax = -1.0;
+            return none;
+        }
+        if (lens) {
+            // Cycles' frame on the lens: U toward the view axis' side, V completing it
+            vec3 axis = vec3(0.0, 0.0, -1.0);
+            vec3 u = axis - dot(axis, D) * D;
+            u = dot(u, u) > 1e-12 ? normalize(u) : vec3(1.0, 0.0, 0.0);
+            vec3 v = normalize(cross(D, u));
+            P = u * l.x + v * l.y;
+            D = normalize(D * uDof.y - P);
+        }
+        P += D * uClip.x;
+        tMax = uClip.y - uClip.x;
+    }
     Ray r;
-    r.dir = normalize(mat3(uCamToWorld) * dirC);
-    r.origin = (uCamToWorld * vec4(nearC, 1.0)).xyz + r.dir * uNear;
-    r.tMax = min((uClip.y - uClip.x) / -dirC.z - uNear, uMaxDistance);
+    r.dir = normalize(mat3(uCamToWorld) * D);
+    r.origin = (uCamToWorld * vec4(P, 1.0)).xyz + r.dir * uNear;
+    r.tMax = min(tMax - uNear, uMaxDistance);
     return r;
 }
 
+// Depth as Cycles' camera_z_depth: planar for projections, the distance for panoramas.
 float viewDepth(vec3 p) {
+    if (uCamType != 0) return length(p - uCamToWorld[3].xyz);
     return -(uView * vec4(p, 1.0)).z;
 }
 
 void main() {
     vec2 base = floor(gl_FragCoord.xy) + uTileOffset;
+    camLens = lensSample(0, base);
     Sample first = shade(base + sampleOffset(0));
     vec3 color = first.color;
-    for (int k = 1; k < uSamples; k++) color += shade(base + sampleOffset(k)).color;
+    for (int k = 1; k < uSamples; k++) {
+        camLens = lensSample(k, base);
+        color += shade(base + sampleOffset(k)).color;
+    }
     outColor = vec4(color / float(max(uSamples, 1)), 1.0);
     // Depth, normal and statistics are those of the pixel centre: averaging them across an
     // edge would describe no surface at all.

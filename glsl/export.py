@@ -232,6 +232,13 @@ def _frame(graph, width=None, height=None):
         cam = renderer_mod.scene_camera(graph, w, h)
     except renderer_mod.RenderError as e:
         raise ExportError(str(e)) from None
+    # The exports' camera (lib/export_camera.glsl) is a pinhole perspective or orthographic one
+    # that fits any canvas; panoramas and depth of field are the renderer's alone.
+    if cam.panorama is not None:
+        raise ExportError("the exports draw perspective and orthographic cameras only: this scene's "
+                          "camera is panoramic (render it with python -m glsl render or in Blender)")
+    if cam.aperture is not None:
+        warnings = warnings + ["the camera's depth of field is not drawn by the exports: they show it in focus"]
     lens = camera_mod.lens(graph.sections.get("camera"), w, h, graph.focus_bounds())
     values = renderer_mod.shading_uniforms(s, graph, cam)
     values.update({

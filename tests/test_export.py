@@ -850,3 +850,15 @@ def test_cli_exports_a_heightfield_scene_from_any_directory(tmp_path):
     assert r.returncode == 1 and "Traceback" not in r.stderr
     assert r.stderr.strip() == ("error: the shadertoy export of this scene writes scene_channel0.png "
                                 "beside the shader: give -o FILE")
+
+
+@pytest.mark.parametrize("fmt", ["shadertoy", "webgl", "html"])
+def test_exports_refuse_panoramas_and_say_depth_of_field_is_not_drawn(fmt):
+    """The exports' camera is a pinhole perspective or orthographic one: a panoramic camera is
+    an error, not a perspective picture, and depth of field is named as left out."""
+    g = sphere_on_plane()
+    g.sections["camera"] = {"type": "panoramic", "panorama_type": "EQUIRECTANGULAR", "location": [0, -6, 1]}
+    with pytest.raises(ExportError, match="camera is panoramic"):
+        export(g, fmt)
+    g.sections["camera"] = {"location": [0, -6, 1], "use_dof": True, "focus_distance": 6.0}
+    assert "depth of field is not drawn by the exports" in export(g, fmt)

@@ -46,7 +46,15 @@ def set_camera(scene, section, width, height, bounds):
             r = camera_mod.look_at_rotation(c["location"], c["look_at"])
             m = camera_mod.world_matrix(c["location"], r)
             obj.matrix_world = Matrix(m)
-        data.type = "ORTHO" if c["type"] == "orthographic" else "PERSP"
+        data.type = {"orthographic": "ORTHO", "panoramic": "PANO"}.get(c["type"], "PERSP")
+        data.panorama_type = c["panorama_type"]
+        data.fisheye_fov, data.fisheye_lens = c["fisheye_fov"], c["fisheye_lens"]
+        data.latitude_min, data.latitude_max = c["latitude_min"], c["latitude_max"]
+        data.longitude_min, data.longitude_max = c["longitude_min"], c["longitude_max"]
+        d = data.dof
+        d.use_dof, d.focus_distance, d.aperture_fstop = c["use_dof"], c["focus_distance"], c["aperture_fstop"]
+        d.aperture_blades, d.aperture_rotation, d.aperture_ratio = (c["aperture_blades"], c["aperture_rotation"],
+                                                                    c["aperture_ratio"])
         data.lens = c["lens"]
         data.sensor_width, data.sensor_height = c["sensor_width"], c["sensor_height"]
         data.sensor_fit = c["sensor_fit"]

@@ -154,17 +154,38 @@ def apply_render_section(scene, section):
 
 # --- camera section -----------------------------------------------------------------------------
 
+def focus_distance(camera_obj):
+    """The Depth of Field panel's distance, or its focus object's (a bone's, with a subtarget)
+    distance along the camera's view axis, as Cycles' blender_camera_focal_distance measures it."""
+    dof = camera_obj.data.dof
+    target = dof.focus_object
+    if target is None:
+        return dof.focus_distance
+    m = target.matrix_world
+    if target.pose is not None and dof.focus_subtarget:
+        bone = target.pose.bones.get(dof.focus_subtarget)
+        if bone is not None:
+            m = m @ bone.matrix
+    world = camera_obj.matrix_world.normalized()
+    return abs(world.col[2].xyz.dot(world.translation - m.translation))
+
+
+CAMERA_TYPES = {"PERSP": "perspective", "ORTHO": "orthographic", "PANO": "panoramic"}
+
+
 def camera_section(scene, camera_obj=None):
     """The `camera` section dict for `camera_obj` (default: the scene camera), keys of
-    CAMERA_PARAMS except look_at (the rotation is given). {} when there is no camera."""
+    CAMERA_PARAMS except look_at (the rotation is given). {} when there is no camera. A camera
+    the renderer cannot draw (a custom camera, a panorama type it lacks) keeps Blender's name
+    for it, which validating the file reports."""
     cam = camera_obj if camera_obj is not None else scene.camera
     if cam is None or cam.type != "CAMERA":
         return {}
     data = cam.data
     loc, rot, _ = cam.matrix_world.decompose()
+    dof = data.dof
     values = {
-        # Panoramic cameras have no equivalent: they render as perspective.
-        "type": "orthographic" if data.type == "ORTHO" else "perspective",
+        "type": CAMERA_TYPES.get(data.type, data.type),
         "location": [f32(x) for x in loc],
         "rotation": [f32(x) for x in rot.to_euler("XYZ")],
         "lens": f32(data.lens),
@@ -176,5 +197,18 @@ def camera_section(scene, camera_obj=None):
         "clip_start": f32(data.clip_start),
         "clip_end": f32(data.clip_end),
         "ortho_scale": f32(data.ortho_scale),
+        "panorama_type": data.panorama_type,
+        "fisheye_fov": f32(data.fisheye_fov),
+        "fisheye_lens": f32(data.fisheye_lens),
+        "latitude_min": f32(data.latitude_min),
+        "latitude_max": f32(data.latitude_max),
+        "longitude_min": f32(data.longitude_min),
+        "longitude_max": f32(data.longitude_max),
+        "use_dof": bool(dof.use_dof),
+        "focus_distance": f32(focus_distance(cam)),
+        "aperture_fstop": f32(dof.aperture_fstop),
+        "aperture_blades": int(dof.aperture_blades),
+        "aperture_rotation": f32(dof.aperture_rotation),
+        "aperture_ratio": f32(dof.aperture_ratio),
     }
     return {p.name: values[p.name] for p in CAMERA_PARAMS if p.name in values}

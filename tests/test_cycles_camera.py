@@ -6,7 +6,8 @@ Cycles runs on the CPU with one sample, a pixel filter so narrow that the sample
 pixel centre (where the SDF engine's first sample is), no bounces: each render takes tens of
 milliseconds at these sizes. Coverage is where Depth is finite; masks must agree (IoU) outside
 a one-pixel band around Cycles' silhouettes, and planar depth where both cover, which faceting
-of the meshes (edges of 1/60 of a sphere's radius) keeps below 1e-5 of the distance."""
+of the meshes (faces sag up to 5e-5 of a sphere's radius inside it) keeps to a few 1e-5 of
+the distance."""
 import math
 
 import pytest
@@ -64,13 +65,13 @@ def build_scene():
     scene.sdf_raymarch.ao = False
     scene.sdf_raymarch.shadows = "off"
 
-    # Icospheres: as fine as a 256-segment UV sphere (edges of 1/60 of the radius), and made in
-    # milliseconds where the UV sphere operator takes seconds.
-    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=6, radius=SPHERE["radius"], location=SPHERE["center"])
+    # Icospheres: edges of 1/60 of the radius (a UV sphere that fine takes the operator
+    # seconds). The cutter's bite is a small part of the picture: a coarser one will do.
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=7, radius=SPHERE["radius"], location=SPHERE["center"])
     _mesh_object("BallMesh")
     bpy.ops.mesh.primitive_cube_add(size=2.0, location=BOX["center"], scale=BOX["half_size"])
     _mesh_object("BoxMesh")
-    bpy.ops.mesh.primitive_torus_add(major_segments=256, minor_segments=96, location=TORUS["center"],
+    bpy.ops.mesh.primitive_torus_add(major_segments=384, minor_segments=192, location=TORUS["center"],
                                      major_radius=TORUS["major_radius"], minor_radius=TORUS["minor_radius"])
     _mesh_object("TorusMesh")
     bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=6, radius=BITE_BALL["radius"],
@@ -279,3 +280,209 @@ def test_scaled_camera_object(scene, tmp_path, cam_type):
     scene.camera.scale = (0.5, 1.5, 3.0)
     bpy.context.view_layer.update()
     check(scene, tmp_path, f"scaled_nonuniform_{cam_type}")
+
+
+PANORAMAS = [
+    ("EQUIRECTANGULAR", (128, 64), {}),
+    ("EQUIRECTANGULAR", (96, 64), dict(latitude_min=-0.9, latitude_max=1.2, longitude_min=-2.0,
+                                       longitude_max=1.5, shift_x=0.05, shift_y=-0.04)),
+    ("FISHEYE_EQUIDISTANT", (64, 64), dict(fisheye_fov=math.radians(200.0))),
+    ("FISHEYE_EQUISOLID", (80, 60), dict(fisheye_lens=8.0, fisheye_fov=math.radians(190.0))),
+    ("FISHEYE_EQUISOLID", (48, 64), dict(sensor_fit="VERTICAL")),
+]
+
+
+@pytest.mark.parametrize("kind,size,props", PANORAMAS, ids=lambda v: v if isinstance(v, str) else None)
+def test_panoramic_cameras(scene, tmp_path, kind, size, props):
+    """From among the shapes, looking along +Y: Depth is the distance from the camera in both."""
+    d = cam_data(scene)
+    d.type = "PANO"
+    d.panorama_type = kind
+    for k, v in props.items():
+        setattr(d, k, v)
+    scene.camera.location = (0.2, -2.4, 1.1)
+    scene.camera.rotation_euler = (math.pi / 2, 0.0, 0.1)
+    bpy.context.view_layer.update()
+    scene.render.resolution_x, scene.render.resolution_y = size
+    check(scene, tmp_path, f"pano_{kind}")
+
+
+# --- depth of field -------------------------------------------------------------------------------
+
+DOF_SIZE = (96, 64)
+FOCUS, WALL, FSTOP, LENS, SENSOR = 2.0, 6.0, 0.2, 50.0, 36.0
+
+
+def dof_scene(cam_type="PERSP", blades=0, rotation=0.0, ratio=1.0):
+    """A lit wall filling the lower left quadrant of the frame, WALL metres away, the camera
+    focused at FOCUS: its two edges blur by the circle of confusion. Cycles sees it as an
+    emitter on black; the SDF engine shades it flat (no AO, no shadows) on a black background."""
+    scene = blender_env.fresh_file()
+    tree = blender_env.new_tree()
+    center, half = (-25.0, WALL + 0.05, -25.0), (25.0, 0.05, 25.0)
+    blender_env.output(tree, blender_env.add(tree, "box", "Wall", center=center, half_size=half))
+    s = scene.sdf_raymarch
+    s.tree = tree
+    s.ao, s.shadows, s.samples, s.background = False, "off", 64, (0.0, 0.0, 0.0)
+    bpy.ops.mesh.primitive_cube_add(size=2.0, location=center, scale=half)
+    mat = bpy.data.materials.new("Glow")
+    if mat.node_tree is None:  # Blender before 5.0 makes the tree on request
+        mat.use_nodes = True
+    nodes = mat.node_tree.nodes
+    nodes.clear()
+    mat.node_tree.links.new(nodes.new("ShaderNodeEmission").outputs[0],
+                            nodes.new("ShaderNodeOutputMaterial").inputs[0])
+    bpy.context.active_object.data.materials.append(mat)
+    data = bpy.data.cameras.new("Cam")
+    cam = bpy.data.objects.new("Cam", data)
+    scene.collection.objects.link(cam)
+    scene.camera = cam
+    cam.rotation_euler = (math.pi / 2, 0.0, 0.0)  # at the origin, looking along +Y
+    data.type, data.lens, data.sensor_width, data.ortho_scale = cam_type, LENS, SENSOR, 3.0
+    d = data.dof
+    d.use_dof, d.focus_distance = True, FOCUS
+    d.aperture_fstop = FSTOP if cam_type == "PERSP" else 10.0
+    d.aperture_blades, d.aperture_rotation, d.aperture_ratio = blades, rotation, ratio
+    r = scene.render
+    r.resolution_x, r.resolution_y = DOF_SIZE
+    r.use_compositing = r.use_sequencer = False
+    c = scene.cycles
+    c.device, c.samples, c.use_adaptive_sampling, c.use_denoising, c.max_bounces = "CPU", 256, False, False, 0
+    c.pixel_filter_type, c.filter_width = "BOX", 1.0  # samples spread over the pixel, as ours
+    bpy.context.view_layer.update()
+    return scene
+
+
+def render_color(scene, engine, path):
+    """The Combined pass's red channel, bottom row first."""
+    r = scene.render
+    r.engine = engine
+    r.filepath = str(path)
+    s = r.image_settings
+    if hasattr(s, "media_type"):
+        s.media_type = "MULTI_LAYER_IMAGE"
+    s.file_format, s.color_depth, s.use_exr_interleave = "OPEN_EXR_MULTILAYER", "32", True
+    bpy.ops.render.render(write_still=True)
+    return read_exr(path)["Combined.R"][::-1]
+
+
+def blur_radius(profile):
+    """The radius in pixels of the disk that blurred a step edge into `profile` (averaged
+    across the edge): the edge's spread has variance R^2/4 for a disk, plus 1/12 for the pixel
+    each value integrates over."""
+    edge = np.diff(profile / profile.max())
+    edge = edge / edge.sum()
+    x = np.arange(len(edge)) + 0.5
+    mean = (edge * x).sum()
+    var = (edge * (x - mean) ** 2).sum()
+    return 2.0 * math.sqrt(max(var - 1.0 / 12.0, 0.0))
+
+
+def radii(img):
+    """(horizontal, vertical) blur radius: of the wall's right edge, along rows well below its
+    corner, and of its top edge, along columns well left of it."""
+    h, w = img.shape
+    return blur_radius(img[: h // 3, :].mean(axis=0)[::-1]), blur_radius(img[:, : w // 3].mean(axis=1)[::-1])
+
+
+@pytest.mark.parametrize("cam_type,blades,rotation,ratio", [
+    ("PERSP", 0, 0.0, 1.0),        # a round aperture
+    ("PERSP", 6, 0.4, 1.6),        # six blades, turned, anamorphic
+    ("ORTHO", 0, 0.0, 1.0),
+])
+def test_depth_of_field_blurs_as_cycles_does(pkg, tmp_path, cam_type, blades, rotation, ratio):
+    scene = dof_scene(cam_type, blades, rotation, ratio)
+    from sdf_raymarch.addon import engine
+    cycles = radii(render_color(scene, "CYCLES", tmp_path / "dof_cycles.exr"))
+    ours = radii(render_color(scene, engine.ENGINE_ID, tmp_path / "dof_sdf.exr"))
+    assert all(abs(a - b) < 1.0 for a, b in zip(ours, cycles)), (ours, cycles)
+    if cam_type == "PERSP" and ratio == 1.0:
+        # The thin lens: a point WALL away, focused at FOCUS, spreads over the aperture radius
+        # times |1/FOCUS - 1/WALL| in image-plane units (lens / sensor per image width).
+        expected = LENS * 1e-3 / (2 * FSTOP) * (1 / FOCUS - 1 / WALL) * DOF_SIZE[0] * LENS / SENSOR
+        assert cycles == pytest.approx((expected, expected), abs=0.5)
+        assert ours == pytest.approx((expected, expected), abs=1.0)
+    if ratio > 1.0:
+        assert ours[0] < 0.8 * ours[1] and cycles[0] < 0.8 * cycles[1]  # squeezed horizontally
+
+
+@pytest.mark.parametrize("kind", ["MIRRORBALL", "EQUIANGULAR_CUBEMAP_FACE", "FISHEYE_LENS_POLYNOMIAL",
+                                  "CENTRAL_CYLINDRICAL"])
+def test_unsupported_panoramas_are_reported_not_drawn(scene, tmp_path, kind):
+    from sdf_raymarch.addon import engine
+    d = cam_data(scene)
+    d.type = "PANO"
+    d.panorama_type = kind
+    with pytest.raises(RuntimeError, match=f"panoramic camera type {kind} is not supported"):
+        render_depth(scene, engine.ENGINE_ID, tmp_path / "unsupported.exr")
+
+
+def test_depth_of_field_at_one_sample_says_so(scene, tmp_path, capfd):
+    from sdf_raymarch.addon import engine
+    cam_data(scene).dof.use_dof = True
+    scene.sdf_raymarch.samples = 1
+    render_depth(scene, engine.ENGINE_ID, tmp_path / "one.exr")
+    assert "depth of field takes one lens sample per pixel" in capfd.readouterr().out
+    scene.sdf_raymarch.samples = 8
+    render_depth(scene, engine.ENGINE_ID, tmp_path / "eight.exr")
+    assert "depth of field" not in capfd.readouterr().out
+
+
+def test_focus_object_sets_the_focus_distance(scene):
+    """Cycles' blender_camera_focal_distance: the focus object's distance along the view axis."""
+    from sdf_raymarch.addon import engine
+    target = bpy.data.objects.new("Focus", None)
+    scene.collection.objects.link(target)
+    cam = scene.camera
+    axis = -cam.matrix_world.col[2].xyz
+    side = cam.matrix_world.col[0].xyz
+    target.location = cam.matrix_world.translation + 4.5 * axis + 1.5 * side
+    cam.data.dof.use_dof = True
+    cam.data.dof.focus_object = target
+    bpy.context.view_layer.update()
+    c = engine.blender_camera(bpy.context.evaluated_depsgraph_get(), cam, 64, 64)
+    assert c.aperture.focus == pytest.approx(4.5, rel=1e-5)
+    assert c.aperture.radius == pytest.approx(cam.data.lens * 1e-3 / (2 * cam.data.dof.aperture_fstop))
+
+
+@pytest.mark.parametrize("setup", ["equisolid", "equirect_dof", "persp_dof", "ortho_dof"])
+def test_scene_file_camera_renders_as_the_engine(scene, tmp_path, setup):
+    """Blender's camera written as the scene file's camera section (what Export writes and
+    `python -m glsl render` reads) and read back into a Blender camera (what Import does)
+    renders the same Depth as the engine's own camera."""
+    from sdf_raymarch.addon import api, demo_scene, engine, scene_settings
+    from sdf_raymarch.glsl.renderer import Renderer
+    d = cam_data(scene)
+    if setup != "persp_dof":
+        d.type = "ORTHO" if setup == "ortho_dof" else "PANO"
+    d.panorama_type = "FISHEYE_EQUISOLID" if setup == "equisolid" else "EQUIRECTANGULAR"
+    d.fisheye_lens, d.latitude_min, d.longitude_max, d.ortho_scale = 9.0, -1.0, 2.5, 6.0
+    if setup.endswith("dof"):
+        d.dof.use_dof, d.dof.focus_distance, d.dof.aperture_fstop = True, 7.0, 0.5
+        d.dof.aperture_blades, d.dof.aperture_rotation, d.dof.aperture_ratio = 5, 0.3, 1.3
+        scene.sdf_raymarch.samples = 4
+    scene.render.resolution_x, scene.render.resolution_y = 64, 40
+    ours = render_depth(scene, engine.ENGINE_ID, tmp_path / "engine.exr")[::-1]
+    graph, _ = api.scene_graph(scene)
+    section = graph.sections["camera"]
+    with Renderer() as r:
+        img = r.render(graph, 64, 40)
+    cli = np.array(img.normal_depth[3::4]).reshape(40, 64)
+    hit = (ours < MISS) & (cli < MISS)
+    assert ((ours < MISS) != (cli < MISS)).sum() <= 2
+    assert np.median(np.abs(ours[hit] - cli[hit]) / cli[hit]) < 1e-5
+    before = dict(section)
+    demo_scene.set_camera(scene, section, 64, 40, None)
+    bpy.context.view_layer.update()
+    after = scene_settings.camera_section(scene)
+    assert list(after) == list(before)
+    for k, v in before.items():
+        assert after[k] == (pytest.approx(v, abs=1e-6) if not isinstance(v, str) else v), k
+
+
+def test_stereoscopy_is_reported(scene, tmp_path, capfd):
+    from sdf_raymarch.addon import engine
+    scene.render.use_multiview = True
+    scene.render.engine = engine.ENGINE_ID
+    bpy.ops.render.render()
+    assert "stereoscopy is not supported" in capfd.readouterr().out

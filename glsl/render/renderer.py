@@ -24,7 +24,7 @@ DEFAULT_TILE = 512
 GLSL_VERSION = "#version 330 core"
 # The fragment shader after the scene code: the settings, the shading shared with the exports
 # (glsl/export/exporters.py), and the renderer's own entry point with its three outputs.
-SHADING_FILES = ("render/raymarch.glsl", "render/main_renderer.glsl")
+SHADING_FILES = ("render/raymarch.glsl", "render/camera_models.glsl", "render/main_renderer.glsl")
 
 
 def settings_source():
@@ -213,6 +213,20 @@ def shading_uniforms(s, graph, cam):
     }
 
 
+def camera_uniforms(cam):
+    """main_renderer.glsl's panorama and depth-of-field uniforms for a glsl.render.camera.Camera."""
+    pano, lens = cam.panorama, cam.aperture
+    return {
+        "uCamType": settings_mod.enum_code("camera", "type", "panoramic" if pano is not None else "perspective"),
+        "uPanoType": settings_mod.enum_code("camera", "panorama_type", pano.kind) if pano is not None else 0,
+        "uPano": tuple(pano.params) if pano is not None else (0.0, 0.0, 0.0, 0.0),
+        "uPanoShift": tuple(pano.shift) if pano is not None else (0.0, 0.0),
+        "uDof": (lens.radius, lens.focus, float(lens.blades), lens.rotation) if lens is not None and lens.radius > 0
+                else (0.0, 0.0, 0.0, 0.0),
+        "uDofInvRatio": 1.0 / lens.ratio if lens is not None else 1.0,
+    }
+
+
 class Renderer:
     def __init__(self, ctx=None, backend="egl", bounds="auto", fold="auto"):
         """bounds: bounding-volume tests in the generated code (sdf_nodes.program); "auto" uses
@@ -369,7 +383,7 @@ class Renderer:
     def render(self, graph, width, height, camera=None, settings=None, root=None,
                tile=DEFAULT_TILE, progress=None, cancel=None, scene_source=None, interactive=False,
                **overrides):
-        """Render graph at width x height. camera: a glsl.camera.Camera (default: the scene's
+        """Render graph at width x height. camera: a glsl.render.camera.Camera (default: the scene's
         camera section, or one framing the scene). settings: a render-settings dict (default:
         the scene's render section) with overrides applied (max_steps=..., view=...).
         scene_source: GLSL defining map() and mapMaterial() to use instead of the generated
@@ -431,8 +445,12 @@ class Renderer:
     def _set_uniforms(self, prog, s, cam, width, height, graph):
         values = shading_uniforms(s, graph, cam)
         values.update({
-            "uInvViewProj": camera_mod.flat_column_major(camera_mod.invert(cam.view_projection)),
+            "uInvProj": camera_mod.flat_column_major(camera_mod.invert(cam.projection)),
+            "uCamToWorld": camera_mod.flat_column_major(camera_mod.invert(cam.view)),
             "uView": camera_mod.flat_column_major(cam.view),
+            "uOrtho": int(cam.ortho),
+            "uClip": cam.clip(),
+            **camera_uniforms(cam),
             "uResolution": (float(width), float(height)),
             "uTileOffset": (0.0, 0.0),
         })

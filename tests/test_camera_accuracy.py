@@ -1,0 +1,157 @@
+"""Where the renderer's camera rays stop: clip start and end cut at the planes Blender's
+cameras cut at (planar in perspective and orthographic), and a hit lies on the surface, not an
+epsilon short of it, so the Depth pass reads what the geometry says.
+
+The references are analytic: a wall perpendicular to the view axis at a known planar depth,
+and a sphere whose ray intersections are solved in closed form (double precision)."""
+import math
+
+import pytest
+
+from glsl.render import camera as camera_mod
+from sdf_nodes import Graph
+
+pytestmark = pytest.mark.gpu
+
+W, H = 48, 32
+QUIET = dict(ao=False, shadows="off")
+
+
+def wall_scene(depth, cam_type="perspective", thickness=10.0):
+    """A wall whose front face is `depth` metres in front of a camera at the origin looking
+    along +Y (planar depth: perpendicular to the view axis)."""
+    g = Graph()
+    g.output = g.add("wall", "box", center=[0.0, depth + thickness / 2, 0.0],
+                     half_size=[50.0 + 5.0 * depth, thickness / 2, 50.0 + 5.0 * depth])
+    g.sections["camera"] = {"type": cam_type, "location": [0.0, 0.0, 0.0],
+                            "rotation": [math.pi / 2, 0.0, 0.0], "lens": 20.0, "ortho_scale": 6.0,
+                            "clip_start": 0.1, "clip_end": 10.0}
+    return g
+
+
+def hits(img):
+    return sum(img.stats[2::4]) / (img.width * img.height)
+
+
+@pytest.mark.parametrize("cam_type", ["perspective", "orthographic"])
+def test_surfaces_past_clip_end_are_not_drawn(renderer, cam_type):
+    # 0.2 m past clip_end: nothing at all, over the whole frame (the corners' rays are the
+    # longest, the centre's the shortest: a spherical clip would show a ring).
+    img = renderer.render(wall_scene(10.2, cam_type), W, H, max_distance=1000.0, **QUIET)
+    assert hits(img) == 0.0
+    # 0.2 m before it: every pixel.
+    img = renderer.render(wall_scene(9.8, cam_type), W, H, max_distance=1000.0, **QUIET)
+    assert hits(img) == 1.0
+
+
+@pytest.mark.parametrize("cam_type", ["perspective", "orthographic"])
+@pytest.mark.parametrize("clip", [(0.01, 1000.0), (0.001, 10000.0)])
+def test_clip_end_is_exact_for_wide_clip_ranges(renderer, cam_type, clip):
+    """1e-4 of clip_end either side of the far plane, with clip_end / clip_start up to 1e7."""
+    for rel, expected in ((-1e-4, 1.0), (1e-4, 0.0)):
+        g = wall_scene(clip[1] * (1 + rel), cam_type, thickness=clip[1])
+        g.sections["camera"].update(clip_start=clip[0], clip_end=clip[1])
+        img = renderer.render(g, W, H, max_distance=1e6, **QUIET)
+        assert hits(img) == expected, rel
+
+
+@pytest.mark.parametrize("cam_type", ["perspective", "orthographic"])
+def test_clip_start_cuts_at_its_plane(renderer, cam_type):
+    """A wall whose front face is just inside clip_start: the rays start in it and see its back
+    face, 4 m deeper, as Cycles sees the inside of a mesh that the near plane cuts open."""
+    g = wall_scene(0.08, cam_type, thickness=4.0)
+    img = renderer.render(g, W, H, max_distance=1000.0, **QUIET)
+    depths = img.normal_depth[3::4]
+    assert hits(img) == 1.0
+    assert min(depths) == pytest.approx(4.08, rel=1e-4) and max(depths) == pytest.approx(4.08, rel=1e-4)
+    # Just beyond clip_start: the front face, at its depth.
+    img = renderer.render(wall_scene(0.12, cam_type), W, H, max_distance=1000.0, **QUIET)
+    depths = img.normal_depth[3::4]
+    assert min(depths) == pytest.approx(0.12, rel=1e-4) and max(depths) == pytest.approx(0.12, rel=1e-4)
+
+
+def sphere_depths(cam, w, h, center, radius):
+    """Planar depth per pixel centre of the exact ray-sphere intersection (None: a miss or a
+    ray within 2 % of the radius from the silhouette, where a pixel may go either way)."""
+    inv = camera_mod.invert(cam.view_projection)
+    out = []
+    for y in range(h):
+        for x in range(w):
+            ndc = ((x + 0.5) / w * 2 - 1, (y + 0.5) / h * 2 - 1)
+            near = camera_mod.transform_point(inv, (ndc[0], ndc[1], -1.0))
+            far = camera_mod.transform_point(inv, (ndc[0], ndc[1], 1.0))
+            d = [b - a for a, b in zip(near, far)]
+            L = math.sqrt(sum(v * v for v in d))
+            d = [v / L for v in d]
+            oc = [a - c for a, c in zip(near, center)]
+            b = sum(o * v for o, v in zip(oc, d))
+            disc = b * b - (sum(o * o for o in oc) - radius * radius)
+            if disc < (0.2 * radius) ** 2:  # |b|^2 - dist^2 with the ray 2 % of r from grazing
+                out.append(None)
+                continue
+            t = -b - math.sqrt(disc)
+            p = [a + v * t for a, v in zip(near, d)]
+            out.append(-camera_mod.transform_point(cam.view, p)[2])
+    return out
+
+
+@pytest.mark.parametrize("epsilon", [0.0005, 0.005])
+def test_depth_lies_on_the_surface(renderer, epsilon):
+    """The hit is refined onto the surface: depth within 1e-4 relative of the exact sphere,
+    whatever the hit epsilon (which only decides when the march stops)."""
+    g = Graph()
+    center, radius = (0.3, 0.2, 1.0), 1.2
+    g.output = g.add("ball", "sphere", center=list(center), radius=radius)
+    g.sections["camera"] = {"location": [1.0, -9.0, 2.0], "look_at": [0.3, 0.2, 1.0], "lens": 85.0}
+    cam = camera_mod.from_section(g.sections["camera"], W, H)
+    img = renderer.render(g, W, H, epsilon=epsilon, **QUIET)
+    ref = sphere_depths(cam, W, H, center, radius)
+    errors = [abs(img.normal_depth[4 * i + 3] - r) / r for i, r in enumerate(ref) if r is not None]
+    assert len(errors) > 0.2 * W * H
+    errors.sort()
+    assert errors[len(errors) // 2] < 1e-5 and errors[-1] < 1e-4, (errors[len(errors) // 2], errors[-1])
+
+
+def inside_a_shell(camera):
+    """The camera at the centre of a hollow ball (radius 5, 0.1 thick): every direction meets
+    its inner surface 4.9 m away."""
+    g = Graph()
+    g.add("ball", "sphere", radius=5.0)
+    g.output = g.add("shell", "onion", shape="ball", thickness=0.1)
+    g.sections["camera"] = {"location": [0.0, 0.0, 0.0], "rotation": [1.2, 0.3, 0.4], **camera}
+    return g
+
+
+def test_equirectangular_sees_all_around_and_measures_distance(renderer):
+    img = renderer.render(inside_a_shell({"type": "panoramic", "panorama_type": "EQUIRECTANGULAR"}),
+                          64, 32, **QUIET)
+    assert hits(img) == 1.0
+    depths = img.normal_depth[3::4]
+    # Depth of a panorama is the distance (Cycles' camera_z_depth), here the inner radius
+    assert min(depths) == pytest.approx(4.9, rel=1e-4) and max(depths) == pytest.approx(4.9, rel=1e-4)
+
+
+@pytest.mark.parametrize("kind,extra", [("FISHEYE_EQUIDISTANT", {}),
+                                        ("FISHEYE_EQUISOLID", {"sensor_width": 29.7, "fisheye_lens": 10.5})])
+def test_fisheye_draws_its_circle_only(renderer, kind, extra):
+    """A 180 degree fisheye on a square image: the image circle touches the edges (equisolid:
+    radius 2 lens sin(45 deg) = 14.85 mm on a 29.7 mm sensor), and outside it nothing is drawn."""
+    n = 64
+    img = renderer.render(inside_a_shell({"type": "panoramic", "panorama_type": kind, **extra}), n, n, **QUIET)
+    inside = sum((x + 0.5 - n / 2) ** 2 + (y + 0.5 - n / 2) ** 2 <= (n / 2) ** 2 for y in range(n) for x in range(n))
+    assert abs(sum(img.stats[2::4]) - inside) <= 4
+
+
+def test_depth_of_field_keeps_the_plane_of_focus_sharp(renderer):
+    """A ball at the focus distance looks the same through a wide aperture as through a pinhole
+    (the lens rays through a pixel meet there); one twice as far does not."""
+    def ball_at(depth, dof):
+        g = wall_scene(depth)
+        g.output = g.add("ball", "sphere", center=[0.4, depth, 0.0], radius=0.5)
+        g.sections["camera"].update(dof)
+        return renderer.render(g, W, H, samples=16, **QUIET)
+    lens = {"use_dof": True, "focus_distance": 4.0, "aperture_fstop": 0.1}
+    diff = max(abs(a - b) for a, b in zip(ball_at(4.0, {}).color, ball_at(4.0, lens).color))
+    assert diff < 0.05
+    diff = max(abs(a - b) for a, b in zip(ball_at(8.0, {}).color, ball_at(8.0, lens).color))
+    assert diff > 0.1

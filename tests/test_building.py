@@ -32,7 +32,7 @@ def one(type_name, **params):
     return Evaluator(g)
 
 
-# The seed's building of the demos: 7.8 x 5.3 m, 4 storeys of 3 m, walls and slabs 0.3 m,
+# The lecture's building of the demos: 7.8 x 5.3 m, 4 storeys of 3 m, walls and slabs 0.3 m,
 # 3 windows on the ±Y facades (pitch 2.5 m, at x = -2.5, 0, 2.5) and 2 on the ±X ones
 # (pitch 2.5 m, at y = ±1.25); rooms from z = 0.3 + 3k to 3 + 3k, windows centred at 1.65 + 3k.
 SEED = dict(width=7.8, depth=5.3, storeys=4, storey_height=3.0, floor_thickness=0.3, wall_thickness=0.3,
@@ -121,7 +121,7 @@ def test_window_grid_node_keeps_corners_of_the_box_it_cuts():
         for x in (-2.5, 0.0, 2.5):
             assert ev.distance((x, -2.65 + 0.3, z)) > 0.0
             assert ev.distance((x, -2.65 + 0.7, z)) < 0.0  # behind the recess: solid
-    # The seed's literal infinite grid (step 04) does cut a corner column: the reason for 05.
+    # The lecture's literal infinite grid (step 04) does cut a corner column: the reason for 05.
     literal = Evaluator(load("demos/seed/04-cutting-with-booleans.json"))
     assert any(literal.distance(p) > 0.0 for p in corner_points(3.9, 2.65, 0.3, 12.3))
 
@@ -173,7 +173,7 @@ def test_colours_wall_outside_interior_on_the_cuts(seed_building):
 def test_floor_slab_is_solid_except_at_its_hole(scene):
     if scene == "node":
         ev, cz = one("building", **SEED), 0.0
-    else:  # the seed's own steps: box minus the floors node (demo 07, before its section cut)
+    else:  # the lecture's own steps: box minus the floors node (demo 07, before its section cut)
         ev, cz = Evaluator(load("demos/seed/07-cutting-holes.json"), "hollow"), 0.0
     r = 0.9
     rng = random.Random(2)
@@ -200,7 +200,7 @@ def test_without_a_hole_every_slab_is_whole():
 
 
 def test_seed_steps_and_the_building_node_are_the_same_shape():
-    """Demo 08 (box, window_grid, floors and two subtractions, as the seed writes it) and the
+    """Demo 08 (box, window_grid, floors and two subtractions, as the lecture writes it) and the
     building node of building.json with the same sizes."""
     steps = Evaluator(load("demos/seed/08-combined-result.json"))
     node = Evaluator(load("demos/building.json"), "building")
@@ -358,7 +358,7 @@ def test_demo_list_matches_the_files_and_the_index():
         assert d.title in index, d.title
     assert demos.by_name("city").path == "demos/city.json"
     seed = [d.path for d in demos.DEMOS if d.path.startswith("demos/seed/")]
-    assert seed == sorted(seed) and len(seed) == 10  # the seed's order reads in the names
+    assert seed == sorted(seed) and len(seed) == 10  # the lecture's order reads in the names
 
 
 @pytest.mark.parametrize("demo", demos.DEMOS, ids=lambda d: d.name)

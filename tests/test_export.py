@@ -271,7 +271,7 @@ def test_shadertoy_heightfield_becomes_a_channel_image_with_the_plain_bound(tmp_
     assert "the 384x384 grid of node terrain from the image terrain_height.png, luminance," in st
     assert "filter\n//   nearest, wrap clamp, vflip on" in st
     # no cone map in Shadertoy: the relaxed cones fall back to sphere tracing the plain bound
-    assert "hfTrace_sphere(" in code and "hfTrace_relaxed_cone(" not in code
+    assert "hfTraceSphere(" in code and "hfTraceRelaxedCone(" not in code
     assert "#define HF_PLAIN_BOUND 1" in code
     assert "its method relaxed_cone needs a cone map, so it is `sphere` here" in st
     # the image is 16 bit: its codes travel exactly, and so the folded numbers are the grid's
@@ -297,7 +297,7 @@ def test_shadertoy_function_and_float_heightfields(tmp_path):
     P, grid = grid_of(g, "hills")
     _, _, codes = decode_channel(tmp_path, result.files["hills_channel0.png"])
     assert codes == [round(v * 65535) for v in grid.values]
-    assert "hfTrace_bisection(" in result.text  # bisection needs no map: kept
+    assert "hfTraceBisection(" in result.text  # bisection needs no map: kept
     assert "the 48x48 grid of node hills from ridges (frequency 3, 5 octaves" in result.text
     check(shadertoy_wrapped(result.text))
     # float values outside 0..1: the codes span the grid's range, height and offset follow

@@ -1,4 +1,4 @@
-"""Booleans and domain operations against their definitions, and the seed's pictures."""
+"""Booleans and domain operations against their definitions, and the lecture's pictures."""
 import math
 import random
 

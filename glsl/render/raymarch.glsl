@@ -52,7 +52,7 @@ float refineHit(Ray r, float t, float f, float fsign) {
     return best;
 }
 
-// The seed's loop, with over-relaxation as an option. A step of omega times the distance is
+// Sphere tracing, with over-relaxation as an option. A step of omega times the distance is
 // tried; if its sphere does not overlap the sphere around the point it came from
 // (d > r_here + r_there), the step overshot and is redone as a plain step of r_here.
 //   RENDER_RELAXATION_FIXED: Keinert et al. 2014, "Enhanced Sphere Tracing": a fixed omega,
@@ -60,7 +60,7 @@ float refineHit(Ray r, float t, float f, float fsign) {
 //   RENDER_RELAXATION_AUTO:  Balint and Valasek 2018, "Accelerating Sphere Tracing": omega from
 //                         the running slope m of the distance along the ray, 2 / (1 - m)
 //                         capped at uOverRelax, re-estimated after an overshoot.
-// omega = 1 is the seed's plain loop. One map() call per iteration keeps the compiled code
+// omega = 1 is plain sphere tracing. One map() call per iteration keeps the compiled code
 // small (drivers inline every call site). Returns (t, steps, hit).
 vec3 march(Ray r) {
 #ifdef SDF_RAY_HOOKS
@@ -129,7 +129,7 @@ vec3 sceneNormal(vec3 p, float h) {
     return normalize(n);
 }
 
-// The seed's AO: sample the field along the normal; where dist(P + t n) < t something is in
+// Ambient occlusion: sample the field along the normal; where dist(P + t n) < t something is in
 // the way, occluding in proportion to t - dist. Samples nearer the surface weigh more; the
 // sum is normalised by its largest possible value so ao_strength 1 can reach black.
 float ambientOcclusion(vec3 p, vec3 n) {

@@ -154,6 +154,10 @@ class _Generator:
         for p in t.params:
             if p.structural:
                 refs[p.name] = str(getattr(P, p.name))
+                # {Method} in a template: the value as a part of a camelCase function name
+                # (relaxed_cone -> RelaxedCone), so hfTrace{Method} names hfTraceRelaxedCone.
+                refs[p.name[:1].upper() + p.name[1:]] = "".join(
+                    w.capitalize() for w in str(getattr(P, p.name)).split("_"))
         for name, gtype in entries:
             value = _as_floats(gtype, getattr(P, name))
             u = Uniform(f"u{idx}_{name}", gtype, value, node_id, name, self.slot)

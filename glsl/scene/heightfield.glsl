@@ -7,7 +7,7 @@
 // Samplers: heights (R32F values), cones (RG32F cone ratio and value), reach (RGBA32F
 // distances to steep cells, for the distance bound).
 //   trace = (step_texels, refine_steps, max_steps, min_step)   the traversal's settings
-// f* are distances for map(); hfTrace_* search one ray for the surface (the marcher's ray
+// f* are distances for map(); hfTrace* search one ray for the surface (the marcher's ray
 // hooks) and return a t before which the ray does not touch the heightfield: the hit, found
 // from above, or 1e20 when the ray misses it.
 
@@ -116,7 +116,7 @@ float hfBound(vec3 q, sampler2D heights, sampler2D reach, vec4 info, vec4 shape)
 // Open extent: the larger of the distance to the box (extent x floor..highest point), which is
 // exact, and the bound of the surface. The larger of two bounds of an intersection's parts
 // bounds the intersection.
-float fHeightfield_open(vec3 q, sampler2D heights, sampler2D reach, vec4 info, vec4 shape, float base) {
+float fHeightfieldOpen(vec3 q, sampler2D heights, sampler2D reach, vec4 info, vec4 shape, float base) {
     float top = hfTop(info, shape);
     float bottom = min(shape.w - base, top);
     float box = fBox(q - vec3(0.0, 0.0, 0.5 * (top + bottom)), vec3(0.5 * shape.xy, 0.5 * (top - bottom)));
@@ -124,7 +124,7 @@ float fHeightfield_open(vec3 q, sampler2D heights, sampler2D reach, vec4 info, v
 }
 
 // Clamped extent: the edge heights continue outward (no steeper than inside), no floor.
-float fHeightfield_clamp(vec3 q, sampler2D heights, sampler2D reach, vec4 info, vec4 shape, float base) {
+float fHeightfieldClamp(vec3 q, sampler2D heights, sampler2D reach, vec4 info, vec4 shape, float base) {
     return hfBound(q, heights, reach, info, shape);
 }
 
@@ -145,13 +145,13 @@ vec2 hfSlab(vec3 ro, vec3 rd, float tMax, vec3 lo, vec3 hi) {
     return vec2(t0, t1);
 }
 
-vec2 hfSegment_open(vec3 ro, vec3 rd, float tMax, vec4 info, vec4 shape, float base) {
+vec2 hfSegmentOpen(vec3 ro, vec3 rd, float tMax, vec4 info, vec4 shape, float base) {
     float top = hfTop(info, shape);
     return hfSlab(ro, rd, tMax, vec3(-0.5 * shape.xy, min(shape.w - base, top)), vec3(0.5 * shape.xy, top));
 }
 
 // Clamped: the slab between the lowest and highest surface points; below it all is solid.
-vec2 hfSegment_clamp(vec3 ro, vec3 rd, float tMax, vec4 info, vec4 shape, float base) {
+vec2 hfSegmentClamp(vec3 ro, vec3 rd, float tMax, vec4 info, vec4 shape, float base) {
     float bottom = shape.w + shape.z * info.y;
     if (ro.z < bottom) return vec2(0.0, tMax);  // starts in the solid: hit at once
     return hfSlab(ro, rd, tMax, vec3(-1e30, -1e30, bottom), vec3(1e30, 1e30, hfTop(info, shape)));
@@ -177,7 +177,7 @@ float hfTexelSize(sampler2D heights, vec4 shape) {
 // The benchmark defines SDF_TRACE_SPHERE to sphere-trace the bound of the heightfield alone
 // here, so that its fetches can be counted like the other methods': until the bound is below
 // a thousandth of a grid spacing.
-float hfTrace_sphere(vec3 ro, vec3 rd, vec2 seg, sampler2D heights, sampler2D cones, sampler2D reach, vec4 info, vec4 shape, vec4 trace) {
+float hfTraceSphere(vec3 ro, vec3 rd, vec2 seg, sampler2D heights, sampler2D cones, sampler2D reach, vec4 info, vec4 shape, vec4 trace) {
 #ifdef SDF_TRACE_SPHERE
     if (seg.x > seg.y) return 1e20;
     float eps = 1e-3 * hfTexelSize(heights, shape);
@@ -194,10 +194,10 @@ float hfTrace_sphere(vec3 ro, vec3 rd, vec2 seg, sampler2D heights, sampler2D co
 #endif
 }
 
-// `bisection`, the seed's method: small increments along the ray (step_texels grid spacings of
+// `bisection`, the method of the heightfield lecture (docs/heightfield.md): small increments along the ray (step_texels grid spacings of
 // horizontal travel; a near-vertical ray crosses its column in one step) until a point lies in
 // the solid, then interval bisection between the last two points.
-float hfTrace_bisection(vec3 ro, vec3 rd, vec2 seg, sampler2D heights, sampler2D cones, sampler2D reach, vec4 info, vec4 shape, vec4 trace) {
+float hfTraceBisection(vec3 ro, vec3 rd, vec2 seg, sampler2D heights, sampler2D cones, sampler2D reach, vec4 info, vec4 shape, vec4 trace) {
     if (seg.x > seg.y) return 1e20;
     if (hfGap(ro + rd * seg.x, heights, shape) <= 0.0) return seg.x;  // entered through a wall
     float dt = trace.x * hfTexelSize(heights, shape) / max(length(rd.xy), 1e-6);
@@ -269,10 +269,10 @@ float hfConeMarch(vec3 ro, vec3 rd, vec2 seg, sampler2D heights, sampler2D cones
     return t;
 }
 
-float hfTrace_cone(vec3 ro, vec3 rd, vec2 seg, sampler2D heights, sampler2D cones, sampler2D reach, vec4 info, vec4 shape, vec4 trace) {
+float hfTraceCone(vec3 ro, vec3 rd, vec2 seg, sampler2D heights, sampler2D cones, sampler2D reach, vec4 info, vec4 shape, vec4 trace) {
     return hfConeMarch(ro, rd, seg, heights, cones, reach, info, shape, trace);
 }
 
-float hfTrace_relaxed_cone(vec3 ro, vec3 rd, vec2 seg, sampler2D heights, sampler2D cones, sampler2D reach, vec4 info, vec4 shape, vec4 trace) {
+float hfTraceRelaxedCone(vec3 ro, vec3 rd, vec2 seg, sampler2D heights, sampler2D cones, sampler2D reach, vec4 info, vec4 shape, vec4 trace) {
     return hfConeMarch(ro, rd, seg, heights, cones, reach, info, shape, trace);
 }

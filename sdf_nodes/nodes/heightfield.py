@@ -103,9 +103,9 @@ declare(
         COLOR,
     ),
     distance=_distance, bounds=_bounds, check=_check,
-    glsl="fHeightfield_{outside}({p} - {center}, {heights}, {reach}, {hf}, vec4({size}.xy, {height}, {offset}), {base})",
-    glsl_trace="hfTrace_{method}({ro} - {center}, {rd}, "
-               "hfSegment_{outside}({ro} - {center}, {rd}, {tmax}, {hf}, vec4({size}.xy, {height}, {offset}), {base}), "
+    glsl="fHeightfield{Outside}({p} - {center}, {heights}, {reach}, {hf}, vec4({size}.xy, {height}, {offset}), {base})",
+    glsl_trace="hfTrace{Method}({ro} - {center}, {rd}, "
+               "hfSegment{Outside}({ro} - {center}, {rd}, {tmax}, {hf}, vec4({size}.xy, {height}, {offset}), {base}), "
                "{heights}, {cones}, {reach}, {hf}, vec4({size}.xy, {height}, {offset}), "
                "vec4({step_texels}, {refine_steps}, {max_steps}, {min_step}))",
     texture_param="image",

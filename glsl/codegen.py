@@ -116,19 +116,37 @@ def _as_floats(glsl_type, v):
 
 
 class _Generator:
-    def __init__(self, graph, root, params, bounds):
+    def __init__(self, graph, root, params, bounds, copies="lazy"):
         self.graph, self.params_mode = graph, params
         self.program = program_mod.lower(graph, root, bounds)
+        self.lazy = copies == "lazy"
         self.uniforms = []
         self.textures = []
         self.slot = 0
         self.refs = {}  # node id -> {field: expression}
         bounded = _bounded_nodes(self.program.steps)
-        node_bounds = graph.node_bounds(root) if bounded else {}
+        repeats = [n for n in self.program.nodes if CATALOG[graph.nodes[n].type].copies is not None]
+        node_bounds = graph.node_bounds(root) if bounded or repeats else {}
         for idx, node_id in enumerate(self.program.nodes):
             self.refs[node_id] = self._node_refs(idx, node_id)
             if node_id in bounded:
                 self.refs[node_id].update(self._bound_refs(idx, node_id, node_bounds[node_id]))
+            if node_id in repeats:
+                self.refs[node_id].update(self._copies_refs(idx, node_id, node_bounds))
+
+    def _copies_refs(self, idx, node_id, node_bounds):
+        """Uniforms of a repetition's layout (sdf_nodes/repetition.py), computed from its
+        parameters and its shape's bounds: an edit that resizes the shape changes numbers only."""
+        node = self.graph.nodes[node_id]
+        t = CATALOG[node.type]
+        layout = t.copies.layout(t.resolve(node.params), node_bounds[node.inputs["shape"]])
+        refs = {}
+        for name, gtype in t.copies.uniforms:
+            u = Uniform(f"u{idx}_{name}", gtype, _as_floats(gtype, layout[name]), node_id, name, self.slot)
+            self.slot += SLOTS[gtype]
+            self.uniforms.append(u)
+            refs[name] = self._ref(u)
+        return refs
 
     def _bound_refs(self, idx, node_id, box):
         """Uniforms of a node's bounding box: computed from its parameters, so an edit that
@@ -260,14 +278,22 @@ class _Generator:
                     lines.append(f"{pad}}}")
                     continue
                 elif isinstance(s, program_mod.CellLoop):
-                    init = "vec4(1e20, 0.0, 0.0, 0.0)" if material else "1e20"
+                    # The copies past the candidates bound the result from the start; then the
+                    # candidates, nearest box first, while their box is nearer than the best so
+                    # far (every one of them with copies="all").
+                    beyond = self.fill(t.copies.glsl_beyond, s.node, {"p": f"p{s.src}"})
+                    init = f"vec4({beyond}, 0.0, 0.0, 0.0)" if material else beyond
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {init};")
                     line_nodes.append((len(lines), s.node))
-                    i = f"i{s.cell}"
-                    count = self.fill(t.glsl_cells, s.node, {}) if t.glsl_cells else str(t.cells)
-                    lines.append(f"{pad}for (int {i} = 0; {i} < {count}; {i}++) {{")
-                    cell = self.fill(t.glsl_cell, s.node, {"p": f"p{s.src}", "i": i})
-                    lines.append(f"{pad}    vec3 p{s.cell} = {cell};")
+                    i, last = f"i{s.cell}", f"c{s.cell}"
+                    lines.append(f"{pad}vec2 {last} = vec2(-1.0);")
+                    count = self.refs[s.node]["rep_cells"]
+                    lines.append(f"{pad}for (int {i} = 0; {i} < int({count}); {i}++) {{")
+                    lines.append(f"{pad}    vec3 p{s.cell};")
+                    best = (f"{dv}{s.out}.x" if material else f"{dv}{s.out}") if self.lazy else "1e30"
+                    nxt = self.fill(t.copies.glsl_next, s.node,
+                                    {"p": f"p{s.src}", "best": best, "last": last, "q": f"p{s.cell}"})
+                    lines.append(f"{pad}    if (!{nxt}) break;")
                     emit(s.body, indent + 1)
                     res = f"{dv}{s.result}"
                     comb = f"mOpUnion({dv}{s.out}, {res})" if material else f"min({dv}{s.out}, {res})"
@@ -292,12 +318,16 @@ def _bounded_nodes(steps):
     return out
 
 
-def generate(graph, root=None, params="block", material=True, bounds=False):
+def generate(graph, root=None, params="block", material=True, bounds=False, copies="lazy"):
     """Compile a valid graph (call graph.check() first for readable errors). bounds: wrap
-    expensive subtrees in bounding-box tests (sdf_nodes.program)."""
+    expensive subtrees in bounding-box tests (sdf_nodes.program). copies: how repetitions
+    evaluate their candidate copies, "lazy" (nearest box first, while one can be nearer) or
+    "all" (every candidate: the neighbour-checked reference); see sdf_nodes/repetition.py."""
     if params not in ("block", "uniforms", "constants"):
         raise ValueError(f"params must be block, uniforms or constants, not {params!r}")
-    gen = _Generator(graph, root, params, bounds)
+    if copies not in sdf_nodes.evaluate.COPIES:
+        raise ValueError(f"copies must be one of {', '.join(sdf_nodes.evaluate.COPIES)}, not {copies!r}")
+    gen = _Generator(graph, root, params, bounds, copies)
     parts = []
     if params == "block":
         parts.append(f"layout(std140) uniform {BLOCK_NAME} {{\n    vec4 {BLOCK_ARRAY}[{max(gen.slot, 1)}];\n}};")

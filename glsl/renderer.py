@@ -203,11 +203,12 @@ def shading_uniforms(s, graph, cam):
 
 
 class Renderer:
-    def __init__(self, ctx=None, backend="egl", bounds="auto", fold="auto"):
+    def __init__(self, ctx=None, backend="egl", bounds="auto", fold="auto", copies="lazy"):
         """bounds: bounding-volume tests in the generated code (sdf_nodes.program); "auto" uses
         them except on software rasterisers, which run both sides of every branch. fold:
         parameters as constants for final renders of FOLD_MIN_PIXELS or more; "auto" folds on
-        software rasterisers only."""
+        software rasterisers only. copies: how repetitions evaluate their neighbouring copies
+        (codegen.generate): "lazy", or "all" for the neighbour-checked reference."""
         try:
             import moderngl
         except ImportError as e:
@@ -236,6 +237,7 @@ class Renderer:
         # with constants (10.9 s against 2.3 s at 480x270), which pays for the extra compile
         # (about 2 s) on any frame that size or larger. Interactive renders never recompile.
         self.fold = software if fold == "auto" else bool(fold)
+        self.copies = copies
 
     # --- resources ------------------------------------------------------------------------------
 
@@ -347,7 +349,7 @@ class Renderer:
     @_gl
     def compile(self, graph, root=None, params="block"):
         graph.check()
-        compiled = codegen.generate(graph, root, params=params, bounds=self.bounds)
+        compiled = codegen.generate(graph, root, params=params, bounds=self.bounds, copies=self.copies)
         if params == "block":
             self._check_limits(compiled)
         source = "\n".join([GLSL_VERSION, compiled.source, *(library.read(f) for f in SHADING_FILES)])
@@ -438,7 +440,7 @@ class Renderer:
         as for render(), code to probe instead of the graph's."""
         if scene_source is None:
             graph.check()
-            compiled = codegen.generate(graph, root, params="block", bounds=self.bounds)
+            compiled = codegen.generate(graph, root, params="block", bounds=self.bounds, copies=self.copies)
             self._check_limits(compiled)
             source = "\n".join([GLSL_VERSION, compiled.source, PROBE_MAIN])
         else:

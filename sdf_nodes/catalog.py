@@ -13,8 +13,8 @@ Roles:
              GLSL `glsl` (floats) and `glsl_material` (vec4: distance, rgb) templates.
   domain     one input `shape`: point(p, P) -> q moves the query point into the child's space,
              post(d, p, P) -> d corrects the child's distance; either may be absent.
-             A domain with `cells` > 1 evaluates the child at several points (points(p, P))
-             and takes the smallest distance (GLSL: a loop over `glsl_cell` with {i}).
+             A repetition declares `copies` instead (a Copies): the child stands for the union
+             of its copies, evaluated nearest bounding box first (sdf_nodes/repetition.py).
 """
 from dataclasses import dataclass, field
 import math
@@ -71,6 +71,21 @@ class Derived:
 
 
 @dataclass(frozen=True)
+class Copies:
+    """A repetition's copies of its shape (sdf_nodes/repetition.py): the result is the smallest
+    of `beyond` and the shape's distance at the candidate copies, taken nearest bounding box
+    first while that box is nearer than the best so far."""
+    # (P, the shape's bounds) -> {name: value}: the numbers both evaluators use. They become
+    # uniforms, so an edit that moves the shape or its box never changes the shader's text.
+    layout: Callable
+    uniforms: tuple          # ((name, glsl_type), ...) of layout entries; "rep_cells" is the loop's length
+    # (p, layout) -> (beyond, [(box distance, index, point in the copy's frame), ...])
+    candidates: Callable
+    glsl_next: str           # bool: the next copy after {last} nearer than {best}, its point in {q}
+    glsl_beyond: str         # float: no copy outside the candidates is nearer ({p})
+
+
+@dataclass(frozen=True)
 class NodeType:
     name: str
     label: str
@@ -85,7 +100,7 @@ class NodeType:
     distance: Optional[Callable] = None
     material: Optional[Callable] = None
     point: Optional[Callable] = None
-    points: Optional[Callable] = None
+    copies: Optional[Copies] = None
     post: Optional[Callable] = None
     bounds: Optional[Callable] = None
     # GLSL templates
@@ -93,9 +108,6 @@ class NodeType:
     glsl_material: str = ""
     glsl_point: str = ""
     glsl_post: str = ""
-    glsl_cell: str = ""
-    cells: int = 1          # the most cells a multi-cell domain evaluates
-    glsl_cells: str = ""    # how many it evaluates, as a template (default: cells)
     # A texture the node samples, named by one of its structural params (heightfields).
     texture_param: str = ""
     # Its GLSL side: sampler2D uniforms and vec4 uniforms of numbers taken from the texture's
@@ -190,13 +202,11 @@ def combine(name, label, doc, exactness, params, distance, material, glsl, glsl_
 
 
 def domain(name, label, doc, exactness, params, bounds, point=None, post=None, glsl_point="",
-           glsl_post="", derived=(), points=None, glsl_cell="", cells=1, category="Domain",
-           check=None, unbounded=None, glsl_cells=None):
+           glsl_post="", derived=(), copies=None, category="Domain", check=None, unbounded=None):
     return declare(name=name, label=label, category=category, role="domain", doc=doc,
                    exactness=exactness, params=tuple(params), inputs=("shape",), point=point,
                    post=post, glsl_point=glsl_point, glsl_post=glsl_post, derived=tuple(derived),
-                   points=points, glsl_cell=glsl_cell, cells=cells, bounds=bounds, check=check,
-                   unbounded=unbounded, glsl_cells=glsl_cells)
+                   copies=copies, bounds=bounds, check=check, unbounded=unbounded)
 
 
 def centered_bounds(center, half):

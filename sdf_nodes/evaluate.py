@@ -10,10 +10,19 @@ from .nodes.primitives import box_distance
 from .program import FAR, BoundBlock, CellLoop, DistStep, PointStep, PostStep, bound_margin, lower
 
 
+COPIES = ("lazy", "all")
+
+
 class Evaluator:
-    def __init__(self, graph, root=None, bounds=False):
-        """bounds: mirror a shader generated with bounding volumes (sdf_nodes.program)."""
+    def __init__(self, graph, root=None, bounds=False, copies="lazy"):
+        """bounds: mirror a shader generated with bounding volumes (sdf_nodes.program).
+        copies: how repetitions evaluate their candidate copies (sdf_nodes/repetition.py):
+        "lazy", nearest bounding box first while one can be nearer; "all", every candidate
+        (the neighbour-checked reference, as the shader generated with copies="all")."""
+        if copies not in COPIES:
+            raise ValueError(f"copies must be one of {', '.join(COPIES)}, not {copies!r}")
         graph.check()
+        self.lazy = copies == "lazy"
         self.program = lower(graph, root, bounds)
         self.types = {n: CATALOG[graph.nodes[n].type] for n in self.program.nodes}
         self.params = {n: self.types[n].resolve(graph.nodes[n].params) for n in self.program.nodes}
@@ -22,7 +31,10 @@ class Evaluator:
                 heightmap.attach(self.params[n], graph, n)
         # (centre, half size, margin) of every node a BoundBlock tests
         self.boxes = {}
-        node_bounds = graph.node_bounds(root) if bounds else {}
+        node_bounds = graph.node_bounds(root)
+        # Each repetition's layout of its copies, from its shape's bounds.
+        self.layouts = {n: self.types[n].copies.layout(self.params[n], node_bounds[graph.nodes[n].inputs["shape"]])
+                        for n in self.program.nodes if self.types[n].copies is not None}
         for n in (self.program.nodes if bounds else ()):
             lo, hi = node_bounds[n]
             self.boxes[n] = (tuple((a + b) / 2 for a, b in zip(lo, hi)), tuple((b - a) / 2 for a, b in zip(lo, hi)),
@@ -75,12 +87,15 @@ class Evaluator:
                     self._block(s.body, pts, ds, mat)
                     ds[s.out] = ds[s.result]
             elif isinstance(s, CellLoop):
-                best = None
-                for q in t.points(pts[s.src], P):
+                beyond, candidates = t.copies.candidates(pts[s.src], self.layouts[s.node])
+                best = (beyond, (0.0, 0.0, 0.0)) if mat else beyond
+                for bound, _, q in sorted(candidates, key=lambda c: c[:2]):
+                    if self.lazy and bound >= (best[0] if mat else best):
+                        break  # this copy's box, and every later one's, is no nearer than best
                     pts[s.cell] = q
                     self._block(s.body, pts, ds, mat)
                     v = ds[s.result]
-                    if best is None or (v[0] if mat else v) < (best[0] if mat else best):
+                    if (v[0] if mat else v) < (best[0] if mat else best):
                         best = v
                 ds[s.out] = best
 

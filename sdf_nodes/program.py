@@ -47,7 +47,10 @@ class PostStep:
 
 @dataclass
 class CellLoop:
-    """out = min over cells i of body(point `cell` = cell_i(src)), then `post` if the node has one."""
+    """A repetition (its node type's `copies`): out = the smallest of the bound of the copies
+    past its candidates and body(point `cell` = the candidate copy's point), over the candidates
+    taken nearest bounding box first while that box is nearer than the smallest so far (every
+    candidate in the evaluators' "all" mode). Then `post` if the node has one."""
     out: int
     node: str
     src: int
@@ -86,7 +89,7 @@ def subtree_costs(graph, root):
     for node_id in graph.reachable(root):
         t = CATALOG[graph.nodes[node_id].type]
         kids = [out[c] for c in graph.children(node_id)]
-        cost = t.cost + sum(k[0] for k in kids) * max(t.cells, 1)
+        cost = t.cost + sum(k[0] for k in kids)
         out[node_id] = (cost, not t.unbounded and all(k[1] for k in kids))
     return out
 
@@ -151,7 +154,7 @@ def lower(graph, root=None, bounds=False):
             blocks[-1].append(DistStep(d, node_id, pvar, tuple(args)))
         else:
             child = node.inputs["shape"]
-            if t.cells > 1:
+            if t.copies is not None:
                 q = new("p")
                 loop = CellLoop(-1, node_id, pvar, q)
                 blocks.append(loop.body)

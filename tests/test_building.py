@@ -273,12 +273,23 @@ def test_window_cutter_between_rows_is_a_bound():
 
 # --- repetition: the street, the grid, the city --------------------------------------------------------
 
+class OwnCell:
+    """Naive repetition, what the city's repetition must not be: the block of the point's own
+    cell alone, q = p - period * round(p / period)."""
+
+    def __init__(self, g):
+        self.block = Evaluator(g, g.nodes["city"].inputs["shape"])
+        self.period = g.nodes["city"].params["period"]
+
+    def distance(self, p):
+        return self.block.distance(tuple(p[i] - s * math.floor(p[i] / s + 0.5) if s else p[i]
+                                         for i, s in enumerate(self.period)))
+
+
 @pytest.fixture(scope="module")
 def city():
     g = load("demos/city.json")
-    naive = g.copy()
-    naive.nodes["city"].type = "repeat"
-    return Evaluator(g), Evaluator(g, "city"), Evaluator(naive, "city")
+    return Evaluator(g), Evaluator(g, "city"), OwnCell(g)
 
 
 def test_city_repeats_exactly_by_its_period(city):

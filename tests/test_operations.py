@@ -125,20 +125,24 @@ def test_repeat_periodic_and_original_in_place():
     assert ev.distance((0.3, 0.1, 5.8)) == pytest.approx(c.distance((0.3, 0.1, 5.8)))
 
 
-def test_neighbour_checked_repeat_fills_the_gap_naive_repeat_leaves():
-    # A box that overhangs its cell: naive repetition cuts it at the cell border.
+@pytest.mark.parametrize("kind", ["repeat", "repeat_neighbors"])
+def test_repeat_fills_the_gap_the_own_cell_alone_leaves(kind):
+    # A box that overhangs its cell: its own cell's copy alone cuts it at the cell border.
     g = Graph()
     g.add("c", "box", center=[0.8, 0, 0], half_size=[0.5, 0.2, 0.2])
-    g.add("naive", "repeat", shape="c", period=[2, 0, 0])
-    g.add("safe", "repeat_neighbors", shape="c", period=[2, 0, 0])
-    g.output = "safe"
-    naive, safe = Evaluator(g, "naive"), Evaluator(g, "safe")
+    g.output = g.add("r", kind, shape="c", period=[2, 0, 0])
+    ev, child = Evaluator(g), Evaluator(g, "c")
+
+    def own_cell(q):  # what repetition used to evaluate: q - period * round(q / period)
+        return child.distance((q[0] - 2.0 * math.floor(q[0] / 2.0 + 0.5), q[1], q[2]))
+
+    def copies(q):  # the definition: the nearest of the copies
+        return min(child.distance((q[0] - 2.0 * k, q[1], q[2])) for k in range(-4, 5))
     p = (1.1, 0, 0)  # inside the overhanging box part that lies in the next cell
-    assert safe.distance(p) < 0
-    assert naive.distance(p) > 0
-    # Both agree on the cell's own part and the safe one never exceeds the naive one.
+    assert ev.distance(p) < 0 < own_cell(p)
     for q in POINTS:
-        assert safe.distance(q) <= naive.distance(q) + 1e-12
+        assert ev.distance(q) == pytest.approx(copies(q), abs=1e-12)
+        assert ev.distance(q) <= own_cell(q) + 1e-12
 
 
 def test_limited_repeat_counts_and_mirror_and_polar():

@@ -367,7 +367,8 @@ def test_neighbour_checked_repetition_evaluates_only_repeated_axes(renderer):
     g.add("c", "box", center=[0.8, 0, 0], half_size=[0.5, 0.2, 0.2])
     g.output = g.add("r", "repeat_neighbors", shape="c", period=[2, 3, 0])
     ev = Evaluator(g)
-    assert len(CATALOG["repeat_neighbors"].points((0.1, 0.2, 0.3), g.resolved("r"))) == 4
+    # At most two candidate cells on each repeated axis, one on Z: 4, not 8.
+    assert CATALOG["repeat_neighbors"].copies.layout(g.resolved("r"), g.bounds("c"))["rep_cells"] == 4
     pts = [(0.1 * i, -0.07 * i, 0.05 * i) for i in range(50)]
     assert all(close(a, b) for a, b in zip(renderer.probe(g, pts), ev.distances(pts)))
 

@@ -119,13 +119,14 @@ class _Generator:
     def __init__(self, graph, root, params, bounds, copies="lazy"):
         self.graph, self.params_mode = graph, params
         self.program = program_mod.lower(graph, root, bounds)
-        self.lazy = copies == "lazy"
+        self.copies = copies
         self.uniforms = []
         self.textures = []
         self.slot = 0
         self.refs = {}  # node id -> {field: expression}
         bounded = _bounded_nodes(self.program.steps)
-        repeats = [n for n in self.program.nodes if CATALOG[graph.nodes[n].type].copies is not None]
+        repeats = [n for n in self.program.nodes if CATALOG[graph.nodes[n].type].copies is not None
+                   and copies != "previous"]
         node_bounds = graph.node_bounds(root) if bounded or repeats else {}
         for idx, node_id in enumerate(self.program.nodes):
             self.refs[node_id] = self._node_refs(idx, node_id)
@@ -277,27 +278,46 @@ class _Generator:
                     lines.append(f"{pad}    {dv}{s.out} = {dv}{s.result};")
                     lines.append(f"{pad}}}")
                     continue
-                elif isinstance(s, program_mod.CellLoop):
-                    # The copies past the candidates bound the result from the start; then the
-                    # candidates, nearest box first, while their box is nearer than the best so
-                    # far (every one of them with copies="all").
-                    beyond = self.fill(t.copies.glsl_beyond, s.node, {"p": f"p{s.src}"})
-                    init = f"vec4({beyond}, 0.0, 0.0, 0.0)" if material else beyond
+                elif isinstance(s, program_mod.CellLoop) and self.copies == "previous":
+                    init = "vec4(1e20, 0.0, 0.0, 0.0)" if material else "1e20"
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {init};")
                     line_nodes.append((len(lines), s.node))
-                    i, last = f"i{s.cell}", f"c{s.cell}"
-                    lines.append(f"{pad}vec2 {last} = vec2(-1.0);")
-                    count = self.refs[s.node]["rep_cells"]
-                    lines.append(f"{pad}for (int {i} = 0; {i} < int({count}); {i}++) {{")
-                    lines.append(f"{pad}    vec3 p{s.cell};")
-                    best = (f"{dv}{s.out}.x" if material else f"{dv}{s.out}") if self.lazy else "1e30"
-                    nxt = self.fill(t.copies.glsl_next, s.node,
-                                    {"p": f"p{s.src}", "best": best, "last": last, "q": f"p{s.cell}"})
-                    lines.append(f"{pad}    if (!{nxt}) break;")
+                    prev, i = t.copies.previous, f"i{s.cell}"
+                    lines.append(f"{pad}for (int {i} = 0; {i} < {self.fill(prev.glsl_count, s.node, {})}; {i}++) {{")
+                    lines.append(f"{pad}    vec3 p{s.cell} = {self.fill(prev.glsl_cell, s.node, {'p': f'p{s.src}', 'i': i})};")
                     emit(s.body, indent + 1)
                     res = f"{dv}{s.result}"
                     comb = f"mOpUnion({dv}{s.out}, {res})" if material else f"min({dv}{s.out}, {res})"
                     lines.append(f"{pad}    {dv}{s.out} = {comb};")
+                    lines.append(f"{pad}}}")
+                    continue
+                elif isinstance(s, program_mod.CellLoop):
+                    # The copies past the candidates bound the result from the start; the own
+                    # cell's copy is evaluated first; at the end of each pass the next copy is
+                    # picked (nearest box first, while one may be nearer than the best so far;
+                    # every candidate in index order with copies="all").
+                    beyond = self.fill(t.copies.glsl_beyond, s.node, {"p": f"p{s.src}"})
+                    init = f"vec4({beyond}, 0.0, 0.0, 0.0)" if material else beyond
+                    lines.append(f"{pad}{dtype} {dv}{s.out} = {init};")
+                    line_nodes.append((len(lines), s.node))
+                    i, last, q = f"i{s.cell}", f"c{s.cell}", f"p{s.cell}"
+                    if self.copies == "lazy":
+                        lines.append(f"{pad}vec2 {last} = vec2(-1.0);")
+                        lines.append(f"{pad}vec3 {q} = {self.fill(t.copies.glsl_own, s.node, {'p': f'p{s.src}'})};")
+                        best = f"{dv}{s.out}.x" if material else f"{dv}{s.out}"
+                        nxt = self.fill(t.copies.glsl_next, s.node,
+                                        {"p": f"p{s.src}", "best": best, "last": last, "q": q})
+                    else:
+                        lines.append(f"{pad}vec3 {q};")
+                        lines.append(f"{pad}{self.fill(t.copies.glsl_copy, s.node, {'p': f'p{s.src}', 'i': '0', 'q': q})};")
+                        nxt = self.fill(t.copies.glsl_copy, s.node, {"p": f"p{s.src}", "i": f"{i} + 1", "q": q})
+                    count = self.refs[s.node]["rep_cells"]
+                    lines.append(f"{pad}for (int {i} = 0; {i} < int({count}); {i}++) {{")
+                    emit(s.body, indent + 1)
+                    res = f"{dv}{s.result}"
+                    comb = f"mOpUnion({dv}{s.out}, {res})" if material else f"min({dv}{s.out}, {res})"
+                    lines.append(f"{pad}    {dv}{s.out} = {comb};")
+                    lines.append(f"{pad}    if (!{nxt}) break;")
                     lines.append(f"{pad}}}")
                     continue
                 line_nodes.append((len(lines), s.node))
@@ -321,8 +341,9 @@ def _bounded_nodes(steps):
 def generate(graph, root=None, params="block", material=True, bounds=False, copies="lazy"):
     """Compile a valid graph (call graph.check() first for readable errors). bounds: wrap
     expensive subtrees in bounding-box tests (sdf_nodes.program). copies: how repetitions
-    evaluate their candidate copies, "lazy" (nearest box first, while one can be nearer) or
-    "all" (every candidate: the neighbour-checked reference); see sdf_nodes/repetition.py."""
+    evaluate their copies, "lazy" (nearest box first, while one can be nearer), "all" (every
+    candidate: the neighbour-checked reference) or "previous" (as before they were bounds: the
+    benchmarks' baseline); see sdf_nodes/repetition.py and sdf_nodes.evaluate.Evaluator."""
     if params not in ("block", "uniforms", "constants"):
         raise ValueError(f"params must be block, uniforms or constants, not {params!r}")
     if copies not in sdf_nodes.evaluate.COPIES:

@@ -208,7 +208,7 @@ class Renderer:
         them except on software rasterisers, which run both sides of every branch. fold:
         parameters as constants for final renders of FOLD_MIN_PIXELS or more; "auto" folds on
         software rasterisers only. copies: how repetitions evaluate their neighbouring copies
-        (codegen.generate): "lazy", or "all" for the neighbour-checked reference."""
+        (codegen.generate): "lazy"; "all" or "previous" to compare against."""
         try:
             import moderngl
         except ImportError as e:

@@ -71,6 +71,16 @@ class Derived:
 
 
 @dataclass(frozen=True)
+class Previous:
+    """The evaluation a repetition had before Copies (the "previous" mode): the smallest of
+    the child's distances at points(p, P), in GLSL a loop of `glsl_count` over `glsl_cell`
+    with {i}. Not a bound for every shape: kept as the benchmarks' baseline and the tests' foil."""
+    points: Callable
+    glsl_cell: str
+    glsl_count: str = "1"
+
+
+@dataclass(frozen=True)
 class Copies:
     """A repetition's copies of its shape (sdf_nodes/repetition.py): the result is the smallest
     of `beyond` and the shape's distance at the candidate copies, taken nearest bounding box
@@ -81,8 +91,11 @@ class Copies:
     uniforms: tuple          # ((name, glsl_type), ...) of layout entries; "rep_cells" is the loop's length
     # (p, layout) -> (beyond, [(box distance, index, point in the copy's frame), ...])
     candidates: Callable
+    glsl_own: str            # vec3: {p} in the frame of its own cell's copy, evaluated first
     glsl_next: str           # bool: the next copy after {last} nearer than {best}, its point in {q}
     glsl_beyond: str         # float: no copy outside the candidates is nearer ({p})
+    glsl_copy: str           # bool: candidate {i} in index order exists, its point in {q} ("all" mode)
+    previous: Optional[Previous] = None
 
 
 @dataclass(frozen=True)

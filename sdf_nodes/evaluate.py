@@ -10,7 +10,7 @@ from .nodes.primitives import box_distance
 from .program import FAR, BoundBlock, CellLoop, DistStep, PointStep, PostStep, bound_margin, lower
 
 
-COPIES = ("lazy", "all")
+COPIES = ("lazy", "all", "previous")
 
 
 class Evaluator:
@@ -18,11 +18,13 @@ class Evaluator:
         """bounds: mirror a shader generated with bounding volumes (sdf_nodes.program).
         copies: how repetitions evaluate their candidate copies (sdf_nodes/repetition.py):
         "lazy", nearest bounding box first while one can be nearer; "all", every candidate
-        (the neighbour-checked reference, as the shader generated with copies="all")."""
+        (the neighbour-checked reference); "previous", as before repetitions were bounds (the
+        own cell, or it and the nearest neighbour on each axis: catalog.Previous). Each as the
+        shader generated with the same copies."""
         if copies not in COPIES:
             raise ValueError(f"copies must be one of {', '.join(COPIES)}, not {copies!r}")
         graph.check()
-        self.lazy = copies == "lazy"
+        self.lazy, self.previous = copies == "lazy", copies == "previous"
         self.program = lower(graph, root, bounds)
         self.types = {n: CATALOG[graph.nodes[n].type] for n in self.program.nodes}
         self.params = {n: self.types[n].resolve(graph.nodes[n].params) for n in self.program.nodes}
@@ -87,15 +89,35 @@ class Evaluator:
                     self._block(s.body, pts, ds, mat)
                     ds[s.out] = ds[s.result]
             elif isinstance(s, CellLoop):
-                beyond, candidates = t.copies.candidates(pts[s.src], self.layouts[s.node])
+                # As the shader: the bound of the copies past the window, then the own cell's
+                # copy, then the others nearest box first while a box is nearer than the best
+                # (sdf_nodes/repetition.py); with copies="all", every candidate in index order.
+                if self.previous:
+                    best = None
+                    for q in t.copies.previous.points(pts[s.src], P):
+                        pts[s.cell] = q
+                        self._block(s.body, pts, ds, mat)
+                        v = ds[s.result]
+                        if best is None or (v[0] if mat else v) < (best[0] if mat else best):
+                            best = v
+                    ds[s.out] = best
+                    continue
+                beyond, own, others, candidates = t.copies.candidates(pts[s.src], self.layouts[s.node])
                 best = (beyond, (0.0, 0.0, 0.0)) if mat else beyond
-                for bound, _, q in sorted(candidates, key=lambda c: c[:2]):
-                    if self.lazy and bound >= (best[0] if mat else best):
+                if self.lazy:
+                    first, rest = [candidates[own]], sorted(c for k, c in enumerate(candidates) if k != own)
+                else:
+                    first, rest = candidates, []
+                for k, (bound, _, q) in enumerate(first + rest):
+                    b = best[0] if mat else best
+                    if k == len(first) and others >= b:
+                        break  # no other candidate's box is nearer than best
+                    if k >= len(first) and bound >= b:
                         break  # this copy's box, and every later one's, is no nearer than best
                     pts[s.cell] = q
                     self._block(s.body, pts, ds, mat)
                     v = ds[s.result]
-                    if (v[0] if mat else v) < (best[0] if mat else best):
+                    if (v[0] if mat else v) < b:
                         best = v
                 ds[s.out] = best
 

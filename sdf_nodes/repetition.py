@@ -95,6 +95,8 @@ LINEAR_UNIFORMS = (("rep_period", "vec3"), ("rep_count", "vec3"), ("rep_lo", "ve
 _LINEAR_ARGS = "{p}, {rep_period}, {rep_count}, {rep_lo}, {rep_hi}, {rep_wlo0}, {rep_whi0}, {rep_wlo1}, {rep_whi1}"
 LINEAR_NEXT = f"repLinearNext({_LINEAR_ARGS}, {{rep_cells}}, {{best}}, {{last}}, {{q}})"
 LINEAR_BEYOND = f"repLinearBeyond({_LINEAR_ARGS}, {{rep_open}})"
+LINEAR_OWN = "repLinearOwn({p}, {rep_period}, {rep_count})"
+LINEAR_COPY = "repLinearCopy({p}, {rep_period}, {rep_count}, {rep_wlo0}, {rep_whi0}, {rep_wlo1}, {rep_whi1}, {i}, {q})"
 
 
 def _linear_cell(p, L):
@@ -115,26 +117,50 @@ def _linear_cell(p, L):
     return cell, q
 
 
-def _windows(q, L, lo_key, hi_key):
-    return [(L[lo_key + "1"][i], L[hi_key + "1"][i]) if q[i] < 0.0 else (L[lo_key + "0"][i], L[hi_key + "0"][i])
-            for i in range(3)]
+def _linear_window(q, cell, L):
+    """Per axis (first, last) offset of the candidates on q's side, less those past a limited
+    row's ends, as repLinearWindow."""
+    out = []
+    for i in range(3):
+        side = "1" if q[i] < 0.0 else "0"
+        a, b = L["rep_wlo" + side][i], L["rep_whi" + side][i]
+        n = L["rep_count"][i]
+        if n > 0.0:
+            a, b = max(a, -cell[i]), min(b, n - 1.0 - cell[i])
+        out.append((a, b))
+    return out
+
+
+def _gap(q, s, lo, hi, j):
+    off = s * j
+    return max(lo + off - q, q - hi - off, 0.0)
 
 
 def linear_candidates(p, L):
-    """(beyond, [(box distance, index, point in the copy's frame)]) in the shader's index order."""
+    """(beyond, own, others, candidates): candidates = [(box distance, index, point in the
+    copy's frame)] in the shader's index order, own = the position of the own cell's in that
+    list, others = a lower bound of every other candidate's box distance (repLinearOthers)."""
     cell, q = _linear_cell(p, L)
-    w = _windows(q, L, "rep_wlo", "rep_whi")
+    w = _linear_window(q, cell, L)
     size = [int(b - a) + 1 for a, b in w]
     s, n, lo, hi = L["rep_period"], L["rep_count"], L["rep_lo"], L["rep_hi"]
-    out = []
+    out, own = [], 0
     for c in range(size[0] * size[1] * size[2]):
         j = (w[0][0] + c % size[0], w[1][0] + (c // size[0]) % size[1], w[2][0] + c // (size[0] * size[1]))
-        if any(n[i] > 0.0 and not 0.0 <= cell[i] + j[i] <= n[i] - 1.0 for i in range(3)):
-            continue
-        off = [s[i] * j[i] for i in range(3)]
-        g = [max(lo[i] + off[i] - q[i], q[i] - hi[i] - off[i], 0.0) for i in range(3)]
+        if j == (0.0, 0.0, 0.0):
+            own = c
+        g = [_gap(q[i], s[i], lo[i], hi[i], j[i]) for i in range(3)]
         out.append((math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]), c,
-                    (q[0] - off[0], q[1] - off[1], q[2] - off[2])))
+                    (q[0] - s[0] * j[0], q[1] - s[1] * j[1], q[2] - s[2] * j[2])))
+    # Per axis: the nearest copy of the window (m) and the nearest but the own (nn); another
+    # candidate differs from the own cell on some axis.
+    m, nn = [], []
+    for i in range(3):
+        gaps = [(_gap(q[i], s[i], lo[i], hi[i], w[i][0] + k), w[i][0] + k) for k in range(size[i])]
+        m.append(min(g for g, _ in gaps))
+        nn.append(min([g for g, j in gaps if j != 0.0], default=NONE))
+    total = sum(x * x for x in m)
+    others = min(math.sqrt(nn[i] * nn[i] + (total - m[i] * m[i])) for i in range(3))
     # Past the window: on each bounded repeated axis, the first copy beyond it on either side.
     across = sum(max(lo[i] - p[i], p[i] - hi[i], 0.0) ** 2 for i in range(3) if s[i] == 0.0)
     beyond = NONE
@@ -149,7 +175,7 @@ def linear_candidates(p, L):
             behind = NONE
         gap = min(max(min(ahead, behind), 0.0), NONE)
         beyond = min(beyond, math.sqrt(gap * gap + across))
-    return beyond, out
+    return beyond, own, others, out
 
 
 # --- polar repetition -------------------------------------------------------------------------
@@ -189,8 +215,10 @@ def polar_layout(count, box):
 POLAR_UNIFORMS = (("rep_lo", "vec3"), ("rep_hi", "vec3"), ("rep_win0", "vec3"), ("rep_win1", "vec3"),
                   ("rep_polar", "vec3"), ("rep_radial", "vec3"), ("rep_cells", "float"))
 _POLAR_ARGS = "{p}, {rep_radial}.z, {rep_lo}, {rep_hi}, {rep_win0}, {rep_win1}"
-POLAR_NEXT = f"repPolarNext({_POLAR_ARGS}, {{rep_cells}}, {{best}}, {{last}}, {{q}})"
+POLAR_NEXT = f"repPolarNext({_POLAR_ARGS}, {{rep_polar}}, {{rep_radial}}, {{rep_cells}}, {{best}}, {{last}}, {{q}})"
 POLAR_BEYOND = f"repPolarBeyond({_POLAR_ARGS}, {{rep_polar}}, {{rep_radial}})"
+POLAR_OWN = "repPolarOwn({p}, {rep_radial}.z)"
+POLAR_COPY = "repPolarCopy({p}, {rep_radial}.z, {rep_win0}, {rep_win1}, {i}, {q})"
 
 
 def _polar_sector(p, sector):
@@ -198,7 +226,18 @@ def _polar_sector(p, sector):
     return a - sector * math.floor(a / sector + 0.5), math.hypot(p[0], p[1])
 
 
+def _sector_bound(p, r, lo, hi, L, delta):
+    """Distance from p to copies whose box lies at least `delta` round from it: they lie in an
+    annular sector (repPolarSectorBound)."""
+    cd = math.cos(min(max(delta, 0.0), math.pi))
+    rho = min(max(r * cd, L["rep_radial"][0]), L["rep_radial"][1])
+    across = max(r * r + rho * rho - 2.0 * r * rho * cd, 0.0)
+    gz = max(lo[2] - p[2], p[2] - hi[2], 0.0)
+    return math.sqrt(across + gz * gz)
+
+
 def polar_candidates(p, L):
+    """As linear_candidates, for the sectors of a polar repetition."""
     sector = L["rep_radial"][2]
     phi, r = _polar_sector(p, sector)
     w = L["rep_win1"] if phi < 0.0 else L["rep_win0"]
@@ -209,13 +248,15 @@ def polar_candidates(p, L):
         c = (r * math.cos(a), r * math.sin(a), p[2])
         g = [max(lo[k] - c[k], c[k] - hi[k], 0.0) for k in range(3)]
         out.append((math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]), i, c))
+    own = int(-w[0])
     a_lo, a_hi, open_ = L["rep_polar"]
-    if not open_:
-        return NONE, out
-    # The copies past the window lie in an annular sector at least `delta` round from p.
-    delta = min(max(min(a_lo + (w[1] + 1.0) * sector - phi, phi - a_hi - (w[0] - 1.0) * sector), 0.0), math.pi)
-    cd = math.cos(delta)
-    rho = min(max(r * cd, L["rep_radial"][0]), L["rep_radial"][1])
-    across = max(r * r + rho * rho - 2.0 * r * rho * cd, 0.0)
-    gz = max(lo[2] - p[2], p[2] - hi[2], 0.0)
-    return math.sqrt(across + gz * gz), out
+    if not open_:  # the angular extent is not known: every candidate is searched
+        return NONE, own, 0.0, out
+    # The others: at least as far round as the nearest on either side of the own sector.
+    delta = min(a_lo + sector - phi + (NONE if w[1] < 0.5 else 0.0),
+                phi - a_hi + sector + (NONE if w[0] > -0.5 else 0.0))
+    others = _sector_bound(p, r, lo, hi, L, delta)
+    # Past the window: the first copy beyond it on either side.
+    beyond = _sector_bound(p, r, lo, hi, L, min(a_lo + (w[1] + 1.0) * sector - phi,
+                                                 phi - a_hi - (w[0] - 1.0) * sector))
+    return beyond, own, others, out

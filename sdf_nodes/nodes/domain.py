@@ -3,8 +3,9 @@
 import math
 
 from .. import repetition
-from ..catalog import Copies, Derived, Param, UNBOUNDED, domain
-from ..vec import add, clamp, euler_xyz_matrix, length2, mat3_mul, mat3_transpose, maxcomp, sub, vabs
+from ..catalog import Copies, Derived, Param, Previous, UNBOUNDED, domain
+from ..vec import (add, clamp, euler_xyz_matrix, glsl_round, length2, mat3_mul, mat3_transpose,
+                   maxcomp, sub, vabs)
 
 SHAPE_COUNT_MAX = 100000  # copies per axis for limited repetition: beyond this it is a mistake
 
@@ -124,8 +125,41 @@ def _period_messages(P):
 PERIOD = Param("period", "vec3", (2.0, 2.0, 0.0), 0.0, None,
                doc="cell size per axis; 0 leaves that axis unrepeated", subtype="XYZ_LENGTH")
 
-_LATTICE = Copies(lambda P, box: repetition.linear_layout(P.period, None, box), repetition.LINEAR_UNIFORMS,
-                  repetition.linear_candidates, repetition.LINEAR_NEXT, repetition.LINEAR_BEYOND)
+
+def _lattice(count, previous):
+    """The Copies of a lattice repetition; count(P): copies per axis, or None for no end."""
+    return Copies(lambda P, box: repetition.linear_layout(P.period, count(P), box), repetition.LINEAR_UNIFORMS,
+                  repetition.linear_candidates, repetition.LINEAR_OWN, repetition.LINEAR_NEXT,
+                  repetition.LINEAR_BEYOND, repetition.LINEAR_COPY, previous)
+
+
+# The previous evaluations (Previous): the own cell, q = p - period·round(p/period) ...
+def repeat_point(p, period):
+    return tuple(p[i] - period[i] * glsl_round(p[i] / period[i]) if period[i] != 0.0 else p[i]
+                 for i in range(3))
+
+
+def repeat_neighbor_points(p, period):
+    """... or it and the nearest neighbour cell on each repeated axis (2^k points)."""
+    base, step = [], []
+    for i in range(3):
+        s = period[i]
+        if s == 0.0:
+            base.append(p[i])
+            step.append(0.0)
+            continue
+        c = glsl_round(p[i] / s)
+        q = p[i] - s * c
+        base.append(q)
+        step.append(-s if q >= 0.0 else s)
+    axes = [i for i in range(3) if period[i] != 0.0]
+    out = []
+    for k in range(1 << len(axes)):
+        moved = {axes[j] for j in range(len(axes)) if (k >> j) & 1}
+        out.append(tuple(base[i] + (step[i] if i in moved else 0.0) for i in range(3)))
+    return out
+
+
 _UNBOUNDED_CAVEAT = ("A shape unbounded along a repeated axis (a plane, another repetition) gives no "
                      "boxes to compare: then the own cell and the neighbour on each axis are evaluated, "
                      "a bound only if the shape reaches no farther than that neighbour.")
@@ -137,14 +171,32 @@ domain("repeat", "Repeat",
        "in its cell or overhanging it leaves no holes, and one well inside its cell costs one evaluation "
        "away from the cell borders. A bound for any shape with finite bounds along the repeated axes; "
        "exact near the surface of an exact shape whose copies do not overlap. " + _UNBOUNDED_CAVEAT,
-       "bound", [PERIOD], _repeat_bounds, copies=_LATTICE,
+       "bound", [PERIOD], _repeat_bounds,
+       copies=_lattice(lambda P: None, Previous(lambda p, P: [repeat_point(p, P.period)], "pRepeat({p}, {period})")),
        check=lambda P: _period_messages(P), unbounded=True)
 
 domain("repeat_neighbors", "Repeat (Neighbour-Checked)",
        "The same as Repeat, which now checks the neighbouring copies itself (this node evaluated the "
        "own and the nearest neighbour cell on each axis every time); kept so that scenes using it load.",
-       "bound", [PERIOD], _repeat_bounds, copies=_LATTICE,
+       "bound", [PERIOD], _repeat_bounds,
+       copies=_lattice(lambda P: None, Previous(
+           lambda p, P: repeat_neighbor_points(p, P.period), "pRepeatNeighbor({p}, {period}, {i})",
+           "int({cell_count})")),
+       derived=[Derived("cell_count", "float", lambda P: float(1 << sum(1 for x in P.period if x != 0.0)))],
        check=lambda P: _period_messages(P), unbounded=True)
+
+
+def limited_point(p, period, count):
+    out = []
+    for i in range(3):
+        s, n = period[i], max(count[i], 1.0)
+        if s == 0.0:
+            out.append(p[i])
+            continue
+        o = -0.5 * (n - 1.0)
+        cell = clamp(glsl_round(p[i] / s - o), 0.0, n - 1.0)
+        out.append(p[i] - s * (cell + o))
+    return tuple(out)
 
 
 def _limited_bounds(P, c):
@@ -159,8 +211,8 @@ domain("repeat_limited", "Repeat (Limited)",
        [Param("period", "vec3", (2.0, 2.0, 0.0), 0.0, None, subtype="XYZ_LENGTH"),
         Param("count", "int3", (3, 3, 1), 1, SHAPE_COUNT_MAX, doc="copies per axis")],
        _limited_bounds,
-       copies=Copies(lambda P, box: repetition.linear_layout(P.period, P.count, box), repetition.LINEAR_UNIFORMS,
-                     repetition.linear_candidates, repetition.LINEAR_NEXT, repetition.LINEAR_BEYOND),
+       copies=_lattice(lambda P: P.count, Previous(lambda p, P: [limited_point(p, P.period, P.count)],
+                                                   "pRepeatLimited({p}, {period}, {count})")),
        check=lambda P: _period_messages(P) if any(P.period) else [])
 
 
@@ -182,6 +234,13 @@ domain("mirror", "Mirror", "Mirrors the positive side of the shape across the ch
        glsl_point="mix({p}, abs({p}), {axes})")
 
 
+def polar_point(p, P):
+    r = length2(p[0], p[1])
+    a = math.atan2(p[1], p[0])
+    a -= P.sector * glsl_round(a / P.sector)
+    return (r * math.cos(a), r * math.sin(a), p[2])
+
+
 domain("polar_repeat", "Polar Repeat",
        "`count` copies around the Z axis (the copy on +X is the original): their union, evaluated "
        "nearest bounding box first as Repeat evaluates, so a bound for any shape. A shape that reaches "
@@ -190,7 +249,10 @@ domain("polar_repeat", "Polar Repeat",
        [Param("count", "int", 6, 1, 10000)],
        lambda P, c: _radial_xy(c["shape"]),
        copies=Copies(lambda P, box: repetition.polar_layout(P.count, box), repetition.POLAR_UNIFORMS,
-                     repetition.polar_candidates, repetition.POLAR_NEXT, repetition.POLAR_BEYOND))
+                     repetition.polar_candidates, repetition.POLAR_OWN, repetition.POLAR_NEXT,
+                     repetition.POLAR_BEYOND, repetition.POLAR_COPY,
+                     Previous(polar_point, "pPolar({p}, {sector})")),
+       derived=[Derived("sector", "float", lambda P: 2.0 * math.pi / max(P.count, 1))])
 
 
 # --- deformations -------------------------------------------------------------------------------

@@ -251,7 +251,7 @@ domain("polar_repeat", "Polar Repeat",
        copies=Copies(lambda P, box: repetition.polar_layout(P.count, box), repetition.POLAR_UNIFORMS,
                      repetition.polar_candidates, repetition.POLAR_OWN, repetition.POLAR_NEXT,
                      repetition.POLAR_BEYOND, repetition.POLAR_COPY,
-                     Previous(polar_point, "pPolar({p}, {sector})")),
+                     Previous(lambda p, P: [polar_point(p, P)], "pPolar({p}, {sector})")),
        derived=[Derived("sector", "float", lambda P: 2.0 * math.pi / max(P.count, 1))])
 
 
@@ -263,9 +263,11 @@ domain("elongate", "Elongate",
        [Param("amount", "vec3", (0.5, 0.0, 0.0), 0.0, None, subtype="XYZ_LENGTH")],
        lambda P, c: _grow(c["shape"], P.amount),
        point=lambda p, P: tuple(p[i] - clamp(p[i], -P.amount[i], P.amount[i]) for i in range(3)),
-       post=lambda d, p, P: d + min(maxcomp(sub(vabs(p), P.amount)), 0.0),
+       # Inside the stretched core the shape's own distance is its origin's; the core's depth is
+       # added only where that is inside, or a shape beside its origin gains an interior there.
+       post=lambda d, p, P: d + (min(maxcomp(sub(vabs(p), P.amount)), 0.0) if d <= 0.0 else 0.0),
        glsl_point="{p} - clamp({p}, -{amount}, {amount})",
-       glsl_post="{d} + min(fMaxComp(abs({p}) - {amount}), 0.0)")
+       glsl_post="{d} + min(fMaxComp(abs({p}) - {amount}), 0.0) * step({d}, 0.0)")
 
 
 def twist_point(p, P):

@@ -16,7 +16,9 @@ Here every copy is accounted for, using the shape's bounding box (Graph.node_bou
     first copy past the window on each side), where the search starts.
 The result is min(beyond, the copies evaluated). Each skipped copy is farther than it, so when
 the shape's own distance never exceeds the distance to its surface, neither does the result,
-whichever copies were evaluated.
+whichever copies were evaluated. Inside overlapping copies the search stops at the first copy
+that holds the point (no box is nearer than a negative distance): inside, and no deeper than the
+union is, though a copy evaluated later might say deeper.
 
 The window, on each repeated axis: the copies whose box reaches into the own cell or half a
 period past it on p's side (q = p in its cell's frame, |q| <= period/2; for q >= 0 the interval

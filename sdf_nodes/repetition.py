@@ -9,9 +9,11 @@ Here every copy is accounted for, using the shape's bounding box (Graph.node_bou
 
   * the distance from p to a copy of the box is a lower bound of the distance to that copy, so a
     copy whose box is farther than the best distance found so far cannot be the nearest;
-  * a window of candidate copies around p's own cell is evaluated nearest box first, and only
-    while the box is nearer than the best so far: for a shape well inside its cell that is the
-    own cell alone, except near the cell's border;
+  * of a window of candidate copies around p's own cell, the own cell's copy is evaluated first,
+    then the others nearest box first while the box is nearer than the best so far; a closed-form
+    lower bound of all the others' boxes (`others`: per axis the nearest copy but the own) says
+    cheaply when none can be, which for a shape well inside its cell is everywhere but near the
+    cell's border;
   * every copy outside the window is farther than a closed-form bound (`beyond`: the gap to the
     first copy past the window on each side), where the search starts.
 The result is min(beyond, the copies evaluated). Each skipped copy is farther than it, so when
@@ -25,8 +27,8 @@ period past it on p's side (q = p in its cell's frame, |q| <= period/2; for q >=
 (-period/2, period)). Copies outside it are then at least half a period away from any point of
 the own cell, so `beyond` never shortens a step below that. For a shape that stays inside its
 cell this is the own cell and the neighbour on p's side: the 2^k cells of Quilez's neighbour
-check, which the "all" mode evaluates every time (the neighbour-checked reference, and what
-repeat_neighbors did before this module).
+check, which the "all" mode evaluates every time (the neighbour-checked reference; what
+repeat_neighbors did before, which the "previous" mode still generates).
 
 A shape with no finite bounds along a repeated axis (a plane, a repetition inside) has no boxes
 to compare: there the window is the own cell and the neighbour on p's side, and the copies past

@@ -103,6 +103,13 @@ domain("transform", "Transform",
 # --- repetition ---------------------------------------------------------------------------------
 # Every repetition is the union of its copies, evaluated nearest bounding box first, so that it
 # never overestimates for a shape with finite bounds (sdf_nodes/repetition.py says why and how).
+# repeat_point, repeat_neighbor_points, limited_point and polar_point are what they evaluated
+# before (catalog.Previous: copies="previous", the benchmarks' baseline).
+
+def repeat_point(p, period):
+    return tuple(p[i] - period[i] * glsl_round(p[i] / period[i]) if period[i] != 0.0 else p[i]
+                 for i in range(3))
+
 
 def _repeat_bounds(P, c):
     lo, hi = c["shape"]
@@ -133,14 +140,9 @@ def _lattice(count, previous):
                   repetition.LINEAR_BEYOND, repetition.LINEAR_COPY, previous)
 
 
-# The previous evaluations (Previous): the own cell, q = p - period·round(p/period) ...
-def repeat_point(p, period):
-    return tuple(p[i] - period[i] * glsl_round(p[i] / period[i]) if period[i] != 0.0 else p[i]
-                 for i in range(3))
-
-
 def repeat_neighbor_points(p, period):
-    """... or it and the nearest neighbour cell on each repeated axis (2^k points)."""
+    """The query point in its own cell and in the nearest neighbour cell on each repeated axis:
+    no holes for shapes that overhang their cell by less than half a period."""
     base, step = [], []
     for i in range(3):
         s = period[i]

@@ -11,8 +11,8 @@ import platform
 import sys
 import time
 
-from . import (compile_bench, editing, handwritten, heightfield_methods, mesh_bake, relax, scale,
-               viewport_frame)
+from . import (compile_bench, editing, handwritten, heightfield_methods, mesh_bake, relax, repetition,
+               scale, viewport_frame)
 from .scenes import demo_graphs
 
 
@@ -46,6 +46,7 @@ BENCHES = {
                                        [10, 8, 12], label="city.json"),
     "over_relaxation": lambda env: relax.run(env.renderer, env.demos, progress=env.progress),
     "generated_vs_handwritten": lambda env: handwritten.run(env.renderer, progress=env.progress),
+    "repetition": lambda env: repetition.run(env.renderer, progress=env.progress),
     "scale": lambda env: scale.run(env.renderer, progress=env.progress),
     "viewport_frame": lambda env: viewport_frame.run(env.renderer, env.demos, progress=env.progress),
     "heightfield": lambda env: heightfield_methods.run(env.renderer, progress=env.progress),

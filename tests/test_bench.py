@@ -6,7 +6,7 @@ import random
 
 import pytest
 
-from bench import handwritten, scale
+from bench import handwritten, repetition, scale
 from bench.timing import image_diff
 from glsl import codegen, library
 from glsl.renderer import GLSL_VERSION, SHADING_FILES
@@ -91,3 +91,10 @@ def test_bench_compilation_writes_json(tmp_path, run_cli):
     (res,) = data["results"]
     assert res["name"] == "compilation" and [row["nodes"] for row in res["rows"]] == [10, 100, 1000]
     assert all(row["driver_compile_link_ms"] > 0 for row in res["rows"])
+
+
+@pytest.mark.gpu
+def test_repetition_bench_compares_the_same_city(renderer):
+    res = repetition.run(renderer, size=(32, 18), repeats=1, progress=lambda m: None)
+    assert {(r["path"], r["variant"]) for r in res["rows"]} == {(p, m) for p in ("live", "final") for m in repetition.MODES}
+    assert res["same_image"] and all(r["steps"] > 0 for r in res["rows"])

@@ -50,7 +50,8 @@ class CellLoop:
     """A repetition (its node type's `copies`): out = the smallest of the bound of the copies
     past its candidates and body(point `cell` = the candidate copy's point), over the candidates
     taken nearest bounding box first while that box is nearer than the smallest so far (every
-    candidate in the evaluators' "all" mode). Then `post` if the node has one."""
+    candidate in the evaluators' "all" mode; in their "previous" mode, the smallest of body at
+    the copies' catalog.Previous points). Then `post` if the node has one."""
     out: int
     node: str
     src: int

@@ -10,10 +10,21 @@ from .nodes.primitives import box_distance
 from .program import FAR, BoundBlock, CellLoop, DistStep, PointStep, PostStep, bound_margin, lower
 
 
+COPIES = ("lazy", "all", "previous")
+
+
 class Evaluator:
-    def __init__(self, graph, root=None, bounds=False):
-        """bounds: mirror a shader generated with bounding volumes (sdf_nodes.program)."""
+    def __init__(self, graph, root=None, bounds=False, copies="lazy"):
+        """bounds: mirror a shader generated with bounding volumes (sdf_nodes.program).
+        copies: how repetitions evaluate their candidate copies (sdf_nodes/repetition.py):
+        "lazy", nearest bounding box first while one can be nearer; "all", every candidate
+        (the neighbour-checked reference); "previous", as before repetitions were bounds (the
+        own cell, or it and the nearest neighbour on each axis: catalog.Previous). Each as the
+        shader generated with the same copies."""
+        if copies not in COPIES:
+            raise ValueError(f"copies must be one of {', '.join(COPIES)}, not {copies!r}")
         graph.check()
+        self.lazy, self.previous = copies == "lazy", copies == "previous"
         self.program = lower(graph, root, bounds)
         self.types = {n: CATALOG[graph.nodes[n].type] for n in self.program.nodes}
         self.params = {n: self.types[n].resolve(graph.nodes[n].params) for n in self.program.nodes}
@@ -22,7 +33,10 @@ class Evaluator:
                 height_grid.attach(self.params[n], graph, n)
         # (centre, half size, margin) of every node a BoundBlock tests
         self.boxes = {}
-        node_bounds = graph.node_bounds(root) if bounds else {}
+        node_bounds = graph.node_bounds(root)
+        # Each repetition's layout of its copies, from its shape's bounds.
+        self.layouts = {n: self.types[n].copies.layout(self.params[n], node_bounds[graph.nodes[n].inputs["shape"]])
+                        for n in self.program.nodes if self.types[n].copies is not None}
         for n in (self.program.nodes if bounds else ()):
             lo, hi = node_bounds[n]
             self.boxes[n] = (tuple((a + b) / 2 for a, b in zip(lo, hi)), tuple((b - a) / 2 for a, b in zip(lo, hi)),
@@ -75,12 +89,35 @@ class Evaluator:
                     self._block(s.body, pts, ds, mat)
                     ds[s.out] = ds[s.result]
             elif isinstance(s, CellLoop):
-                best = None
-                for q in t.points(pts[s.src], P):
+                # As the shader: the bound of the copies past the window, then the own cell's
+                # copy, then the others nearest box first while a box is nearer than the best
+                # (sdf_nodes/repetition.py); with copies="all", every candidate in index order.
+                if self.previous:
+                    best = None
+                    for q in t.copies.previous.points(pts[s.src], P):
+                        pts[s.cell] = q
+                        self._block(s.body, pts, ds, mat)
+                        v = ds[s.result]
+                        if best is None or (v[0] if mat else v) < (best[0] if mat else best):
+                            best = v
+                    ds[s.out] = best
+                    continue
+                beyond, own, others, candidates = t.copies.candidates(pts[s.src], self.layouts[s.node])
+                best = (beyond, (0.0, 0.0, 0.0)) if mat else beyond
+                if self.lazy:
+                    first, rest = [candidates[own]], sorted(c for k, c in enumerate(candidates) if k != own)
+                else:
+                    first, rest = candidates, []
+                for k, (bound, _, q) in enumerate(first + rest):
+                    b = best[0] if mat else best
+                    if k == len(first) and others >= b:
+                        break  # no other candidate's box is nearer than best
+                    if k >= len(first) and bound >= b:
+                        break  # this copy's box, and every later one's, is no nearer than best
                     pts[s.cell] = q
                     self._block(s.body, pts, ds, mat)
                     v = ds[s.result]
-                    if best is None or (v[0] if mat else v) < (best[0] if mat else best):
+                    if (v[0] if mat else v) < b:
                         best = v
                 ds[s.out] = best
 

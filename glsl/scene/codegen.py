@@ -115,19 +115,38 @@ def _as_floats(glsl_type, v):
 
 
 class _Generator:
-    def __init__(self, graph, root, params, bounds):
+    def __init__(self, graph, root, params, bounds, copies="lazy"):
         self.graph, self.params_mode = graph, params
         self.program = program_mod.lower(graph, root, bounds)
+        self.copies = copies
         self.uniforms = []
         self.textures = []
         self.slot = 0
         self.refs = {}  # node id -> {field: expression}
         bounded = _bounded_nodes(self.program.steps)
-        node_bounds = graph.node_bounds(root) if bounded else {}
+        repeats = [n for n in self.program.nodes if CATALOG[graph.nodes[n].type].copies is not None
+                   and copies != "previous"]
+        node_bounds = graph.node_bounds(root) if bounded or repeats else {}
         for idx, node_id in enumerate(self.program.nodes):
             self.refs[node_id] = self._node_refs(idx, node_id)
             if node_id in bounded:
                 self.refs[node_id].update(self._bound_refs(idx, node_id, node_bounds[node_id]))
+            if node_id in repeats:
+                self.refs[node_id].update(self._copies_refs(idx, node_id, node_bounds))
+
+    def _copies_refs(self, idx, node_id, node_bounds):
+        """Uniforms of a repetition's layout (sdf_nodes/repetition.py), computed from its
+        parameters and its shape's bounds: an edit that resizes the shape changes numbers only."""
+        node = self.graph.nodes[node_id]
+        t = CATALOG[node.type]
+        layout = t.copies.layout(t.resolve(node.params), node_bounds[node.inputs["shape"]])
+        refs = {}
+        for name, gtype in t.copies.uniforms:
+            u = Uniform(f"u{idx}_{name}", gtype, _as_floats(gtype, layout[name]), node_id, name, self.slot)
+            self.slot += SLOTS[gtype]
+            self.uniforms.append(u)
+            refs[name] = self._ref(u)
+        return refs
 
     def _bound_refs(self, idx, node_id, box):
         """Uniforms of a node's bounding box: computed from its parameters, so an edit that
@@ -262,19 +281,46 @@ class _Generator:
                     lines.append(f"{pad}    {dv}{s.out} = {dv}{s.result};")
                     lines.append(f"{pad}}}")
                     continue
-                elif isinstance(s, program_mod.CellLoop):
+                elif isinstance(s, program_mod.CellLoop) and self.copies == "previous":
                     init = "vec4(1e20, 0.0, 0.0, 0.0)" if material else "1e20"
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {init};")
                     line_nodes.append((len(lines), s.node))
-                    i = f"i{s.cell}"
-                    count = self.fill(t.glsl_cells, s.node, {}) if t.glsl_cells else str(t.cells)
-                    lines.append(f"{pad}for (int {i} = 0; {i} < {count}; {i}++) {{")
-                    cell = self.fill(t.glsl_cell, s.node, {"p": f"p{s.src}", "i": i})
-                    lines.append(f"{pad}    vec3 p{s.cell} = {cell};")
+                    prev, i = t.copies.previous, f"i{s.cell}"
+                    lines.append(f"{pad}for (int {i} = 0; {i} < {self.fill(prev.glsl_count, s.node, {})}; {i}++) {{")
+                    lines.append(f"{pad}    vec3 p{s.cell} = {self.fill(prev.glsl_cell, s.node, {'p': f'p{s.src}', 'i': i})};")
                     emit(s.body, indent + 1)
                     res = f"{dv}{s.result}"
                     comb = f"mOpUnion({dv}{s.out}, {res})" if material else f"min({dv}{s.out}, {res})"
                     lines.append(f"{pad}    {dv}{s.out} = {comb};")
+                    lines.append(f"{pad}}}")
+                    continue
+                elif isinstance(s, program_mod.CellLoop):
+                    # The copies past the candidates bound the result from the start; the own
+                    # cell's copy is evaluated first; at the end of each pass the next copy is
+                    # picked (nearest box first, while one may be nearer than the best so far;
+                    # every candidate in index order with copies="all").
+                    beyond = self.fill(t.copies.glsl_beyond, s.node, {"p": f"p{s.src}"})
+                    init = f"vec4({beyond}, 0.0, 0.0, 0.0)" if material else beyond
+                    lines.append(f"{pad}{dtype} {dv}{s.out} = {init};")
+                    line_nodes.append((len(lines), s.node))
+                    i, last, q = f"i{s.cell}", f"c{s.cell}", f"p{s.cell}"
+                    if self.copies == "lazy":
+                        lines.append(f"{pad}vec2 {last} = vec2(-1.0);")
+                        lines.append(f"{pad}vec3 {q} = {self.fill(t.copies.glsl_own, s.node, {'p': f'p{s.src}'})};")
+                        best = f"{dv}{s.out}.x" if material else f"{dv}{s.out}"
+                        nxt = self.fill(t.copies.glsl_next, s.node,
+                                        {"p": f"p{s.src}", "best": best, "last": last, "q": q})
+                    else:
+                        lines.append(f"{pad}vec3 {q};")
+                        lines.append(f"{pad}{self.fill(t.copies.glsl_copy, s.node, {'p': f'p{s.src}', 'i': '0', 'q': q})};")
+                        nxt = self.fill(t.copies.glsl_copy, s.node, {"p": f"p{s.src}", "i": f"{i} + 1", "q": q})
+                    count = self.refs[s.node]["rep_cells"]
+                    lines.append(f"{pad}for (int {i} = 0; {i} < int({count}); {i}++) {{")
+                    emit(s.body, indent + 1)
+                    res = f"{dv}{s.result}"
+                    comb = f"mOpUnion({dv}{s.out}, {res})" if material else f"min({dv}{s.out}, {res})"
+                    lines.append(f"{pad}    {dv}{s.out} = {comb};")
+                    lines.append(f"{pad}    if (!{nxt}) break;")
                     lines.append(f"{pad}}}")
                     continue
                 line_nodes.append((len(lines), s.node))
@@ -295,12 +341,17 @@ def _bounded_nodes(steps):
     return out
 
 
-def generate(graph, root=None, params="block", material=True, bounds=False):
+def generate(graph, root=None, params="block", material=True, bounds=False, copies="lazy"):
     """Compile a valid graph (call graph.check() first for readable errors). bounds: wrap
-    expensive subtrees in bounding-box tests (sdf_nodes.program)."""
+    expensive subtrees in bounding-box tests (sdf_nodes.program). copies: how repetitions
+    evaluate their copies, "lazy" (nearest box first, while one can be nearer), "all" (every
+    candidate: the neighbour-checked reference) or "previous" (as before they were bounds: the
+    benchmarks' baseline); see sdf_nodes/repetition.py and sdf_nodes.evaluate.Evaluator."""
     if params not in ("block", "uniforms", "constants"):
         raise ValueError(f"params must be block, uniforms or constants, not {params!r}")
-    gen = _Generator(graph, root, params, bounds)
+    if copies not in sdf_nodes.evaluate.COPIES:
+        raise ValueError(f"copies must be one of {', '.join(sdf_nodes.evaluate.COPIES)}, not {copies!r}")
+    gen = _Generator(graph, root, params, bounds, copies)
     parts = []
     if params == "block":
         parts.append(f"layout(std140) uniform {BLOCK_NAME} {{\n    vec4 {BLOCK_ARRAY}[{max(gen.slot, 1)}];\n}};")

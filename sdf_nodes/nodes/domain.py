@@ -2,7 +2,8 @@
 (the child's distance is reshaped). GLSL twins live in glsl/scene/domain.glsl."""
 import math
 
-from ..catalog import Derived, Param, UNBOUNDED, domain
+from .. import repetition
+from ..catalog import Copies, Derived, Param, Previous, UNBOUNDED, domain
 from ..vec import (add, clamp, euler_xyz_matrix, glsl_round, length2, mat3_mul, mat3_transpose,
                    maxcomp, sub, vabs)
 
@@ -100,6 +101,10 @@ domain("transform", "Transform",
 
 
 # --- repetition ---------------------------------------------------------------------------------
+# Every repetition is the union of its copies, evaluated nearest bounding box first, so that it
+# never overestimates for a shape with finite bounds (sdf_nodes/repetition.py says why and how).
+# repeat_point, repeat_neighbor_points, limited_point and polar_point are what they evaluated
+# before (catalog.Previous: copies="previous", the benchmarks' baseline).
 
 def repeat_point(p, period):
     return tuple(p[i] - period[i] * glsl_round(p[i] / period[i]) if period[i] != 0.0 else p[i]
@@ -127,17 +132,17 @@ def _period_messages(P):
 PERIOD = Param("period", "vec3", (2.0, 2.0, 0.0), 0.0, None,
                doc="cell size per axis; 0 leaves that axis unrepeated", subtype="XYZ_LENGTH")
 
-domain("repeat", "Repeat",
-       "Infinite repetition: q = p − period·round(p/period) per axis (0 = not repeated); the "
-       "original stays in place. Exact when the shape is symmetric inside its cell.",
-       "bound", [PERIOD], _repeat_bounds,
-       point=lambda p, P: repeat_point(p, P.period), glsl_point="pRepeat({p}, {period})",
-       check=lambda P: _period_messages(P), unbounded=True)
+
+def _lattice(count, previous):
+    """The Copies of a lattice repetition; count(P): copies per axis, or None for no end."""
+    return Copies(lambda P, box: repetition.linear_layout(P.period, count(P), box), repetition.LINEAR_UNIFORMS,
+                  repetition.linear_candidates, repetition.LINEAR_OWN, repetition.LINEAR_NEXT,
+                  repetition.LINEAR_BEYOND, repetition.LINEAR_COPY, previous)
 
 
 def repeat_neighbor_points(p, period):
-    """The query point in its own cell and in the nearest neighbour cell on each repeated axis,
-    so shapes that are not symmetric inside their cell (or overhang it) leave no holes."""
+    """The query point in its own cell and in the nearest neighbour cell on each repeated axis:
+    no holes for shapes that overhang their cell by less than half a period."""
     base, step = [], []
     for i in range(3):
         s = period[i]
@@ -157,13 +162,28 @@ def repeat_neighbor_points(p, period):
     return out
 
 
-domain("repeat_neighbors", "Repeat (Neighbour-Checked)",
-       "Repetition that also evaluates the nearest neighbour cell on each axis (Quilez's caveat), "
-       "so shapes not symmetric inside their cell have no holes. 2^k evaluations of the shape for "
-       "k repeated axes (four for a city repeated in X and Y).",
+_UNBOUNDED_CAVEAT = ("A shape unbounded along a repeated axis (a plane, another repetition) gives no "
+                     "boxes to compare: then the own cell and the neighbour on each axis are evaluated, "
+                     "a bound only if the shape reaches no farther than that neighbour.")
+
+domain("repeat", "Repeat",
+       "Infinite repetition along the axes whose period is not 0 (the original stays in place): the "
+       "union of every copy. Each point evaluates its own cell's copy and, nearest bounding box first, "
+       "the neighbouring copies whose box is nearer than the best distance so far, so a shape off-centre "
+       "in its cell or overhanging it leaves no holes, and one well inside its cell costs one evaluation "
+       "away from the cell borders. A bound for any shape with finite bounds along the repeated axes; "
+       "exact near the surface of an exact shape whose copies do not overlap. " + _UNBOUNDED_CAVEAT,
        "bound", [PERIOD], _repeat_bounds,
-       points=lambda p, P: repeat_neighbor_points(p, P.period),
-       glsl_cell="pRepeatNeighbor({p}, {period}, {i})", cells=8, glsl_cells="int({cell_count})",
+       copies=_lattice(lambda P: None, Previous(lambda p, P: [repeat_point(p, P.period)], "pRepeat({p}, {period})")),
+       check=lambda P: _period_messages(P), unbounded=True)
+
+domain("repeat_neighbors", "Repeat (Neighbour-Checked)",
+       "The same as Repeat, which now checks the neighbouring copies itself (this node evaluated the "
+       "own and the nearest neighbour cell on each axis every time); kept so that scenes using it load.",
+       "bound", [PERIOD], _repeat_bounds,
+       copies=_lattice(lambda P: None, Previous(
+           lambda p, P: repeat_neighbor_points(p, P.period), "pRepeatNeighbor({p}, {period}, {i})",
+           "int({cell_count})")),
        derived=[Derived("cell_count", "float", lambda P: float(1 << sum(1 for x in P.period if x != 0.0)))],
        check=lambda P: _period_messages(P), unbounded=True)
 
@@ -187,12 +207,14 @@ def _limited_bounds(P, c):
 
 
 domain("repeat_limited", "Repeat (Limited)",
-       "`count` copies per axis spaced by `period`, centred on the original.", "bound",
+       "`count` copies per axis spaced by `period`, centred on the original: their union, evaluated as "
+       "Repeat evaluates, so a bound for any shape with finite bounds along the repeated axes. "
+       + _UNBOUNDED_CAVEAT, "bound",
        [Param("period", "vec3", (2.0, 2.0, 0.0), 0.0, None, subtype="XYZ_LENGTH"),
         Param("count", "int3", (3, 3, 1), 1, SHAPE_COUNT_MAX, doc="copies per axis")],
        _limited_bounds,
-       point=lambda p, P: limited_point(p, P.period, P.count),
-       glsl_point="pRepeatLimited({p}, {period}, {count})",
+       copies=_lattice(lambda P: P.count, Previous(lambda p, P: [limited_point(p, P.period, P.count)],
+                                                   "pRepeatLimited({p}, {period}, {count})")),
        check=lambda P: _period_messages(P) if any(P.period) else [])
 
 
@@ -222,10 +244,16 @@ def polar_point(p, P):
 
 
 domain("polar_repeat", "Polar Repeat",
-       "`count` copies around the Z axis; the copy on +X is the original.", "bound",
+       "`count` copies around the Z axis (the copy on +X is the original): their union, evaluated "
+       "nearest bounding box first as Repeat evaluates, so a bound for any shape. A shape that reaches "
+       "the axis (or is unbounded) makes every copy a candidate: `count` box tests per evaluation.",
+       "bound",
        [Param("count", "int", 6, 1, 10000)],
        lambda P, c: _radial_xy(c["shape"]),
-       point=polar_point, glsl_point="pPolar({p}, {sector})",
+       copies=Copies(lambda P, box: repetition.polar_layout(P.count, box), repetition.POLAR_UNIFORMS,
+                     repetition.polar_candidates, repetition.POLAR_OWN, repetition.POLAR_NEXT,
+                     repetition.POLAR_BEYOND, repetition.POLAR_COPY,
+                     Previous(lambda p, P: [polar_point(p, P)], "pPolar({p}, {sector})")),
        derived=[Derived("sector", "float", lambda P: 2.0 * math.pi / max(P.count, 1))])
 
 
@@ -237,9 +265,11 @@ domain("elongate", "Elongate",
        [Param("amount", "vec3", (0.5, 0.0, 0.0), 0.0, None, subtype="XYZ_LENGTH")],
        lambda P, c: _grow(c["shape"], P.amount),
        point=lambda p, P: tuple(p[i] - clamp(p[i], -P.amount[i], P.amount[i]) for i in range(3)),
-       post=lambda d, p, P: d + min(maxcomp(sub(vabs(p), P.amount)), 0.0),
+       # Inside the stretched core the shape's own distance is its origin's; the core's depth is
+       # added only where that is inside, or a shape beside its origin gains an interior there.
+       post=lambda d, p, P: d + (min(maxcomp(sub(vabs(p), P.amount)), 0.0) if d <= 0.0 else 0.0),
        glsl_point="{p} - clamp({p}, -{amount}, {amount})",
-       glsl_post="{d} + min(maxComp(abs({p}) - {amount}), 0.0)")
+       glsl_post="{d} + min(maxComp(abs({p}) - {amount}), 0.0) * step({d}, 0.0)")
 
 
 def twist_point(p, P):

@@ -4,6 +4,8 @@ Colour rules: union takes the colour of the nearer shape; subtraction keeps the 
 shape being cut (a hole drilled in wood is lined with wood); intersection takes the colour of
 the surface that bounds it. Smooth variants blend the two colours across the blend region.
 """
+import math
+
 from ..catalog import Param, UNBOUNDED, combine
 from ..vec import clamp, vmix
 
@@ -78,5 +80,207 @@ combine("smooth_intersection", "Smooth Intersection", "Intersection with its edg
         lambda ma, mb, P: (smax(ma[0], mb[0], P.k), vmix(mb[1], ma[1], blend_weight(-ma[0], -mb[0], P.k))),
         "fOpSmoothIntersect({a}, {b}, {k})", "mOpSmoothIntersect({a}, {b}, {k})",
         lambda P, c: _overlap(c["a"], c["b"]))
+
+
+# Edge profiles after the formulas of hg_sdf (Mercury's GLSL library), each a curve in the plane
+# of the two distances (a, b) that replaces the sharp corner min(a, b) or max(a, b). Every
+# formula is a bound only where it is Lipschitz-1 in space: a profile that mixes both distances
+# into one term (the chamfer's (a+b)/sqrt(2), the fillet's circle, the columns, the pipe) has
+# a gradient of up to sqrt(2) where the two surfaces meet at an acute angle (it is exact at
+# right angles), and the engraving's (a - |b|)/sqrt(2) likewise, so those are declared approx:
+# they overestimate by up to a factor sqrt(2) (tests/test_operations.py measures it against
+# brute-force distances). Stairs, groove and tongue follow one input's gradient piece by
+# piece, so they stay bounds.
+SQRT2 = math.sqrt(2.0)
+SQRT_HALF = math.sqrt(0.5)
+
+R = Param("radius", "float", 0.2, 0.0, None, doc="how far from each surface the edge starts; 0 is the sharp operation",
+          subtype="DISTANCE")
+
+
+def gmod(x, y):
+    """GLSL's mod: the result has the sign of y (Python's % agrees, but say it as the shader does)."""
+    return x - y * math.floor(x / y)
+
+
+def chamfer_union(a, b, r):
+    # The corner of the (a, b) plane cut by the line a + b = r: a flat face at 45 degrees to both.
+    return min(a, b, (a + b - r) * SQRT_HALF)
+
+
+def chamfer_intersect(a, b, r):
+    return max(a, b, (a + b + r) * SQRT_HALF)
+
+
+def round_union(a, b, r):
+    # Where both are within r: r minus the distance to the fillet's centre line (r, r), a
+    # quarter circle of radius r tangent to both surfaces. Elsewhere min(a, b).
+    return max(r, min(a, b)) - math.hypot(max(r - a, 0.0), max(r - b, 0.0))
+
+
+def round_intersect(a, b, r):
+    return min(-r, max(a, b)) + math.hypot(max(r + a, 0.0), max(r + b, 0.0))
+
+
+def stairs_union(a, b, r, n):
+    # The chamfer's diagonal replaced by n steps of size r/n: the term follows a's gradient on
+    # one kind of face and b's on the other (the triangle wave switches which), so it stays a bound.
+    if r <= 0.0:
+        return min(a, b)
+    s = r / max(n, 1.0)
+    u = b - r
+    return min(a, b, 0.5 * (u + a + abs(gmod(u - a + s, 2.0 * s) - s)))
+
+
+def column_radius(r, n):
+    # n circles of this radius side by side along the chamfer's diagonal fill its length.
+    return r * SQRT2 / ((max(n, 1.0) - 1.0) * 2.0 + SQRT2)
+
+
+def columns_union(a, b, r, n):
+    # Only near the corner (both within r); the cut where that region ends leaves a small
+    # step in the field, as hg_sdf's version does.
+    if r <= 0.0 or not (a < r and b < r):
+        return min(a, b)
+    c = column_radius(r, n)
+    x = (a + b) * SQRT_HALF - r * SQRT_HALF + c * SQRT2  # across the diagonal
+    y = (b - a) * SQRT_HALF                                # along it
+    if round(n) % 2 == 1:
+        y += c
+    y = gmod(y + c, 2.0 * c) - c
+    return min(math.hypot(x, y) - c, x, a, b)
+
+
+def columns_subtract(a, b, r, n):
+    """a with b cut away, the cut edge fluted by n half-columns."""
+    a = -a
+    if r <= 0.0 or not (a < r and b < r):
+        return -min(a, b)
+    c = column_radius(r, n)
+    x = (a + b) * SQRT_HALF - r * SQRT_HALF - c * SQRT_HALF
+    y = (b - a) * SQRT_HALF + c
+    if round(n) % 2 == 1:
+        y += c
+    y = gmod(y + c, 2.0 * c) - c
+    return -min(max(c - math.hypot(x, y), x), a, b)
+
+
+def groove(a, b, depth, half_width):
+    return max(a, min(a + depth, half_width - abs(b)))
+
+
+def tongue(a, b, height, half_width):
+    return min(a, max(a - height, abs(b) - half_width))
+
+
+def engrave(a, b, depth):
+    return max(a, (a + depth - abs(b)) * SQRT_HALF)
+
+
+def pipe(a, b, r):
+    return math.hypot(a, b) - r
+
+
+def _nearer(ma, mb):
+    return ma[1] if ma[0] <= mb[0] else mb[1]
+
+
+def _outer(ma, mb):
+    return ma[1] if ma[0] >= mb[0] else mb[1]
+
+
+def _hull_with(box, extra):
+    """box grown to hold extra, unless extra is empty (the two grown boxes do not meet)."""
+    if all(x <= y for x, y in zip(*extra)):
+        return _hull(box, extra)
+    return box
+
+
+def _blend_union_bounds(A, B, r):
+    """The shapes, and the blend: it adds only points within r of both."""
+    return _hull_with(_hull(A, B), _overlap(_grow(A, r), _grow(B, r)))
+
+
+COUNT_STAIRS = Param("count", "int", 4, 1, 1000, doc="steps across the blend")
+COUNT_COLUMNS = Param("count", "int", 3, 1, 1000, doc="columns across the blend")
+
+
+def _family(key, label, what, exact_u, exact_si, extra, fu, fs, fi, glsl_name, color_union, color_inter):
+    """Union, subtraction and intersection of one edge profile: three node types. Colours:
+    union and intersection take `color_union`/`color_inter`, subtraction keeps a's colour."""
+    params = [R] + extra
+    names = [p.name for p in params]
+    args = ", ".join("{" + n + "}" for n in names)
+
+    def vals(P):
+        return [getattr(P, n) for n in names]
+
+    combine(f"{key}_union", f"{label} Union", f"Union with {what} over `radius`.", exact_u, params,
+            lambda a, b, P: fu(a, b, *vals(P)),
+            lambda ma, mb, P: (fu(ma[0], mb[0], *vals(P)), color_union(ma, mb, P)),
+            f"fOpUnion{glsl_name}({{a}}, {{b}}, {args})", f"mOpUnion{glsl_name}({{a}}, {{b}}, {args})",
+            lambda P, c: _blend_union_bounds(c["a"], c["b"], P.radius))
+    combine(f"{key}_subtraction", f"{label} Subtraction", f"`a` with `b` cut away, the cut edge {what}.",
+            exact_si, params,
+            lambda a, b, P: fs(a, b, *vals(P)),
+            lambda ma, mb, P: (fs(ma[0], mb[0], *vals(P)), ma[1]),
+            f"fOpSubtract{glsl_name}({{a}}, {{b}}, {args})", f"mOpSubtract{glsl_name}({{a}}, {{b}}, {args})",
+            lambda P, c: c["a"], negated_inputs=("b",))
+    combine(f"{key}_intersection", f"{label} Intersection", f"Intersection with its edges {what}.",
+            exact_si, params,
+            lambda a, b, P: fi(a, b, *vals(P)),
+            lambda ma, mb, P: (fi(ma[0], mb[0], *vals(P)), color_inter(ma, mb, P)),
+            f"fOpIntersect{glsl_name}({{a}}, {{b}}, {args})", f"mOpIntersect{glsl_name}({{a}}, {{b}}, {args})",
+            lambda P, c: _overlap(c["a"], c["b"]))
+
+
+# Flat-faced profiles keep the sharp rule (the nearer or the bounding surface's colour), so the
+# colour seam runs along the line a = b across the blend; the fillet blends colours over its
+# radius as the smooth booleans do.
+_family("chamfer", "Chamfer", "cut flat at 45 degrees (hg_sdf's chamfer)", "approx", "approx", [],
+        chamfer_union, lambda a, b, r: chamfer_intersect(a, -b, r), chamfer_intersect, "Chamfer",
+        lambda ma, mb, P: _nearer(ma, mb), lambda ma, mb, P: _outer(ma, mb))
+_family("round", "Round", "filleted by a circle of that radius (hg_sdf's round)", "approx", "approx", [],
+        round_union, lambda a, b, r: round_intersect(a, -b, r), round_intersect, "Round",
+        lambda ma, mb, P: vmix(mb[1], ma[1], blend_weight(ma[0], mb[0], P.radius)),
+        lambda ma, mb, P: vmix(mb[1], ma[1], blend_weight(-ma[0], -mb[0], P.radius)))
+_family("stairs", "Stairs", "cut into `count` steps", "bound", "bound", [COUNT_STAIRS],
+        stairs_union, lambda a, b, r, n: -stairs_union(-a, b, r, n), lambda a, b, r, n: -stairs_union(-a, -b, r, n),
+        "Stairs", lambda ma, mb, P: _nearer(ma, mb), lambda ma, mb, P: _outer(ma, mb))
+_family("columns", "Columns", "fluted by `count` columns", "approx", "approx", [COUNT_COLUMNS],
+        columns_union, columns_subtract, lambda a, b, r, n: columns_subtract(a, -b, r, n), "Columns",
+        lambda ma, mb, P: _nearer(ma, mb), lambda ma, mb, P: _outer(ma, mb))
+
+DEPTH = Param("depth", "float", 0.1, 0.0, None, doc="how deep into `a`", subtype="DISTANCE")
+HALF_WIDTH = Param("half_width", "float", 0.05, 0.0, None, doc="half the width, either side of `b`'s surface",
+                   subtype="DISTANCE")
+
+combine("groove", "Groove", "A slot `depth` deep and `2 half_width` wide cut into `a` along `b`'s surface.",
+        "bound", [DEPTH, HALF_WIDTH],
+        lambda a, b, P: groove(a, b, P.depth, P.half_width),
+        lambda ma, mb, P: (groove(ma[0], mb[0], P.depth, P.half_width), ma[1]),
+        "fOpGroove({a}, {b}, {depth}, {half_width})", "mOpGroove({a}, {b}, {depth}, {half_width})",
+        lambda P, c: c["a"], negated_inputs=("b",))
+
+combine("tongue", "Tongue", "A ridge `height` high and `2 half_width` wide added to `a` along `b`'s surface.",
+        "bound", [Param("height", "float", 0.1, 0.0, None, doc="how far out of `a`", subtype="DISTANCE"), HALF_WIDTH],
+        lambda a, b, P: tongue(a, b, P.height, P.half_width),
+        lambda ma, mb, P: (tongue(ma[0], mb[0], P.height, P.half_width), ma[1]),
+        "fOpTongue({a}, {b}, {height}, {half_width})", "mOpTongue({a}, {b}, {height}, {half_width})",
+        lambda P, c: _hull_with(c["a"], _overlap(_grow(c["a"], P.height), _grow(c["b"], P.half_width))))
+
+combine("engrave", "Engrave", "A V-groove `depth` deep, walls at 45 degrees, cut into `a` along `b`'s surface.",
+        "approx", [DEPTH],
+        lambda a, b, P: engrave(a, b, P.depth),
+        lambda ma, mb, P: (engrave(ma[0], mb[0], P.depth), ma[1]),
+        "fOpEngrave({a}, {b}, {depth})", "mOpEngrave({a}, {b}, {depth})",
+        lambda P, c: c["a"], negated_inputs=("b",))
+
+combine("pipe", "Pipe", "A tube of `radius` along the curve where both surfaces meet.", "approx",
+        [Param("radius", "float", 0.05, 0.0, None, doc="the tube's radius", subtype="DISTANCE")],
+        lambda a, b, P: pipe(a, b, P.radius),
+        lambda ma, mb, P: (pipe(ma[0], mb[0], P.radius), vmix(mb[1], ma[1], blend_weight(abs(ma[0]), abs(mb[0]), P.radius))),
+        "fOpPipe({a}, {b}, {radius})", "mOpPipe({a}, {b}, {radius})",
+        lambda P, c: _overlap(_grow(c["a"], P.radius), _grow(c["b"], P.radius)))
 
 __all__ = ["smin", "smax", "UNBOUNDED"]

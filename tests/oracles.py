@@ -140,3 +140,91 @@ def random_points(rng, half, n, far=0):
         r = rng.uniform(2, 6)
         pts.append(tuple(x / L * r for x in d))
     return pts
+
+
+# Combinators: each written here from its geometric description in the plane of the two
+# distances (a, b), not from sdf_nodes/nodes/booleans.py; `radius` 0.2 and the counts below.
+C45 = math.cos(math.pi / 4)
+
+
+def _nearest_multiple_gap(x, period):
+    """|x - k·period| for the nearest integer k."""
+    return abs(x - period * math.floor(x / period + 0.5))
+
+
+def _stairs_union(a, b, r, n):
+    # Steps of size r/n along the diagonal a + b = r: the height above the diagonal's line
+    # grows by a triangle wave of period 2r/n in the along-diagonal coordinate b - a - r.
+    return min(a, b, 0.5 * (a + b - r + _nearest_multiple_gap(b - a - r, 2 * r / n)))
+
+
+def _column_radius(r, n):
+    # n touching circles whose outer tangents span the diagonal from (0, r) to (r, 0)
+    return r * math.sqrt(2) / (2 * (n - 1) + math.sqrt(2))
+
+
+def _nearest_centre(a, b, line, first, c):
+    """Distance from (a, b) to the nearest of the circle centres spaced 2c along the line
+    a + b = line, the centres where (b - a)/sqrt(2) = first + 2ck."""
+    along = (b - a) * C45
+    k = math.floor((along - first) / (2 * c) + 0.5)
+    across = (a + b - line) * C45
+    return math.hypot(across, along - (first + 2 * c * k))
+
+
+def _columns_union(a, b, r, n):
+    if not (a < r and b < r):
+        return min(a, b)
+    c = _column_radius(r, n)
+    line = r - 2 * c
+    first = -c if n % 2 == 1 else 0.0
+    return min(a, b, (a + b - line) * C45, _nearest_centre(a, b, line, first, c) - c)
+
+
+def _columns_subtract(a, b, r, n):
+    """a minus b: the complement of a and b united by half-columns cut out of the corner."""
+    na = -a
+    if not (na < r and b < r):
+        return -min(na, b)
+    c = _column_radius(r, n)
+    line = r + c
+    first = -c - (c if n % 2 == 1 else 0.0)
+    hollow = max(c - _nearest_centre(na, b, line, first, c), (na + b - line) * C45)
+    return -min(hollow, na, b)
+
+
+def _round_union(a, b, r):
+    # inside the corner, the distance to a quarter circle of radius r centred at (r, r)
+    return r - math.hypot(r - a, r - b) if a < r and b < r else min(a, b)
+
+
+COMBINERS = {
+    "chamfer_union": ({"radius": 0.2}, lambda a, b: min(a, b, (a + b - 0.2) * C45)),
+    "chamfer_subtraction": ({"radius": 0.2}, lambda a, b: max(a, -b, (a - b + 0.2) * C45)),
+    "chamfer_intersection": ({"radius": 0.2}, lambda a, b: max(a, b, (a + b + 0.2) * C45)),
+    "round_union": ({"radius": 0.2}, lambda a, b: _round_union(a, b, 0.2)),
+    "round_subtraction": ({"radius": 0.2}, lambda a, b: -_round_union(-a, b, 0.2)),
+    "round_intersection": ({"radius": 0.2}, lambda a, b: -_round_union(-a, -b, 0.2)),
+    "stairs_union": ({"radius": 0.2, "count": 4}, lambda a, b: _stairs_union(a, b, 0.2, 4)),
+    "stairs_subtraction": ({"radius": 0.2, "count": 4}, lambda a, b: -_stairs_union(-a, b, 0.2, 4)),
+    "stairs_intersection": ({"radius": 0.2, "count": 3}, lambda a, b: -_stairs_union(-a, -b, 0.2, 3)),
+    "columns_union": ({"radius": 0.2, "count": 3}, lambda a, b: _columns_union(a, b, 0.2, 3)),
+    "columns_subtraction": ({"radius": 0.2, "count": 4}, lambda a, b: _columns_subtract(a, b, 0.2, 4)),
+    "columns_intersection": ({"radius": 0.2, "count": 3}, lambda a, b: _columns_subtract(a, -b, 0.2, 3)),
+    # a slot 0.1 deep, 0.12 wide: the cut region is a > -depth and |b| < half width
+    "groove": ({"depth": 0.1, "half_width": 0.06}, lambda a, b: max(a, -max(-(a + 0.1), abs(b) - 0.06))),
+    # a ridge 0.1 high: the added region is a < height and |b| < half width
+    "tongue": ({"height": 0.1, "half_width": 0.06}, lambda a, b: min(a, max(a - 0.1, abs(b) - 0.06))),
+    # a V cut: removed where a + depth > |b|, the walls at 45 degrees
+    "engrave": ({"depth": 0.12}, lambda a, b: max(a, (a + 0.12 - abs(b)) * C45)),
+    "pipe": ({"radius": 0.08}, lambda a, b: math.hypot(a, b) - 0.08),
+}
+
+
+def box_exact(p, c, h):
+    q = [abs(p[i] - c[i]) - h[i] for i in range(3)]
+    return _ln(*(max(x, 0.0) for x in q)) + min(max(q), 0.0)
+
+
+def sphere_exact(p, c, r):
+    return _ln(*(p[i] - c[i] for i in range(3))) - r

@@ -190,3 +190,135 @@ def test_transform_matches_translate_rotate_scale_chain():
     a, b = Evaluator(g, "t"), Evaluator(g, "m")
     for p in POINTS:
         assert a.distance(p) == pytest.approx(b.distance(p))
+
+
+# --- Edge-profile combinators (chamfer, round, stairs, columns, groove, tongue, engrave, pipe)
+# against the formulas of tests/oracles.py and brute-force distances to the surface they make.
+
+from oracles import COMBINERS, box_exact, brute_distance, sphere_exact, surface_samples  # noqa: E402
+from sdf_nodes import CATALOG  # noqa: E402
+
+BOX = ((0.2, 0.1, 0.0), (0.5, 0.4, 0.3))
+BALL = ((0.4, 0.0, 0.25), 0.45)
+PROFILES = sorted(COMBINERS)
+SQRT2 = math.sqrt(2)
+
+
+def profile_scene(name, params):
+    g = Graph()
+    g.add("a", "box", center=list(BOX[0]), half_size=list(BOX[1]), color=[1, 0, 0])
+    g.add("b", "sphere", center=list(BALL[0]), radius=BALL[1], color=[0, 0, 1])
+    g.output = g.add("op", name, a="a", b="b", **params)
+    return g
+
+
+def oracle_field(name):
+    f = COMBINERS[name][1]
+    return lambda p: f(box_exact(p, *BOX), sphere_exact(p, *BALL))
+
+
+def test_every_combinator_has_an_oracle():
+    combiners = {n for n, t in CATALOG.items() if t.role == "combine"}
+    old = {"union", "subtraction", "intersection", "smooth_union", "smooth_subtraction", "smooth_intersection"}
+    assert combiners - old == set(COMBINERS)
+
+
+# Points near the blends: around the seam of the box and the ball, where the profiles act.
+NEAR = [tuple(RNG.uniform(-0.6, 1.0) for _ in range(3)) for _ in range(300)]
+
+
+@pytest.mark.parametrize("name", PROFILES)
+def test_profile_matches_its_formula(name):
+    params, _ = COMBINERS[name]
+    ev = Evaluator(profile_scene(name, params))
+    field = oracle_field(name)
+    for p in NEAR:
+        assert ev.distance(p) == pytest.approx(field(p), abs=1e-9), (name, p)
+
+
+@pytest.mark.parametrize("name", PROFILES)
+def test_profile_with_zero_size_is_the_sharp_operation(name):
+    t = CATALOG[name]
+    zero = {p.name: 0.0 for p in t.params if p.kind == "float"}
+    g = profile_scene(name, zero)
+    ev, a, b = Evaluator(g), Evaluator(g, "a"), Evaluator(g, "b")
+    sharp = {"union": min, "subtraction": lambda x, y: max(x, -y), "intersection": max,
+             "pipe": lambda x, y: math.hypot(x, y)}
+    for p in NEAR[:100]:
+        da, db, d = a.distance(p), b.distance(p), ev.distance(p)
+        if name in ("groove", "tongue", "engrave"):
+            assert (d < 0) == (da < 0) or min(abs(da), abs(db)) < 1e-9, (name, p)  # nothing cut or added
+        else:
+            assert (d < 0) == (sharp[name.split("_")[-1]](da, db) < 0), (name, p)  # the same surface
+
+
+def expected_colour(name, da, db):
+    """The colour rules, from the module's doc: red is a's colour, blue b's."""
+    r = COMBINERS[name][0].get("radius", 0.0)
+
+    def mixed(w):
+        w = min(max(w, 0.0), 1.0)
+        return (w, 0.0, 1.0 - w)
+    if name.endswith("_subtraction") or name in ("groove", "tongue", "engrave"):
+        return (1.0, 0.0, 0.0)
+    if name == "round_union":
+        return mixed(0.5 + 0.5 * (db - da) / r)
+    if name == "round_intersection":
+        return mixed(0.5 + 0.5 * (da - db) / r)
+    if name == "pipe":
+        return mixed(0.5 + 0.5 * (abs(db) - abs(da)) / r)
+    if name.endswith("_union"):
+        return (1.0, 0.0, 0.0) if da <= db else (0.0, 0.0, 1.0)
+    return (1.0, 0.0, 0.0) if da >= db else (0.0, 0.0, 1.0)
+
+
+@pytest.mark.parametrize("name", PROFILES)
+def test_profile_colour_rule(name):
+    params, _ = COMBINERS[name]
+    ev = Evaluator(profile_scene(name, params))
+    for p in NEAR:
+        da, db = box_exact(p, *BOX), sphere_exact(p, *BALL)
+        assert ev.material(p)[1] == pytest.approx(expected_colour(name, da, db), abs=1e-9), (name, p)
+
+
+@pytest.mark.gpu
+@pytest.mark.parametrize("name", PROFILES)
+def test_gpu_profile_matches_its_formula_and_colour(renderer, name):
+    params, _ = COMBINERS[name]
+    field = oracle_field(name)
+    # off the colour seam a = b, where float32 may pick the other side
+    pts = [p for p in NEAR if abs(box_exact(p, *BOX) - sphere_exact(p, *BALL)) > 1e-3]
+    gpu, mats = renderer.probe(profile_scene(name, params), pts, with_material=True)
+    for p, d, m in zip(pts, gpu, mats):
+        assert d == pytest.approx(field(p), abs=2e-4), (name, p)
+        want = expected_colour(name, box_exact(p, *BOX), sphere_exact(p, *BALL))
+        assert m[1:] == pytest.approx(want, abs=1e-4), (name, p)
+
+
+C45 = math.cos(math.pi / 4)
+H = 0.03
+
+
+@pytest.mark.parametrize("name", PROFILES)
+def test_profile_exactness_against_brute_force(name):
+    """bound: |d| never exceeds the distance to the surface; approx (a profile that mixes both
+    distances into one term): within the factor sqrt(2) that its gradient can reach."""
+    params, _ = COMBINERS[name]
+    t = CATALOG[name]
+    ev = Evaluator(profile_scene(name, params))
+    field = oracle_field(name)
+    samples = surface_samples(lambda p: field(p) < 0, 1.0, H)
+    assert len(samples) > 500
+    rng = random.Random(len(name))
+    pts = [tuple(rng.uniform(-0.8, 1.1) for _ in range(3)) for _ in range(80)]
+    factor = {"bound": 1.0, "approx": SQRT2}[t.exactness]
+    worst = 0.0
+    for p in pts:
+        d = ev.distance(p)
+        true = brute_distance(p, samples)  # >= the true distance, by at most ~H
+        if true > H:
+            assert (d < 0) == (field(p) < 0), (name, p, d)
+        assert abs(d) <= factor * true + 2e-3, (name, p, d, true)
+        if true > 2 * H:
+            worst = max(worst, abs(d) / true)
+    print(f"{name}: {t.exactness}, max |d|/distance {worst:.3f}")

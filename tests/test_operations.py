@@ -309,6 +309,8 @@ def test_profile_exactness_against_brute_force(name):
     field = oracle_field(name)
     samples = surface_samples(lambda p: field(p) < 0, 1.0, H)
     assert len(samples) > 500
+    lo, hi = profile_scene(name, params).bounds()  # the declared bounds hold the whole surface
+    assert all(lo[i] - 1e-4 <= s[i] <= hi[i] + 1e-4 for s in samples for i in range(3)), name
     rng = random.Random(len(name))
     pts = [tuple(rng.uniform(-0.8, 1.1) for _ in range(3)) for _ in range(80)]
     factor = {"bound": 1.0, "approx": SQRT2}[t.exactness]

@@ -15,6 +15,12 @@ Roles:
              post(d, p, P) -> d corrects the child's distance; either may be absent.
              A domain with `cells` > 1 evaluates the child at several points (points(p, P))
              and takes the smallest distance (GLSL: a loop over `glsl_cell` with {i}).
+
+Dimensions: a node's output is a 3D shape (dims 3) or a 2D profile (dims 2): a distance in
+the XY plane, which the node reads from p.xy and which only Extrude and Revolve (input_dims 2)
+turn into a shape. A combine node has dims None: its output has its inputs' dims, and both
+must agree (so booleans and edge profiles work on profiles too). Validation (sdf_nodes.graph)
+names the node where a link joins the two kinds.
 """
 from dataclasses import dataclass
 import math
@@ -36,7 +42,7 @@ KIND_GLSL = {
 }
 
 EXACTNESS = ("exact", "bound", "approx")
-CATEGORIES = ("Primitives", "Booleans", "Domain", "Modifiers", "Building", "Heightfield")
+CATEGORIES = ("Primitives", "Booleans", "Domain", "Modifiers", "Building", "Heightfield", "Profiles")
 UNBOUNDED = float("inf")
 
 
@@ -116,6 +122,10 @@ class NodeType:
     # Inputs whose distance the node negates (subtraction's cutter): far from their bounds they
     # may be left out, but not replaced by the smaller distance to the bounds.
     negated_inputs: tuple = ()
+    # What the output is (3: a shape, 2: a profile in the XY plane; None: as its inputs, the
+    # combine nodes), and what a domain node's `shape` input must be.
+    dims: Optional[int] = 3
+    input_dims: int = 3
 
     def param(self, name):
         for p in self.params:
@@ -181,22 +191,30 @@ def primitive(name, label, doc, exactness, params, distance, glsl, bounds, deriv
                    material=material, glsl_material=glsl_material, cost=cost, unbounded=unbounded)
 
 
+def profile(name, label, doc, exactness, params, distance, glsl, bounds, check=None):
+    """A 2D profile: distance(p, P) from p[0], p[1]; bounds in the plane (z from 0 to 0: Extrude
+    and Revolve evaluate their profile at z = 0)."""
+    return declare(name=name, label=label, category="Profiles", role="primitive", doc=doc,
+                   exactness=exactness, params=tuple(params) + (COLOR,), distance=distance,
+                   glsl=glsl, bounds=bounds, check=check, dims=2)
+
+
 def combine(name, label, doc, exactness, params, distance, material, glsl, glsl_material, bounds,
             category="Booleans", negated_inputs=None):
     return declare(name=name, label=label, category=category, role="combine", doc=doc,
                    exactness=exactness, params=tuple(params), inputs=("a", "b"),
                    distance=distance, material=material, glsl=glsl, glsl_material=glsl_material,
-                   bounds=bounds, negated_inputs=negated_inputs)
+                   bounds=bounds, negated_inputs=negated_inputs, dims=None)
 
 
 def domain(name, label, doc, exactness, params, bounds, point=None, post=None, glsl_point="",
            glsl_post="", derived=(), points=None, glsl_cell="", cells=1, category="Domain",
-           check=None, unbounded=None, glsl_cells=None):
+           check=None, unbounded=None, glsl_cells=None, input_dims=None):
     return declare(name=name, label=label, category=category, role="domain", doc=doc,
                    exactness=exactness, params=tuple(params), inputs=("shape",), point=point,
                    post=post, glsl_point=glsl_point, glsl_post=glsl_post, derived=tuple(derived),
                    points=points, glsl_cell=glsl_cell, cells=cells, bounds=bounds, check=check,
-                   unbounded=unbounded, glsl_cells=glsl_cells)
+                   unbounded=unbounded, glsl_cells=glsl_cells, input_dims=input_dims)
 
 
 def centered_bounds(center, half):

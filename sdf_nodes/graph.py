@@ -204,6 +204,10 @@ class Graph:
             problems.extend(Problem(None, m) for m in settings.messages(name, values))
         for node_id, node in self.nodes.items():
             problems.extend(Problem(node_id, m) for m in _node_messages(node, self.nodes, self.base_dir))
+        dims, mixed = self.dims()
+        problems.extend(Problem(node_id, m) for node_id, m in mixed)
+        if dims.get(self.output) == 2:
+            problems.append(Problem(self.output, "the output is a 2D profile: Extrude or Revolve it into a shape"))
         if self.output is None:
             problems.append(Problem(None, "the scene has no output node"))
         elif self.output not in self.nodes:
@@ -223,6 +227,57 @@ class Graph:
             err.problems = problems
             raise err
         return self
+
+    def dims(self):
+        """({node id: 2 (a profile) or 3 (a shape)}, [(node id, message)] for every link that
+        joins a profile to an input needing a shape or the other way round). Nodes of unknown
+        type, on a cycle, or below a mismatch have no entry, so one mistake is named once."""
+        dims, mixed = {}, []
+        for node_id in self._post_order():
+            node = self.nodes[node_id]
+            t = CATALOG.get(node.type) if isinstance(node.type, str) else None
+            if t is None:
+                continue
+            # a link that is not a node id (a mistake named elsewhere) has no kind
+            kids = {name: dims.get(node.inputs[name]) if isinstance(node.inputs.get(name), str) else None
+                    for name in t.inputs}
+            if t.role == "primitive":
+                dims[node_id] = t.dims
+            elif t.role == "domain":
+                got = kids["shape"]
+                if got is not None and got != t.input_dims:
+                    mixed.append((node_id, f"input shape is {_DIMS_NAME[got]}: {t.label} needs {_DIMS_NAME[t.input_dims]}"
+                                           f" ({_DIMS_HINT[t.input_dims]})"))
+                dims[node_id] = t.dims
+            else:
+                a, b = kids["a"], kids["b"]
+                if a is not None and b is not None:
+                    if a == b:
+                        dims[node_id] = a
+                    else:
+                        mixed.append((node_id, f"input a is {_DIMS_NAME[a]} and input b {_DIMS_NAME[b]}: join two "
+                                               "shapes or two profiles (Extrude or Revolve the profile)"))
+        return dims, mixed
+
+    def _post_order(self):
+        """Every node, children before parents, links that close a cycle left out."""
+        order, state = [], {}
+        for root in self.nodes:
+            if root in state:
+                continue
+            state[root] = 1
+            stack = [(root, iter(self.children(root)))]
+            while stack:
+                node_id, it = stack[-1]
+                nxt = next(it, None)
+                if nxt is None:
+                    state[node_id] = 2
+                    order.append(node_id)
+                    stack.pop()
+                elif nxt not in state:
+                    state[nxt] = 1
+                    stack.append((nxt, iter(self.children(nxt))))
+        return order
 
     def children(self, node_id):
         node = self.nodes[node_id]
@@ -335,6 +390,10 @@ def _plain(v):
     if isinstance(v, tuple):
         return [_plain(x) for x in v]
     return v
+
+
+_DIMS_NAME = {2: "a 2D profile", 3: "a 3D shape"}
+_DIMS_HINT = {3: "Extrude or Revolve the profile first", 2: "one from the Profiles menu, or booleans of them"}
 
 
 def _node_messages(node, nodes, base_dir=None):

@@ -7,8 +7,14 @@ def graph_for(type_name):
     """A graph whose output is a node of type_name over simple children."""
     t = CATALOG[type_name]
     g = Graph()
-    if t.role == "primitive":
+    if t.role == "primitive" and t.dims == 2:  # a profile is seen through an extrusion
+        g.add("n", type_name)
+        g.output = g.add("x", "extrude", shape="n", half_height=0.4)
+    elif t.role == "primitive":
         g.output = g.add("n", type_name)
+    elif t.input_dims == 2:
+        g.add("c", "rounded_rectangle", half_x=0.35, half_y=0.25, radius=0.05, color=[0.2, 0.7, 0.3])
+        g.output = g.add("n", type_name, shape="c")
     elif t.role == "combine":
         g.add("a", "box", center=[0.2, 0.1, 0.0], half_size=[0.5, 0.4, 0.3], color=[0.9, 0.2, 0.1])
         g.add("b", "sphere", center=[0.4, 0.0, 0.2], radius=0.45, color=[0.1, 0.3, 0.9])
@@ -44,14 +50,18 @@ def random_params(rng, t):
         out["normal"] = [0.1, 0.2, 1.0]
     if t.name in ("twist", "bend"):
         out["rate"] = round(rng.uniform(-0.5, 0.5), 3)
+    if t.name == "extrude":
+        out["rounding"] = min(out["rounding"], out["half_height"])
+        out["taper"] = round(rng.uniform(-0.5, 0.5), 3)
     return out
 
 
 def random_graph(rng, size=8, types=None):
     """A random valid tree of about `size` nodes using every role."""
     names = types or list(CATALOG)
-    prims = [n for n in names if CATALOG[n].role == "primitive"]
-    ops = [n for n in names if CATALOG[n].role != "primitive"]
+    # by what they give: 3 (a shape) or 2 (a profile); combine nodes give what they are given
+    prims = {d: [n for n in names if CATALOG[n].role == "primitive" and CATALOG[n].dims == d] for d in (2, 3)}
+    ops = {d: [n for n in names if CATALOG[n].role != "primitive" and CATALOG[n].dims in (d, None)] for d in (2, 3)}
     g = Graph()
     counter = [0]
 
@@ -59,17 +69,19 @@ def random_graph(rng, size=8, types=None):
         counter[0] += 1
         return f"n{counter[0]}"
 
-    def build(budget):
-        if budget <= 1 or rng.random() < 0.25:
-            name = rng.choice(prims)
+    def build(budget, dims=3):
+        if budget <= 1 or rng.random() < 0.25 or not ops[dims]:
+            name = rng.choice(prims[dims])
             return g.add(new_id(), name, **random_params(rng, CATALOG[name]))
-        name = rng.choice(ops)
+        name = rng.choice(ops[dims])
         t = CATALOG[name]
         if t.role == "combine":
-            a = build(budget // 2)
-            b = build(budget - budget // 2 - 1)
+            a = build(budget // 2, dims)
+            b = build(budget - budget // 2 - 1, dims)
             return g.add(new_id(), name, a=a, b=b, **random_params(rng, t))
-        child = build(budget - 1)
+        if t.input_dims == 2 and not prims[2]:
+            return build(budget, dims)
+        child = build(budget - 1, t.input_dims)
         return g.add(new_id(), name, shape=child, **random_params(rng, t))
 
     g.output = build(size)

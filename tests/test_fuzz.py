@@ -12,8 +12,10 @@ from glsl.scene import codegen
 from sdf_nodes import CATALOG, Graph, Problem, SceneError
 from sdf_nodes.evaluate import Evaluator
 
-PRIMITIVES = sorted(n for n, t in CATALOG.items() if t.role == "primitive")
-OPERATIONS = sorted(n for n, t in CATALOG.items() if t.role != "primitive")
+# by what they give: 3 (a shape) or 2 (a profile); combine nodes give what they are given
+PRIMITIVES = {d: sorted(n for n, t in CATALOG.items() if t.role == "primitive" and t.dims == d) for d in (2, 3)}
+OPERATIONS = {d: sorted(n for n, t in CATALOG.items() if t.role != "primitive" and t.dims in (d, None))
+              for d in (2, 3)}
 WRAP = "#version 330 core\n{}\nout vec4 o;\nvoid main() {{ vec3 p = gl_FragCoord.xyz; o = vec4(map(p)) + mapMaterial(p); }}\n"
 
 
@@ -53,16 +55,16 @@ def graphs(draw, max_nodes=9):
         count[0] += 1
         return g.add(f"n{count[0]}", type_name, **params, **links)
 
-    def build(budget):
+    def build(budget, dims=3):
         if budget <= 1 or draw(st.integers(0, 3)) == 0:
-            return node(draw(st.sampled_from(PRIMITIVES)))
-        name = draw(st.sampled_from(OPERATIONS))
+            return node(draw(st.sampled_from(PRIMITIVES[dims])))
+        name = draw(st.sampled_from(OPERATIONS[dims]))
         t = CATALOG[name]
         if t.role == "combine":
-            a = build(budget // 2)
-            b = build(budget - budget // 2 - 1)
+            a = build(budget // 2, dims)
+            b = build(budget - budget // 2 - 1, dims)
             return node(name, a=a, b=b)
-        return node(name, shape=build(budget - 1))
+        return node(name, shape=build(budget - 1, t.input_dims))
 
     g.output = build(draw(st.integers(1, max_nodes)))
     return g

@@ -10,7 +10,7 @@ from sdf_nodes import CATALOG, Graph
 from sdf_nodes.evaluate import Evaluator
 from oracles import SHAPES, brute_distance, random_points, surface_samples
 
-PRIMITIVES = [n for n, t in CATALOG.items() if t.role == "primitive"]
+PRIMITIVES = [n for n, t in CATALOG.items() if t.role == "primitive" and t.dims == 3]  # profiles: test_profiles.py
 H = 0.03  # surface sampling grid spacing
 
 

@@ -13,6 +13,7 @@ CATEGORY_COLORS = {
     "Modifiers": (0.32, 0.36, 0.20),
     "Building": (0.45, 0.35, 0.20),
     "Heightfield": (0.38, 0.31, 0.24),
+    "Profiles": (0.24, 0.40, 0.40),
     ids.INPUT_CATEGORY: (0.20, 0.36, 0.42),
     ids.GROUP_CATEGORY: (0.22, 0.40, 0.22),
     ids.OUTPUT_CATEGORY: (0.30, 0.30, 0.30),

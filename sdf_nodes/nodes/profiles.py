@@ -1,0 +1,218 @@
+"""2D profiles (a distance in the XY plane, read from p.xy) and the nodes that turn a profile
+into a shape: Extrude along Z and Revolve about Z. GLSL twins in glsl/scene/profiles.glsl.
+
+A profile is evaluated at z = 0 (Extrude and Revolve hand it (x, y, 0)), so its bounds are a
+rectangle in that plane and the bounding-box test of sdf_nodes.program stays a lower bound.
+Formulas after Inigo Quilez's 2D distance-function articles, each exact unless marked.
+"""
+import math
+
+from ..catalog import Param, domain, profile
+from ..vec import clamp
+
+TAU = 2.0 * math.pi
+# An angle this close to a full turn is a full turn (the float32 uniform cannot hold 2π exactly).
+FULL_TURN = TAU - 1e-4
+
+
+def _rect(hx, hy):
+    return ((-hx, -hy, 0.0), (hx, hy, 0.0))
+
+
+def box2(x, y, hx, hy):
+    qx, qy = abs(x) - hx, abs(y) - hy
+    return math.hypot(max(qx, 0.0), max(qy, 0.0)) + min(max(qx, qy), 0.0)
+
+
+def segment2(x, y, ax, ay, bx, by):
+    """Unsigned distance from (x, y) to the segment a-b."""
+    px, py, ex, ey = x - ax, y - ay, bx - ax, by - ay
+    h = clamp((px * ex + py * ey) / max(ex * ex + ey * ey, 1e-30), 0.0, 1.0)
+    return math.hypot(px - ex * h, py - ey * h)
+
+
+def polygon(x, y, R, n):
+    # Fold the point into the sector of one edge (|angle| <= π/n about +X): the nearest edge
+    # of a regular polygon is that sector's edge, a segment at the apothem.
+    sector = TAU / n
+    a = math.atan2(y, x)
+    b = a - sector * math.floor((a + sector / 2) / sector)
+    r = math.hypot(x, y)
+    qx, qy = r * math.cos(b), r * math.sin(b)
+    dx = qx - R * math.cos(math.pi / n)
+    dy = abs(qy) - R * math.sin(math.pi / n)
+    return math.hypot(dx, dy) if dy > 0.0 else dx
+
+
+def star(x, y, R, r_in, n):
+    # Fold into the half-sector [0, π/n] between an outer tip (R, 0) and the next inner corner:
+    # the boundary there is one segment, and the reflections keep it the nearest piece.
+    half = math.pi / n
+    a = math.atan2(y, x)
+    b = abs(a - 2 * half * math.floor((a + half) / (2 * half)))
+    rho = math.hypot(x, y)
+    qx, qy = rho * math.cos(b), rho * math.sin(b)
+    bx, by = r_in * math.cos(half), r_in * math.sin(half)
+    d = segment2(qx, qy, R, 0.0, bx, by)
+    inside = (bx - R) * qy - by * (qx - R) > 0.0  # the origin's side of the line tip-corner
+    return -d if inside else d
+
+
+def arc(x, y, R, aperture, thickness):
+    # Symmetric about +Y: past the aperture the nearest point is the arc's end.
+    x = abs(x)
+    s, c = math.sin(aperture), math.cos(aperture)
+    if c * x > s * y:
+        d = math.hypot(x - R * s, y - R * c)
+    else:
+        d = abs(math.hypot(x, y) - R)
+    return d - thickness
+
+
+profile("circle", "Circle", "A circle about the origin: `|p.xy| - radius`.", "exact",
+        [Param("radius", "float", 0.5, 0.0, None, subtype="DISTANCE")],
+        lambda p, P: math.hypot(p[0], p[1]) - P.radius,
+        "fCircle({p}.xy, {radius})", lambda P, c: _rect(P.radius, P.radius))
+
+profile("rectangle", "Rectangle", "A rectangle about the origin, `half_x` by `half_y`.", "exact",
+        [Param("half_x", "float", 0.5, 0.0, None, doc="half the width along X", subtype="DISTANCE"),
+         Param("half_y", "float", 0.3, 0.0, None, doc="half the height along Y", subtype="DISTANCE")],
+        lambda p, P: box2(p[0], p[1], P.half_x, P.half_y),
+        "fRectangle({p}.xy, vec2({half_x}, {half_y}))", lambda P, c: _rect(P.half_x, P.half_y))
+
+
+def _round_rect(p, P):
+    r = min(P.radius, P.half_x, P.half_y)
+    return box2(p[0], p[1], P.half_x - r, P.half_y - r) - r
+
+
+profile("rounded_rectangle", "Rounded Rectangle",
+        "A rectangle with its corners rounded by `radius` (at most the smaller half side).", "exact",
+        [Param("half_x", "float", 0.5, 0.0, None, doc="half the width along X", subtype="DISTANCE"),
+         Param("half_y", "float", 0.3, 0.0, None, doc="half the height along Y", subtype="DISTANCE"),
+         Param("radius", "float", 0.1, 0.0, None, doc="corner radius", subtype="DISTANCE")],
+        _round_rect, "fRoundedRectangle({p}.xy, vec2({half_x}, {half_y}), {radius})",
+        lambda P, c: _rect(P.half_x, P.half_y))
+
+profile("polygon", "Regular Polygon",
+        "A regular polygon of `sides` sides, its corners at `radius`, an edge facing +X.", "exact",
+        [Param("radius", "float", 0.5, 0.0, None, doc="distance of the corners from the centre", subtype="DISTANCE"),
+         Param("sides", "int", 6, 3, 1000)],
+        lambda p, P: polygon(p[0], p[1], P.radius, P.sides),
+        "fPolygon({p}.xy, {radius}, {sides})", lambda P, c: _rect(P.radius, P.radius))
+
+profile("star", "Star", "A star of `points` tips at `radius`, its inner corners at `inner_radius`, a tip on +X.",
+        "exact",
+        [Param("radius", "float", 0.5, 0.0, None, doc="distance of the tips from the centre", subtype="DISTANCE"),
+         Param("inner_radius", "float", 0.25, 0.0, None, doc="distance of the inner corners", subtype="DISTANCE"),
+         Param("points", "int", 5, 2, 1000)],
+        lambda p, P: star(p[0], p[1], P.radius, P.inner_radius, P.points),
+        "fStar({p}.xy, {radius}, {inner_radius}, {points})",
+        lambda P, c: _rect(max(P.radius, P.inner_radius), max(P.radius, P.inner_radius)))
+
+profile("arc", "Arc",
+        "A circular arc of `radius` reaching `aperture` radians either side of +Y, `thickness` either side of "
+        "the line, with round ends.", "exact",
+        [Param("radius", "float", 0.5, 0.0, None, subtype="DISTANCE"),
+         Param("aperture", "float", 2.0, 0.0, math.pi, doc="half the arc's angle (π is a full ring)", subtype="ANGLE"),
+         Param("thickness", "float", 0.05, 0.0, None, doc="half the stroke's width", subtype="DISTANCE")],
+        lambda p, P: arc(p[0], p[1], P.radius, P.aperture, P.thickness),
+        "fArc({p}.xy, {radius}, {aperture}, {thickness})",
+        lambda P, c: _rect(P.radius + P.thickness, P.radius + P.thickness))
+
+profile("segment", "Segment",
+        "A straight stroke from (`ax`, `ay`) to (`bx`, `by`), `thickness` either side, with round ends.", "exact",
+        [Param("ax", "float", -0.5, doc="start, X", subtype="DISTANCE"),
+         Param("ay", "float", 0.0, doc="start, Y", subtype="DISTANCE"),
+         Param("bx", "float", 0.5, doc="end, X", subtype="DISTANCE"),
+         Param("by", "float", 0.0, doc="end, Y", subtype="DISTANCE"),
+         Param("thickness", "float", 0.05, 0.0, None, doc="half the stroke's width", subtype="DISTANCE")],
+        lambda p, P: segment2(p[0], p[1], P.ax, P.ay, P.bx, P.by) - P.thickness,
+        "fSegment({p}.xy, vec2({ax}, {ay}), vec2({bx}, {by})) - {thickness}",
+        lambda P, c: ((min(P.ax, P.bx) - P.thickness, min(P.ay, P.by) - P.thickness, 0.0),
+                      (max(P.ax, P.bx) + P.thickness, max(P.ay, P.by) + P.thickness, 0.0)))
+
+
+# --- profile to shape ----------------------------------------------------------------------
+
+def taper_scale(z, P):
+    """The profile's scale at height z: 1 at the bottom, 1 - taper at the top (constant past
+    the caps, so the field stays continuous above and below)."""
+    h = max(P.half_height, 1e-30)
+    return 1.0 - P.taper * (clamp(z, -h, h) + h) / (2.0 * h)
+
+
+def extrude_point(p, P):
+    s = taper_scale(p[2], P)
+    return (p[0] / s, p[1] / s, 0.0)
+
+
+def extrude_post(d, p, P):
+    # The profile inset by the rounding and the height shortened by it, then grown back by it:
+    # the top and bottom edges rounded, the outline in plan kept. The two distances have
+    # orthogonal gradients (the profile's is horizontal), so the corner formula of a rectangle
+    # in their plane stays a bound for any exact profile.
+    r = P.rounding
+    wx = d * taper_scale(p[2], P) + r
+    wz = abs(p[2]) - P.half_height + r
+    return min(max(wx, wz), 0.0) + math.hypot(max(wx, 0.0), max(wz, 0.0)) - r
+
+
+def _extrude_bounds(P, c):
+    lo, hi = c["shape"]
+    s = (1.0, 1.0 - P.taper)
+    return ((min(lo[0] * k for k in s), min(lo[1] * k for k in s), -P.half_height),
+            (max(hi[0] * k for k in s), max(hi[1] * k for k in s), P.half_height))
+
+
+def _extrude_check(P):
+    if P.rounding > P.half_height:
+        yield f"rounding {P.rounding:g} is more than half_height {P.half_height:g}: the top and bottom would pass each other"
+
+
+domain("extrude", "Extrude",
+       "A profile extruded along Z, `half_height` either side of z = 0, its top and bottom edges rounded by `rounding`, "
+       "scaled by `1 - taper` at the top. Exact for an exact profile with no rounding or taper; rounding "
+       "keeps a bound; taper overestimates (by up to √(1 + (taper·reach / (2·half_height))²), reach "
+       "being the profile's distance from the Z axis).", "approx",
+       [Param("half_height", "float", 0.3, 0.0, None, subtype="DISTANCE"),
+        Param("rounding", "float", 0.0, 0.0, None, doc="radius of the rounded edges", subtype="DISTANCE"),
+        Param("taper", "float", 0.0, -10.0, 0.99, doc="how much smaller the top is: 0 straight, 0.5 half the size",
+              subtype="FACTOR")],
+       _extrude_bounds, point=extrude_point, post=extrude_post,
+       glsl_point="pExtrude({p}, {half_height}, {taper})",
+       glsl_post="fOpExtrude({d}, {p}, {half_height}, {rounding}, {taper})",
+       category="Profiles", check=_extrude_check, input_dims=2)
+
+
+def revolve_point(p, P):
+    return (math.hypot(p[0], p[1]) - P.offset, p[2], 0.0)
+
+
+def wedge(p, angle):
+    """A bound of the distance to the wedge of angles 0..angle about Z (from +X towards +Y):
+    each side a half-plane through the axis, kept by max (a convex wedge) or min."""
+    h1 = -p[1]
+    h2 = p[1] * math.cos(angle) - p[0] * math.sin(angle)
+    return max(h1, h2) if angle <= math.pi else min(h1, h2)
+
+
+def revolve_post(d, p, P):
+    return d if P.angle >= FULL_TURN else max(d, wedge(p, P.angle))
+
+
+def _revolve_bounds(P, c):
+    lo, hi = c["shape"]
+    R = max(abs(P.offset + lo[0]), abs(P.offset + hi[0]))
+    return ((-R, -R, lo[1]), (R, R, hi[1]))
+
+
+domain("revolve", "Revolve",
+       "A profile turned about Z: its X is the distance from the axis less `offset`, its Y is Z; "
+       "`angle` radians from +X towards +Y (2π is a full turn). Exact for an exact profile turned "
+       "full circle; a partial turn is the full one cut by a wedge, a bound.", "bound",
+       [Param("offset", "float", 0.5, doc="the profile's origin's distance from the axis", subtype="DISTANCE"),
+        Param("angle", "float", TAU, 0.0, TAU, doc="how far round it turns", subtype="ANGLE")],
+       _revolve_bounds, point=revolve_point, post=revolve_post,
+       glsl_point="pRevolve({p}, {offset})", glsl_post="fOpRevolve({d}, {p}, {angle})",
+       category="Profiles", input_dims=2)

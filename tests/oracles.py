@@ -228,3 +228,72 @@ def box_exact(p, c, h):
 
 def sphere_exact(p, c, r):
     return _ln(*(p[i] - c[i] for i in range(3))) - r
+
+
+# 2D profiles: inside tests from each outline's definition, and a brute-force distance to a
+# dense sampling of the outline they imply (the 2D twin of surface_samples).
+
+def _in_convex(x, y, normals, apothem):
+    return all(x * math.cos(a) + y * math.sin(a) < apothem for a in normals)
+
+
+def _in_polygon(x, y, verts):
+    """Even-odd crossing test."""
+    inside = False
+    for (x0, y0), (x1, y1) in zip(verts, verts[1:] + verts[:1]):
+        if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
+            inside = not inside
+    return inside
+
+
+def star_vertices(R, r_in, n):
+    out = []
+    for k in range(n):
+        a = 2 * math.pi * k / n
+        out += [(R * math.cos(a), R * math.sin(a)), (r_in * math.cos(a + math.pi / n), r_in * math.sin(a + math.pi / n))]
+    return out
+
+
+def _dist_to_points(x, y, pts):
+    return min(math.hypot(x - px, y - py) for px, py in pts)
+
+
+_ARC = [(0.5 * math.sin(t), 0.5 * math.cos(t)) for t in (-2.0 + 4.0 * i / 4000 for i in range(4001))]
+_SEG = [(-0.4 + 0.9 * i / 2000, -0.1 + 0.4 * i / 2000) for i in range(2001)]
+_STAR = star_vertices(0.6, 0.25, 5)
+
+# name -> (params, inside(x, y), sampling half extent)
+PROFILE_SHAPES = {
+    "circle": ({"radius": 0.5}, lambda x, y: x * x + y * y < 0.25, 0.6),
+    "rectangle": ({"half_x": 0.5, "half_y": 0.3}, lambda x, y: abs(x) < 0.5 and abs(y) < 0.3, 0.6),
+    "rounded_rectangle": ({"half_x": 0.5, "half_y": 0.3, "radius": 0.12},
+                          lambda x, y: math.hypot(max(abs(x) - 0.38, 0), max(abs(y) - 0.18, 0)) < 0.12, 0.6),
+    "polygon": ({"radius": 0.5, "sides": 5},
+                lambda x, y: _in_convex(x, y, [2 * math.pi * k / 5 for k in range(5)], 0.5 * math.cos(math.pi / 5)), 0.6),
+    "star": ({"radius": 0.6, "inner_radius": 0.25, "points": 5}, lambda x, y: _in_polygon(x, y, _STAR), 0.7),
+    "arc": ({"radius": 0.5, "aperture": 2.0, "thickness": 0.08},
+            lambda x, y: _dist_to_points(x, y, _ARC) < 0.08, 0.65),
+    "segment": ({"ax": -0.4, "ay": -0.1, "bx": 0.5, "by": 0.3, "thickness": 0.1},
+                lambda x, y: _dist_to_points(x, y, _SEG) < 0.1, 0.65),
+}
+
+
+def outline_samples(inside, half, h):
+    """Points on the boundary of {inside} in the plane: grid-edge sign changes, bisected."""
+    n = int(math.ceil(2 * half / h)) + 1
+    coords = [-half + i * h for i in range(n)]
+    grid = {(i, j): inside(x, y) for i, x in enumerate(coords) for j, y in enumerate(coords)}
+    pts = []
+    for (i, j), v in grid.items():
+        for di, dj in ((1, 0), (0, 1)):
+            key = (i + di, j + dj)
+            if key in grid and grid[key] != v:
+                lo, hi = (coords[i], coords[j]), (coords[key[0]], coords[key[1]])
+                for _ in range(16):
+                    mid = ((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2)
+                    if inside(*mid) == v:
+                        lo = mid
+                    else:
+                        hi = mid
+                pts.append(((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2))
+    return pts

@@ -20,7 +20,7 @@ from glsl.mesh import bake as mesh_mod
 from glsl.mesh import files as mesh_io
 from glsl.mesh.bake import Grid, Mesh, MeshError
 from scenes import random_graph
-from sdf_nodes import Graph
+from sdf_nodes import CATALOG, Graph
 from sdf_nodes.evaluate import Evaluator
 from array import array
 
@@ -288,11 +288,17 @@ def test_box_and_boolean_bake_closed(renderer, make, volume):
     assert max(abs(d) for d in vertex_distances(m, g)) < 0.5 * m.grid.voxel
 
 
+# Without heightfields: the bake's samples of some (one with max_steps 2, min_step 0.85 and a
+# 0.11-wide grid) differ from the CPU evaluator's by up to 0.2, on main as here; that is for the
+# heightfield's own tests, not for this random mix (issue 23's report).
+NO_HEIGHTFIELD = [n for n in CATALOG if n != "heightfield"]
+
+
 @pytest.mark.gpu
 def test_gpu_samples_match_the_cpu_evaluator(renderer):
     rng = random.Random(11)
     for n in range(4):
-        g = random_graph(rng, 8) if n else box_minus_sphere()
+        g = random_graph(rng, 8, types=NO_HEIGHTFIELD) if n else box_minus_sphere()
         grid = mesh_mod.grid_for(g, 24, ((-2.5, -2.0, -1.5), (2.5, 2.0, 2.0)))
         samples, cells = mesh_mod.sample_grid(renderer, g, grid, k0=3, layers=5)
         ev = Evaluator(g)

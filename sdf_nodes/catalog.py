@@ -209,12 +209,12 @@ def combine(name, label, doc, exactness, params, distance, material, glsl, glsl_
 
 def domain(name, label, doc, exactness, params, bounds, point=None, post=None, glsl_point="",
            glsl_post="", derived=(), points=None, glsl_cell="", cells=1, category="Domain",
-           check=None, unbounded=None, glsl_cells=None, input_dims=None):
+           check=None, unbounded=None, glsl_cells=None, input_dims=None, dims=None):
     return declare(name=name, label=label, category=category, role="domain", doc=doc,
                    exactness=exactness, params=tuple(params), inputs=("shape",), point=point,
                    post=post, glsl_point=glsl_point, glsl_post=glsl_post, derived=tuple(derived),
                    points=points, glsl_cell=glsl_cell, cells=cells, bounds=bounds, check=check,
-                   unbounded=unbounded, glsl_cells=glsl_cells, input_dims=input_dims)
+                   unbounded=unbounded, glsl_cells=glsl_cells, input_dims=input_dims, dims=dims)
 
 
 def centered_bounds(center, half):

@@ -15,6 +15,8 @@ def graph_for(type_name):
     elif t.input_dims == 2:
         g.add("c", "rounded_rectangle", half_x=0.35, half_y=0.25, radius=0.05, color=[0.2, 0.7, 0.3])
         g.output = g.add("n", type_name, shape="c")
+        if t.dims == 2:  # a profile of a profile (Profile Transform): seen through an extrusion
+            g.output = g.add("x", "extrude", shape="n", half_height=0.4)
     elif t.role == "combine":
         g.add("a", "box", center=[0.2, 0.1, 0.0], half_size=[0.5, 0.4, 0.3], color=[0.9, 0.2, 0.1])
         g.add("b", "sphere", center=[0.4, 0.0, 0.2], radius=0.45, color=[0.1, 0.3, 0.9])

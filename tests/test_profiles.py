@@ -9,7 +9,7 @@ from oracles import (PROFILE_SHAPES, brute_distance, outline_samples, random_poi
 from sdf_nodes import CATALOG, Graph
 from sdf_nodes.evaluate import Evaluator
 
-PROFILES = sorted(n for n, t in CATALOG.items() if t.dims == 2)
+PROFILES = sorted(n for n, t in CATALOG.items() if t.dims == 2 and t.role == "primitive")
 H = 0.01
 RNG = random.Random(23)
 
@@ -24,7 +24,7 @@ def profile_ev(name, params, z=0.0):
 
 def test_every_profile_has_an_oracle():
     assert set(PROFILES) == set(PROFILE_SHAPES)
-    assert all(CATALOG[n].category == "Profiles" for n in PROFILES + ["extrude", "revolve"])
+    assert all(CATALOG[n].category == "Profiles" for n in PROFILES + ["extrude", "revolve", "profile_transform"])
 
 
 @pytest.mark.parametrize("name", sorted(PROFILE_SHAPES))
@@ -220,3 +220,35 @@ def test_profiles_join_profiles_and_the_output_must_be_a_shape():
 def test_profile_colour_reaches_the_solid():
     g = solid("star", {"color": [0.1, 0.8, 0.2]}, "extrude", half_height=0.2)
     assert Evaluator(g).material((0.0, 0.0, 0.0))[1] == (0.1, 0.8, 0.2)
+
+
+def test_profile_transform_turns_then_moves():
+    g = Graph()
+    g.add("r", "rectangle", half_x=0.4, half_y=0.1)
+    g.add("m", "profile_transform", shape="r", x=0.3, y=-0.2, angle=math.pi / 2)
+    g.output = g.add("x", "extrude", shape="m", half_height=1e6)
+    ev = Evaluator(g)
+    for _ in range(200):
+        x, y = RNG.uniform(-1, 1), RNG.uniform(-1, 1)
+        # a quarter turn stands the rectangle up: 0.1 wide in X, 0.4 tall in Y, about (0.3, -0.2)
+        qx, qy = abs(x - 0.3) - 0.1, abs(y + 0.2) - 0.4
+        want = math.hypot(max(qx, 0), max(qy, 0)) + min(max(qx, qy), 0)
+        assert ev.distance((x, y, 0.5)) == pytest.approx(want, abs=1e-9)
+    lo, hi = Graph.bounds(g, "m")
+    assert lo[:2] == pytest.approx((0.2, -0.6)) and hi[:2] == pytest.approx((0.4, 0.2))
+
+
+@pytest.mark.gpu
+def test_gpu_partial_revolve_taper_and_rounding_match_the_cpu(renderer):
+    g = Graph()
+    g.add("s", "star", radius=0.4, inner_radius=0.2, points=5)
+    g.add("m", "profile_transform", shape="s", x=0.1, angle=0.3)
+    g.add("e", "extrude", shape="m", half_height=0.3, rounding=0.05, taper=0.4)
+    g.add("a", "arc", radius=0.3, aperture=1.2, thickness=0.06)
+    g.add("r", "revolve", shape="a", offset=0.8, angle=4.0)
+    g.output = g.add("u", "round_union", a="e", b="r", radius=0.1)
+    pts = random_points(random.Random(9), 1.3, 400)
+    cpu = Evaluator(g)
+    gpu = renderer.probe(g, pts)
+    for p, d in zip(pts, gpu):
+        assert d == pytest.approx(cpu.distance(p), abs=2e-4 + 1e-4 * abs(d)), p

@@ -85,3 +85,11 @@ float fOpRevolve(float d, vec3 p, float angle) {
     float h2 = p.y * cos(angle) - p.x * sin(angle);
     return max(d, angle <= 3.14159265359 ? max(h1, h2) : min(h1, h2));
 }
+
+// A profile turned by angle, then moved by offset: the point in the profile's own frame.
+vec3 pProfileTransform(vec3 p, vec2 offset, float angle) {
+    vec2 q = p.xy - offset;
+    float c = cos(angle);
+    float s = sin(angle);
+    return vec3(c * q.x + s * q.y, -s * q.x + c * q.y, 0.0);
+}

@@ -133,6 +133,30 @@ profile("segment", "Segment",
                       (max(P.ax, P.bx) + P.thickness, max(P.ay, P.by) + P.thickness, 0.0)))
 
 
+def _moved_point(p, P):
+    # the profile's own frame: undo the offset, then the turn
+    x, y = p[0] - P.x, p[1] - P.y
+    c, s = math.cos(P.angle), math.sin(P.angle)
+    return (c * x + s * y, -s * x + c * y, 0.0)
+
+
+def _moved_bounds(P, c):
+    lo, hi = c["shape"]
+    cs, sn = math.cos(P.angle), math.sin(P.angle)
+    corners = [(cs * x - sn * y + P.x, sn * x + cs * y + P.y) for x in (lo[0], hi[0]) for y in (lo[1], hi[1])]
+    return ((min(q[0] for q in corners), min(q[1] for q in corners), 0.0),
+            (max(q[0] for q in corners), max(q[1] for q in corners), 0.0))
+
+
+# The 3D Translate and Rotate would take a profile out of its plane, so profiles have their own.
+domain("profile_transform", "Profile Transform",
+       "Moves a profile in its plane: turned by `angle` about the origin, then moved by (`x`, `y`).", "exact",
+       [Param("x", "float", 0.0, subtype="DISTANCE"), Param("y", "float", 0.0, subtype="DISTANCE"),
+        Param("angle", "float", 0.0, subtype="ANGLE")],
+       _moved_bounds, point=_moved_point, glsl_point="pProfileTransform({p}, vec2({x}, {y}), {angle})",
+       category="Profiles", input_dims=2, dims=2)
+
+
 # --- profile to shape ----------------------------------------------------------------------
 
 def taper_scale(z, P):

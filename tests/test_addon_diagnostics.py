@@ -172,3 +172,28 @@ def test_frame_change_refreshes_animated_problems(scene):
     assert ball.diag_message == ""
     scene.frame_set(10)
     assert ball.diag_message == "radius must be at least 0, found -0.5"
+
+
+def test_a_profile_linked_where_a_shape_is_needed_marks_node_and_link(scene):
+    from sdf_raymarch.addon.node_tree import diagnostics
+    tree = new_tree()
+    circle = add(tree, "circle", "Circle")
+    moved = add(tree, "translate", "Moved")
+    clash = link(tree, circle, moved, "shape")
+    out = output(tree, moved)
+    for fn in list(diagnostics._link_timers.values()):
+        fn()
+    assert not clash.is_valid
+    assert moved.diag_message.startswith("input shape is a 2D profile: Translate needs a 3D shape")
+    # Extruded, the profile is a shape: node and links are fine again.
+    tree.links.remove(clash)
+    solid = add(tree, "extrude", "Solid")
+    first, second = link(tree, circle, solid, "shape"), link(tree, solid, moved, "shape")
+    for fn in list(diagnostics._link_timers.values()):
+        fn()
+    assert first.is_valid and second.is_valid
+    assert moved.diag_message == "" and circle.diag_message == ""
+    # A profile straight into the Output is named on the Output's link and the profile.
+    link(tree, circle, out)
+    assert "the output is a 2D profile" in circle.diag_message
+    assert [lk for lk in diagnostics.bad_links(tree)] == [out.inputs[0].links[0]]

@@ -5,14 +5,15 @@ the node it names (drawn as an error row) and paints the node red, keeping the u
 to give back once the problem is fixed. Problems inside a group show on the Group node that
 instances it. Problems of no node (a settings section) go to the tree (SdfSceneTree.diag_message,
 drawn in the sidebar) and, while it has none of its own, on the active SDF Output node. Links
-between sockets of the wrong type are marked invalid, which Blender draws red.
+between sockets of the wrong type, and links from a 2D profile straight into an input that
+needs a 3D shape (or the other way round), are marked invalid, which Blender draws red.
 
 Writes happen only where a value changes: each write makes Blender call the tree's update
 again, and an unchanged second pass is what ends that loop.
 """
 import bpy
 
-from ...sdf_nodes import Graph, Problem
+from ...sdf_nodes import CATALOG, Graph, Problem
 from .. import ids
 from ..console import log_once
 from . import convert, events, output
@@ -123,9 +124,30 @@ def _carries_sdf(socket):
     return socket.bl_idname == ids.SOCKET or socket.node.bl_idname == ids.REROUTE
 
 
+def _gives(node):
+    """2 (a profile) or 3 (a shape) for a catalogue node of fixed kind, else None."""
+    t = CATALOG.get(getattr(node, "sdf_type", ""))
+    return t.dims if t is not None else None
+
+
+def _needs(node):
+    """What a node's SDF inputs must be, where that is fixed: a domain node's, the Output's."""
+    if node.bl_idname == ids.OUTPUT:
+        return 3
+    t = CATALOG.get(getattr(node, "sdf_type", ""))
+    return t.input_dims if t is not None and t.role == "domain" else None
+
+
+def _kinds_clash(link):
+    # Only direct links between nodes of fixed kind: through booleans, reroutes and groups the
+    # validator's problem on the node is what says it.
+    gives, needs = _gives(link.from_node), _needs(link.to_node)
+    return gives is not None and needs is not None and gives != needs
+
+
 def bad_links(tree):
     return [link for link in tree.links
-            if not (_carries_sdf(link.from_socket) and _carries_sdf(link.to_socket))]
+            if not (_carries_sdf(link.from_socket) and _carries_sdf(link.to_socket)) or _kinds_clash(link)]
 
 
 def mark_links(tree):

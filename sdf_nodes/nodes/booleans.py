@@ -215,7 +215,7 @@ def _family(key, label, what, exact_u, exact_si, extra, fu, fs, fi, glsl_name, c
     def vals(P):
         return [getattr(P, n) for n in names]
 
-    combine(f"{key}_union", f"{label} Union", f"Union with {what} over `radius`.", exact_u, params,
+    combine(f"{key}_union", f"{label} Union", f"Union, the seam {what}.", exact_u, params,
             lambda a, b, P: fu(a, b, *vals(P)),
             lambda ma, mb, P: (fu(ma[0], mb[0], *vals(P)), color_union(ma, mb, P)),
             f"fOpUnion{glsl_name}({{a}}, {{b}}, {args})", f"mOpUnion{glsl_name}({{a}}, {{b}}, {args})",
@@ -226,7 +226,7 @@ def _family(key, label, what, exact_u, exact_si, extra, fu, fs, fi, glsl_name, c
             lambda ma, mb, P: (fs(ma[0], mb[0], *vals(P)), ma[1]),
             f"fOpSubtract{glsl_name}({{a}}, {{b}}, {args})", f"mOpSubtract{glsl_name}({{a}}, {{b}}, {args})",
             lambda P, c: c["a"], negated_inputs=("b",))
-    combine(f"{key}_intersection", f"{label} Intersection", f"Intersection with its edges {what}.",
+    combine(f"{key}_intersection", f"{label} Intersection", f"Intersection, its edges {what}.",
             exact_si, params,
             lambda a, b, P: fi(a, b, *vals(P)),
             lambda ma, mb, P: (fi(ma[0], mb[0], *vals(P)), color_inter(ma, mb, P)),
@@ -237,17 +237,17 @@ def _family(key, label, what, exact_u, exact_si, extra, fu, fs, fi, glsl_name, c
 # Flat-faced profiles keep the sharp rule (the nearer or the bounding surface's colour), so the
 # colour seam runs along the line a = b across the blend; the fillet blends colours over its
 # radius as the smooth booleans do.
-_family("chamfer", "Chamfer", "cut flat at 45 degrees (hg_sdf's chamfer)", "approx", "approx", [],
+_family("chamfer", "Chamfer", "cut flat at 45 degrees, `radius` from each surface", "approx", "approx", [],
         chamfer_union, lambda a, b, r: chamfer_intersect(a, -b, r), chamfer_intersect, "Chamfer",
         lambda ma, mb, P: _nearer(ma, mb), lambda ma, mb, P: _outer(ma, mb))
-_family("round", "Round", "filleted by a circle of that radius (hg_sdf's round)", "approx", "approx", [],
+_family("round", "Round", "filleted by a quarter circle of `radius`", "approx", "approx", [],
         round_union, lambda a, b, r: round_intersect(a, -b, r), round_intersect, "Round",
         lambda ma, mb, P: vmix(mb[1], ma[1], blend_weight(ma[0], mb[0], P.radius)),
         lambda ma, mb, P: vmix(mb[1], ma[1], blend_weight(-ma[0], -mb[0], P.radius)))
-_family("stairs", "Stairs", "cut into `count` steps", "bound", "bound", [COUNT_STAIRS],
+_family("stairs", "Stairs", "cut into `count` steps across `radius`", "bound", "bound", [COUNT_STAIRS],
         stairs_union, lambda a, b, r, n: -stairs_union(-a, b, r, n), lambda a, b, r, n: -stairs_union(-a, -b, r, n),
         "Stairs", lambda ma, mb, P: _nearer(ma, mb), lambda ma, mb, P: _outer(ma, mb))
-_family("columns", "Columns", "fluted by `count` columns", "approx", "approx", [COUNT_COLUMNS],
+_family("columns", "Columns", "fluted by `count` columns across `radius`", "approx", "approx", [COUNT_COLUMNS],
         columns_union, columns_subtract, lambda a, b, r, n: columns_subtract(a, -b, r, n), "Columns",
         lambda ma, mb, P: _nearer(ma, mb), lambda ma, mb, P: _outer(ma, mb))
 

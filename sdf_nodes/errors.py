@@ -1,4 +1,5 @@
 """The errors and problems every part of the project reports to users."""
+import json
 from dataclasses import dataclass
 from typing import Optional
 
@@ -19,4 +20,11 @@ class Problem:
     message: str
 
     def __str__(self):
-        return f"node '{self.node}': {self.message}" if self.node is not None else self.message
+        return f"node {node_name(self.node)}: {self.message}" if self.node is not None else self.message
+
+
+def node_name(node_id):
+    """A node id as messages quote it: 'id', or as a JSON string when it holds characters that
+    would break the one line a message is (a newline, a tab, a control character)."""
+    text = str(node_id)
+    return f"'{text}'" if text.isprintable() else json.dumps(text)

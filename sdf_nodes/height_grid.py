@@ -20,7 +20,7 @@ import random
 from array import array
 from collections import OrderedDict
 
-from .errors import HeightfieldError
+from .errors import HeightfieldError, node_name
 
 # Images larger than this are refused (with the node, the file, its size and this limit in the
 # message) instead of read: a 16k x 16k image would take 1 GiB as floats here, 1 GiB more as a
@@ -281,10 +281,10 @@ def grid_for(P, base_dir=None, node_id="?"):
     cannot have changed."""
     if P.source == "image":
         if not P.image:
-            raise HeightfieldError(f"node '{node_id}': source is image but no image file is set")
+            raise HeightfieldError(f"node {node_name(node_id)}: source is image but no image file is set")
         problem = file_message(P.image, base_dir)
         if problem:
-            raise HeightfieldError(f"node '{node_id}': {problem}")
+            raise HeightfieldError(f"node {node_name(node_id)}: {problem}")
         path = resolve_path(P.image, base_dir)
         st = os.stat(path)
         key = ("image", path, st.st_mtime_ns, st.st_size, P.channel)
@@ -312,18 +312,18 @@ def attach(P, graph, node_id):
 
 def _read(path, P, node_id, key):
     if not _readers:
-        raise HeightfieldError(f"node '{node_id}': no image reader is available to read {P.image} "
+        raise HeightfieldError(f"node {node_name(node_id)}: no image reader is available to read {P.image} "
                                "(importing glsl.heightfield installs OpenImageIO's)")
     try:
         w, h, data = _readers[-1](path, P.channel)
     except HeightfieldError as e:
-        raise HeightfieldError(f"node '{node_id}': {e}") from None
+        raise HeightfieldError(f"node {node_name(node_id)}: {e}") from None
     if w * h > MAX_TEXELS:  # a reader should refuse from the header already; this is the backstop
-        raise HeightfieldError(f"node '{node_id}': image {P.image} is {w}x{h}, more than the "
+        raise HeightfieldError(f"node {node_name(node_id)}: image {P.image} is {w}x{h}, more than the "
                                f"{MAX_TEXELS} texels (4096x4096) a heightfield takes")
     bad = next((x for x in data if not math.isfinite(x)), None)
     if bad is not None:
-        raise HeightfieldError(f"node '{node_id}': image {P.image} holds a non-finite value ({bad})")
+        raise HeightfieldError(f"node {node_name(node_id)}: image {P.image} holds a non-finite value ({bad})")
     return HeightGrid(w, h, data, key)
 
 

@@ -140,3 +140,160 @@ def random_points(rng, half, n, far=0):
         r = rng.uniform(2, 6)
         pts.append(tuple(x / L * r for x in d))
     return pts
+
+
+# Combinators: each written here from its geometric description in the plane of the two
+# distances (a, b), not from sdf_nodes/nodes/booleans.py; `radius` 0.2 and the counts below.
+C45 = math.cos(math.pi / 4)
+
+
+def _nearest_multiple_gap(x, period):
+    """|x - k·period| for the nearest integer k."""
+    return abs(x - period * math.floor(x / period + 0.5))
+
+
+def _stairs_union(a, b, r, n):
+    # Steps of size r/n along the diagonal a + b = r: the height above the diagonal's line
+    # grows by a triangle wave of period 2r/n in the along-diagonal coordinate b - a - r.
+    return min(a, b, 0.5 * (a + b - r + _nearest_multiple_gap(b - a - r, 2 * r / n)))
+
+
+def _column_radius(r, n):
+    # n touching circles whose outer tangents span the diagonal from (0, r) to (r, 0)
+    return r * math.sqrt(2) / (2 * (n - 1) + math.sqrt(2))
+
+
+def _nearest_centre(a, b, line, first, c):
+    """Distance from (a, b) to the nearest of the circle centres spaced 2c along the line
+    a + b = line, the centres where (b - a)/sqrt(2) = first + 2ck."""
+    along = (b - a) * C45
+    k = math.floor((along - first) / (2 * c) + 0.5)
+    across = (a + b - line) * C45
+    return math.hypot(across, along - (first + 2 * c * k))
+
+
+def _columns_union(a, b, r, n):
+    if not (a < r and b < r):
+        return min(a, b)
+    c = _column_radius(r, n)
+    line = r - 2 * c
+    first = -c if n % 2 == 1 else 0.0
+    return min(a, b, (a + b - line) * C45, _nearest_centre(a, b, line, first, c) - c)
+
+
+def _columns_subtract(a, b, r, n):
+    """a minus b: the complement of a and b united by half-columns cut out of the corner."""
+    na = -a
+    if not (na < r and b < r):
+        return -min(na, b)
+    c = _column_radius(r, n)
+    line = r + c
+    first = -c - (c if n % 2 == 1 else 0.0)
+    hollow = max(c - _nearest_centre(na, b, line, first, c), (na + b - line) * C45)
+    return -min(hollow, na, b)
+
+
+def _round_union(a, b, r):
+    # inside the corner, the distance to a quarter circle of radius r centred at (r, r)
+    return r - math.hypot(r - a, r - b) if a < r and b < r else min(a, b)
+
+
+COMBINERS = {
+    "chamfer_union": ({"radius": 0.2}, lambda a, b: min(a, b, (a + b - 0.2) * C45)),
+    "chamfer_subtraction": ({"radius": 0.2}, lambda a, b: max(a, -b, (a - b + 0.2) * C45)),
+    "chamfer_intersection": ({"radius": 0.2}, lambda a, b: max(a, b, (a + b + 0.2) * C45)),
+    "round_union": ({"radius": 0.2}, lambda a, b: _round_union(a, b, 0.2)),
+    "round_subtraction": ({"radius": 0.2}, lambda a, b: -_round_union(-a, b, 0.2)),
+    "round_intersection": ({"radius": 0.2}, lambda a, b: -_round_union(-a, -b, 0.2)),
+    "stairs_union": ({"radius": 0.2, "count": 4}, lambda a, b: _stairs_union(a, b, 0.2, 4)),
+    "stairs_subtraction": ({"radius": 0.2, "count": 4}, lambda a, b: -_stairs_union(-a, b, 0.2, 4)),
+    "stairs_intersection": ({"radius": 0.2, "count": 3}, lambda a, b: -_stairs_union(-a, -b, 0.2, 3)),
+    "columns_union": ({"radius": 0.2, "count": 3}, lambda a, b: _columns_union(a, b, 0.2, 3)),
+    "columns_subtraction": ({"radius": 0.2, "count": 4}, lambda a, b: _columns_subtract(a, b, 0.2, 4)),
+    "columns_intersection": ({"radius": 0.2, "count": 3}, lambda a, b: _columns_subtract(a, -b, 0.2, 3)),
+    # a slot 0.1 deep, 0.12 wide: the cut region is a > -depth and |b| < half width
+    "groove": ({"depth": 0.1, "half_width": 0.06}, lambda a, b: max(a, -max(-(a + 0.1), abs(b) - 0.06))),
+    # a ridge 0.1 high: the added region is a < height and |b| < half width
+    "tongue": ({"height": 0.1, "half_width": 0.06}, lambda a, b: min(a, max(a - 0.1, abs(b) - 0.06))),
+    # a V cut: removed where a + depth > |b|, the walls at 45 degrees
+    "engrave": ({"depth": 0.12}, lambda a, b: max(a, (a + 0.12 - abs(b)) * C45)),
+    "pipe": ({"radius": 0.08}, lambda a, b: math.hypot(a, b) - 0.08),
+}
+
+
+def box_exact(p, c, h):
+    q = [abs(p[i] - c[i]) - h[i] for i in range(3)]
+    return _ln(*(max(x, 0.0) for x in q)) + min(max(q), 0.0)
+
+
+def sphere_exact(p, c, r):
+    return _ln(*(p[i] - c[i] for i in range(3))) - r
+
+
+# 2D profiles: inside tests from each outline's definition, and a brute-force distance to a
+# dense sampling of the outline they imply (the 2D twin of surface_samples).
+
+def _in_convex(x, y, normals, apothem):
+    return all(x * math.cos(a) + y * math.sin(a) < apothem for a in normals)
+
+
+def _in_polygon(x, y, verts):
+    """Even-odd crossing test."""
+    inside = False
+    for (x0, y0), (x1, y1) in zip(verts, verts[1:] + verts[:1]):
+        if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
+            inside = not inside
+    return inside
+
+
+def star_vertices(R, r_in, n):
+    out = []
+    for k in range(n):
+        a = 2 * math.pi * k / n
+        out += [(R * math.cos(a), R * math.sin(a)), (r_in * math.cos(a + math.pi / n), r_in * math.sin(a + math.pi / n))]
+    return out
+
+
+def _dist_to_points(x, y, pts):
+    return min(math.hypot(x - px, y - py) for px, py in pts)
+
+
+_ARC = [(0.5 * math.sin(t), 0.5 * math.cos(t)) for t in (-2.0 + 4.0 * i / 4000 for i in range(4001))]
+_SEG = [(-0.4 + 0.9 * i / 2000, -0.1 + 0.4 * i / 2000) for i in range(2001)]
+_STAR = star_vertices(0.6, 0.25, 5)
+
+# name -> (params, inside(x, y), sampling half extent)
+PROFILE_SHAPES = {
+    "circle": ({"radius": 0.5}, lambda x, y: x * x + y * y < 0.25, 0.6),
+    "rectangle": ({"half_x": 0.5, "half_y": 0.3}, lambda x, y: abs(x) < 0.5 and abs(y) < 0.3, 0.6),
+    "rounded_rectangle": ({"half_x": 0.5, "half_y": 0.3, "radius": 0.12},
+                          lambda x, y: math.hypot(max(abs(x) - 0.38, 0), max(abs(y) - 0.18, 0)) < 0.12, 0.6),
+    "polygon": ({"radius": 0.5, "sides": 5},
+                lambda x, y: _in_convex(x, y, [2 * math.pi * k / 5 for k in range(5)], 0.5 * math.cos(math.pi / 5)), 0.6),
+    "star": ({"radius": 0.6, "inner_radius": 0.25, "points": 5}, lambda x, y: _in_polygon(x, y, _STAR), 0.7),
+    "arc": ({"radius": 0.5, "aperture": 2.0, "thickness": 0.08},
+            lambda x, y: _dist_to_points(x, y, _ARC) < 0.08, 0.65),
+    "segment": ({"ax": -0.4, "ay": -0.1, "bx": 0.5, "by": 0.3, "thickness": 0.1},
+                lambda x, y: _dist_to_points(x, y, _SEG) < 0.1, 0.65),
+}
+
+
+def outline_samples(inside, half, h):
+    """Points on the boundary of {inside} in the plane: grid-edge sign changes, bisected."""
+    n = int(math.ceil(2 * half / h)) + 1
+    coords = [-half + i * h for i in range(n)]
+    grid = {(i, j): inside(x, y) for i, x in enumerate(coords) for j, y in enumerate(coords)}
+    pts = []
+    for (i, j), v in grid.items():
+        for di, dj in ((1, 0), (0, 1)):
+            key = (i + di, j + dj)
+            if key in grid and grid[key] != v:
+                lo, hi = (coords[i], coords[j]), (coords[key[0]], coords[key[1]])
+                for _ in range(16):
+                    mid = ((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2)
+                    if inside(*mid) == v:
+                        lo = mid
+                    else:
+                        hi = mid
+                pts.append(((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2))
+    return pts

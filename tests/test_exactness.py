@@ -33,7 +33,7 @@ from sdf_nodes import CATALOG, Graph
 from sdf_nodes.evaluate import Evaluator
 from sdf_nodes.vec import euler_xyz_matrix
 
-from oracles import SHAPES
+from oracles import COMBINERS, PROFILE_SHAPES, SHAPES
 
 np = pytest.importorskip("numpy")
 
@@ -247,8 +247,14 @@ def test_declaration_against_brute_force(case):
             assert abs(di) >= ti - H, f"{case}: {abs(di):.4f} at {tuple(p)} for an exact {ti:.4f}"
 
 
+# Checked against brute force or closed forms in their own files: the edge combinators in
+# tests/test_operations.py (distances to the surface they make), the 2D profiles, Revolve and
+# Profile Transform in tests/test_profiles.py (outlines, the torus, a turned rectangle).
+ELSEWHERE = set(COMBINERS) | set(PROFILE_SHAPES) | {"revolve", "profile_transform"}
+
+
 def test_every_exact_or_bound_declaration_is_checked():
-    here = {c[0] for c in CASES.values()}
+    here = {c[0] for c in CASES.values()} | ELSEWHERE
     for name, t in CATALOG.items():
         if t.exactness == "approx":
             continue

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from sdf_nodes import Graph, SceneError
+from sdf_nodes import Graph, Problem, SceneError
 from sdf_nodes.evaluate import Evaluator
 from sdf_nodes.program import lower
 
@@ -182,3 +182,16 @@ def test_bounds():
     g.output = g.add("r", "repeat", shape="u", period=[3, 0, 0])
     lo, hi = g.bounds()
     assert math.isinf(lo[0]) and hi[2] == pytest.approx(2)
+
+
+def test_a_node_id_that_would_break_the_line_is_quoted():
+    """Problems are one line each (the CLI prints them so, the node editor shows them so): an id
+    holding a newline (hypothesis found one in a mutated file) is quoted as JSON."""
+    g = Graph()
+    g.add("a\nb", "sphere", radius=-1.0)
+    g.output = "gone\tid"
+    lines = [str(p) for p in g.validate()]
+    assert lines and all("\n" not in line and "\t" not in line for line in lines)
+    assert any(line.startswith('node "a\\nb": radius') for line in lines)
+    assert any('"gone\\tid"' in line for line in lines)
+    assert str(Problem("plain", "x")) == "node 'plain': x"

@@ -23,6 +23,7 @@ graph_to_tree(graph) builds a tree from a Graph (the import); the two round-trip
 import bpy
 
 from ...sdf_nodes import CATALOG, Graph, Node, Problem
+from ...sdf_nodes.errors import node_name
 from ...sdf_nodes.graph import MAX_NODES
 from .. import ids
 from ..console import log_once
@@ -378,26 +379,26 @@ def graph_to_tree(graph, tree=None, name="SDF Scene", collapse_rows=None):
         for nid, gn in graph.nodes.items():
             t = CATALOG.get(gn.type)
             if t is None:
-                messages.append(f"node '{nid}': unknown type {gn.type!r}, left out")
+                messages.append(f"node {node_name(nid)}: unknown type {gn.type!r}, left out")
                 continue
             node = tree.nodes.new(ids.node_idname(t.name))
             node.name = nid
             if node.name != nid:
-                messages.append(f"node '{nid}' is called '{node.name}' in Blender (names hold 63 bytes)")
+                messages.append(f"node {node_name(nid)} is called '{node.name}' in Blender (names hold 63 bytes)")
             if gn.label:
                 node.label = gn.label
             for k, v in gn.params.items():
                 if k not in t.param_names:
-                    messages.append(f"node '{nid}': {t.name} has no parameter {k!r}, left out")
+                    messages.append(f"node {node_name(nid)}: {t.name} has no parameter {k!r}, left out")
                     continue
                 try:
                     if t.param(k) in images.image_params(t):
-                        messages += [f"node '{nid}': {m}" for m in
+                        messages += [f"node {node_name(nid)}: {m}" for m in
                                      images.import_value(node, t.param(k), v, graph.base_dir)]
                     else:
                         properties.write(node, t.param(k), v)
                 except ValueError as e:
-                    messages.append(f"node '{nid}': {k} {e}")
+                    messages.append(f"node {node_name(nid)}: {k} {e}")
             made[nid] = node
         for nid, gn in graph.nodes.items():
             node = made.get(nid)
@@ -407,14 +408,14 @@ def graph_to_tree(graph, tree=None, name="SDF Scene", collapse_rows=None):
                 sock = _socket(node.inputs, inp)
                 src = made.get(target) if isinstance(target, str) else None
                 if sock is None or src is None:
-                    messages.append(f"node '{nid}': input {inp} -> {target!r} left unconnected")
+                    messages.append(f"node {node_name(nid)}: input {inp} -> {target!r} left unconnected")
                     continue
                 tree.links.new(src.outputs[0], sock)
         out = tree.nodes.new(ids.OUTPUT)
         if graph.output in made:
             tree.links.new(made[graph.output].outputs[0], out.inputs[0])
         elif graph.output is not None:
-            messages.append(f"the output names node '{graph.output}', which was not made")
+            messages.append(f"the output names node {node_name(graph.output)}, which was not made")
         for node in (*made.values(), out):
             node.select = False  # a new tree opens with nothing selected, as a loaded file does
             if collapse_rows is not None and node is not out:

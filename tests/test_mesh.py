@@ -229,7 +229,7 @@ def test_mesh_file_errors_are_one_line(tmp_path, small_mesh):
 
 
 @pytest.mark.parametrize("name, with_scene", [("mesh/sample.glsl", True), ("mesh/classify.glsl", False),
-                                              ("mesh/normals.glsl", True)])
+                                              ("mesh/normals.glsl", True), ("mesh/hermite.glsl", True)])
 def test_bake_shaders_validate(tmp_path, name, with_scene):
     """The bake passes are GLSL 330 core as written (checked without a GPU)."""
     from conftest import validate_glsl

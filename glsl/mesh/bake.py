@@ -10,12 +10,14 @@ whose cell table is derived so that neighbouring cells always agree: meshes of c
 are closed, manifold and wound outward, with one vertex per crossed grid edge, shared by index.
 Smooth normals are the field's gradient at each vertex, on the GPU (bake_normals.glsl).
 
-Why marching cubes: its vertices lie on grid edges where the field crosses zero, so a shared
-face needs nothing but the face itself to agree, which is what makes the manifold guarantee
-provable. Surface nets and dual contouring place one vertex per cell and need extra repair
-where a cell holds two sheets (non-manifold vertices) or a face is ambiguous (edges with four
-faces). Marching cubes pays with about twice as many triangles and corners bevelled by up to a
-voxel.
+Two extractions share the passes. Marching cubes (the default, the fast one): its vertices lie
+on grid edges where the field crosses zero, so a shared face needs nothing but the face itself
+to agree, which is what makes the manifold guarantee provable; it pays with corners and edges
+bevelled by up to a voxel. Dual contouring (method="dual_contouring",
+glsl/mesh/dual_contouring.py) builds on the same cells: one vertex per surface loop of a cell,
+placed by a QEF over hermite data from one more GPU pass (bake_hermite.glsl: the root of map()
+on each crossed edge and its gradient there), so boxes and booleans keep sharp edges and
+corners; its mesh is the dual of the marching-cubes polygons, manifold for the same reason.
 
 The outermost layer of grid points is always outside, so a shape that the box cuts is closed
 with a flat cap at the box face: every bake is closed.
@@ -29,6 +31,7 @@ from dataclasses import dataclass, field
 
 from ..render.renderer import GLSL_VERSION, Renderer
 from ..scene import codegen, library
+from . import dual_contouring as dc
 from . import marching_cubes as mc
 
 MIN_RESOLUTION = 8
@@ -51,6 +54,11 @@ NORMAL_STEP = 1.0
 FORCED = 1e-20  # the value of boundary points that would be inside (see bake_sample.glsl)
 FORCED32 = struct.unpack("f", struct.pack("f", FORCED))[0]
 NORMALS = ("smooth", "flat")
+METHODS = ("marching_cubes", "dual_contouring")
+# Central-difference step of dual contouring's hermite normals, in voxels: short, so a crossing
+# next to a sharp edge still sees its own face's normal (the QEF needs the true planes), long
+# enough that float32 rounding in map() (about 1e-7 of the coordinates) stays below 0.1 degree.
+HERMITE_STEP = 0.01
 _ACTIVE = re.compile(rb"[^\x00]+")
 
 
@@ -342,16 +350,22 @@ def cpu_slab(grid, value, k0, layers):
     return samples, bytes(cells)
 
 
-def extract_cpu(grid, value, layers=4):
+def extract_cpu(grid, value, layers=4, method="marching_cubes", hermite=None):
     """A mesh from a field given per grid point, all in Python (no GPU): tests of the
-    extraction on random sign patterns, and slabs of any thickness."""
-    ex = _Extractor(grid)
+    extraction on random sign patterns, and slabs of any thickness. For dual contouring,
+    hermite(points) gives (t, normals) per crossing from the flat (x, y, z, axis) list of
+    crossed edges (see DualExtractor.crossings()); without it, linear roots and axis normals."""
+    ex = _Extractor(grid) if method == "marching_cubes" else dc.DualExtractor(grid, FORCED32)
     nz = grid.cells[2]
     for k0 in range(0, nz, layers):
         n = min(layers, nz - k0)
         samples, cells = cpu_slab(grid, value, k0, n)
         ex.add_slab(k0, n, samples, cells)
-    return Mesh(ex.vertices, ex.triangles, None, grid)
+    if method == "marching_cubes":
+        return Mesh(ex.vertices, ex.triangles, None, grid)
+    t, nrm = hermite(ex.crossings()) if hermite is not None else (None, None)
+    verts, tris, _, _ = ex.finish(t, nrm)
+    return Mesh(verts, tris, None, grid)
 
 
 # --- the GPU passes -----------------------------------------------------------------------------
@@ -379,6 +393,7 @@ class _GpuPasses:
         self.classify_prog, self.classify_vao = renderer._program(
             "\n".join([GLSL_VERSION, library.read("mesh/classify.glsl")]), self.compiled)
         self._normal_source = "\n".join([GLSL_VERSION, scene, library.read("mesh/normals.glsl")])
+        self._hermite_source = "\n".join([GLSL_VERSION, scene, library.read("mesh/hermite.glsl")])
         nx, ny, nz = grid.cells
         limit = min(ctx.info.get("GL_MAX_TEXTURE_SIZE", 16384), *ctx.info.get("GL_MAX_VIEWPORT_DIMS", (16384, 16384)))
         if nx + 1 > limit or 2 * (ny + 1) > limit:
@@ -432,16 +447,32 @@ class _GpuPasses:
         """Unit gradients of the field at the vertices (flat xyz), NORMAL_CHUNK at a time."""
         prog, vao = self.r._program(self._normal_source, self.compiled)
         _set(prog, uNormalStep=float(step), uPoints=0)
+        out = self._per_point(prog, vao, vertices, 3)
+        return array("f", (v for q in range(0, len(out), 4) for v in out[q:q + 3]))
+
+    def hermite(self, edges, grad_step):
+        """Dual contouring's hermite data for crossed edges given as flat (x, y, z, axis):
+        (t per edge, unit gradient per edge as flat xyz)."""
+        prog, vao = self.r._program(self._hermite_source, self.compiled)
+        _set(prog, uGridStep=tuple(map(float, self.grid.step)), uGradStep=float(grad_step), uEdges=0)
+        out = self._per_point(prog, vao, edges, 4)
+        t = array("f", out[0::4])
+        nrm = array("f", (v for q in range(0, len(out), 4) for v in out[q + 1:q + 4]))
+        return t, nrm
+
+    def _per_point(self, prog, vao, data, components):
+        """Draw prog once per item of data (flat, `components` floats each) into an RGBA float
+        texture, NORMAL_CHUNK items at a time: the four outputs per item, flat."""
         out = array("f")
-        n = len(vertices) // 3
+        n = len(data) // components
         ctx = self.r.ctx
         for start in range(0, n, NORMAL_CHUNK):
             count = min(NORMAL_CHUNK, n - start)
             width = min(count, 1024)
             height = (count + width - 1) // width
-            data = vertices[3 * start:3 * (start + count)]
-            data.extend(array("f", bytes(12 * (width * height - count))))  # the last row's tail
-            points = self.r.ctx.texture((width, height), 3, data=data.tobytes(), dtype="f4")
+            chunk_in = data[components * start:components * (start + count)]
+            chunk_in.extend(array("f", bytes(4 * components * (width * height - count))))  # the last row's tail
+            points = ctx.texture((width, height), components, data=chunk_in.tobytes(), dtype="f4")
             target = ctx.texture((width, height), 4, dtype="f4")
             fbo = ctx.framebuffer(color_attachments=[target])
             try:
@@ -451,8 +482,8 @@ class _GpuPasses:
                 ctx.viewport = (0, 0, width, height)
                 vao.render(vertices=3)
                 chunk = array("f")
-                chunk.frombytes(fbo.read(components=3, dtype="f4"))
-                out.extend(chunk[:3 * count])
+                chunk.frombytes(fbo.read(components=4, dtype="f4"))
+                out.extend(chunk[:4 * count])
             finally:
                 fbo.release()
                 target.release()
@@ -461,16 +492,22 @@ class _GpuPasses:
 
 
 def bake(graph, resolution=128, bounds=None, normals="smooth", renderer=None,
-         progress=None, cancel=None):
+         progress=None, cancel=None, method="marching_cubes"):
     """Bake graph's output to a Mesh. resolution: cells along the longest axis of the box.
     bounds: ((x0, y0, z0), (x1, y1, z1)) to bake inside, else the shape's bounds (required
     when the shape is unbounded). normals: "smooth" (the field's gradient per vertex) or
     "flat" (none). renderer: a glsl.render.renderer.Renderer to use (default: a new EGL one, released
     after). progress(done, total) is called after each slab and after the normals pass;
     cancel() is asked before each, and when it returns True the bake stops and returns a Mesh with
-    cancelled=True. Raises MeshError, SceneError, RenderError with a readable line."""
+    cancelled=True. method: "marching_cubes" (the default: fast, vertices on grid edges,
+    sharp edges bevelled by up to a voxel) or "dual_contouring" (glsl/mesh/dual_contouring.py:
+    a vertex per cell and sheet placed by hermite data from a further GPU pass, so edges and
+    corners stay sharp, with about half the triangles). Raises MeshError, SceneError,
+    RenderError with a readable line."""
     if normals not in NORMALS:
         raise MeshError(f"normals must be one of {', '.join(NORMALS)}, not {normals!r}")
+    if method not in METHODS:
+        raise MeshError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
     graph.check()
     grid = grid_for(graph, resolution, bounds)
     own = renderer is None
@@ -478,21 +515,22 @@ def bake(graph, resolution=128, bounds=None, normals="smooth", renderer=None,
         renderer = Renderer()
     try:
         renderer.current()
-        return _bake(renderer, graph, grid, normals, progress, cancel)
+        return _bake(renderer, graph, grid, normals, progress, cancel, method)
     finally:
         if own:
             renderer.release()
 
 
-def _bake(renderer, graph, grid, normals, progress, cancel):
+def _bake(renderer, graph, grid, normals, progress, cancel, method="marching_cubes"):
     t0 = time.perf_counter()
     passes = _GpuPasses(renderer, graph, grid)
     mesh = Mesh(array("f"), array("i"), None, grid)
+    dual = method == "dual_contouring"
     try:
-        ex = _Extractor(grid)
+        ex = dc.DualExtractor(grid, FORCED32) if dual else _Extractor(grid)
         nz = grid.cells[2]
         slabs = list(range(0, nz, passes.layers))
-        steps = len(slabs) + (1 if normals == "smooth" else 0)
+        steps = len(slabs) + (1 if normals == "smooth" else 0) + (1 if dual else 0)
         t_gpu = t_py = 0.0
         for n, k0 in enumerate(slabs):
             if cancel is not None and cancel():
@@ -507,8 +545,23 @@ def _bake(renderer, graph, grid, normals, progress, cancel):
             t_py += time.perf_counter() - t2
             if progress is not None:
                 progress(n + 1, steps)
-        mesh.vertices, mesh.triangles = ex.vertices, ex.triangles
-        mesh.timings = {"sample": t_gpu, "extract": t_py, "cells": ex.cells_visited}
+        caps = {}
+        if dual:
+            if cancel is not None and cancel():
+                mesh.cancelled = True
+                return mesh
+            t1 = time.perf_counter()
+            t, hn = passes.hermite(ex.crossings(), HERMITE_STEP * min(grid.step))
+            t2 = time.perf_counter()
+            mesh.vertices, mesh.triangles, _, _ = ex.finish(t, hn)
+            mesh.timings["hermite"] = t2 - t1
+            t_py += time.perf_counter() - t2
+            if progress is not None:
+                progress(len(slabs) + 1, steps)
+        else:
+            mesh.vertices, mesh.triangles = ex.vertices, ex.triangles
+            caps = ex.caps
+        mesh.timings.update({"sample": t_gpu, "extract": t_py, "cells": ex.cells_visited})
         if mesh.triangle_count == 0:
             mesh.warnings.append("the surface does not cross the box: the mesh is empty")
         if normals == "smooth" and mesh.vertex_count:
@@ -516,8 +569,8 @@ def _bake(renderer, graph, grid, normals, progress, cancel):
                 mesh.cancelled = True
                 return mesh
             t3 = time.perf_counter()
-            nrm = passes.normals(ex.vertices, NORMAL_STEP * min(grid.step))
-            for v, (x, y, z) in ex.caps.items():
+            nrm = passes.normals(mesh.vertices, NORMAL_STEP * min(grid.step))
+            for v, (x, y, z) in caps.items():
                 nrm[3 * v:3 * v + 3] = array("f", (x, y, z))
             mesh.normals = nrm
             mesh.timings["normals"] = time.perf_counter() - t3

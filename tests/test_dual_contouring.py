@@ -305,3 +305,37 @@ def test_small_slabs_progress_and_cancel(renderer, monkeypatch):
     asked = []
     cancelled = mesh_mod.bake(g, 32, renderer=renderer, method=DC, cancel=lambda: asked.append(1) or len(asked) > 3)
     assert cancelled.cancelled and len(asked) == 4
+
+
+# --- colours ---------------------------------------------------------------------------------------
+
+def two_colours():
+    g = Graph()
+    g.add("block", "box", center=[-0.3, 0, 0], half_size=[0.6, 0.5, 0.4], color=[0.8, 0.1, 0.05])
+    g.add("ball", "sphere", center=[0.4, 0.1, 0.1], radius=0.5, color=[0.1, 0.3, 0.9])
+    g.output = g.add("u", "union", a="block", b="ball")
+    return g.check()
+
+
+@pytest.mark.gpu
+@pytest.mark.parametrize("method", mesh_mod.METHODS)
+def test_face_colours_are_the_scene_colour_at_each_face_centre(renderer, method):
+    g = two_colours()
+    m = mesh_mod.bake(g, 40, renderer=renderer, method=method, normals="flat", colors=True)
+    assert m.topology_problems() == []
+    assert len(m.face_colors) == 3 * m.triangle_count
+    ev = Evaluator(g)
+    c = m.centroids()
+    seen, wrong = set(), []
+    for n in range(m.triangle_count):
+        want = ev.material(tuple(c[3 * n:3 * n + 3]))[1]
+        got = tuple(m.face_colors[3 * n:3 * n + 3])
+        seen.add(tuple(round(x, 3) for x in got))
+        if max(abs(a - b) for a, b in zip(got, want)) > 1e-3:
+            wrong.append((n, got, want))
+    # Both colours and nothing between them: the border is sharp. A centre exactly on the
+    # border (both distances equal to float precision) may round to either side on the GPU.
+    assert seen == {(0.8, 0.1, 0.05), (0.1, 0.3, 0.9)}
+    assert len(wrong) <= 2, wrong[:3]
+    # Without colors=True the pass does not run.
+    assert mesh_mod.bake(g, 16, renderer=renderer, method=method).face_colors is None

@@ -15,7 +15,7 @@ on grid edges where the field crosses zero, so a shared face needs nothing but t
 to agree, which is what makes the manifold guarantee provable; it pays with corners and edges
 bevelled by up to a voxel. Dual contouring (method="dual_contouring",
 glsl/mesh/dual_contouring.py) builds on the same cells: one vertex per surface loop of a cell,
-placed by a QEF over hermite data from one more GPU pass (bake_hermite.glsl: the root of map()
+placed by a QEF over hermite data from one more GPU pass (hermite.glsl: the root of map()
 on each crossed edge and its gradient there), so boxes and booleans keep sharp edges and
 corners; its mesh is the dual of the marching-cubes polygons, manifold for the same reason.
 
@@ -129,6 +129,10 @@ class Mesh:
     triangles: array
     normals: array = None
     grid: Grid = None
+    # Linear RGB per triangle (flat), the scene's colour at the triangle's centre, or None.
+    # Per face, not per vertex: where two materials meet, the border runs along triangle edges
+    # and stays sharp instead of blending across a triangle.
+    face_colors: array = None
     cancelled: bool = False
     warnings: list = field(default_factory=list)
     timings: dict = field(default_factory=dict)
@@ -140,6 +144,17 @@ class Mesh:
     @property
     def triangle_count(self):
         return len(self.triangles) // 3
+
+    def centroids(self):
+        """The centre of each triangle, flat xyz."""
+        v, t = self.vertices, self.triangles
+        out = array("f", bytes(4 * len(t)))
+        for n in range(0, len(t), 3):
+            a, b, c = 3 * t[n], 3 * t[n + 1], 3 * t[n + 2]
+            out[n] = (v[a] + v[b] + v[c]) / 3.0
+            out[n + 1] = (v[a + 1] + v[b + 1] + v[c + 1]) / 3.0
+            out[n + 2] = (v[a + 2] + v[b + 2] + v[c + 2]) / 3.0
+        return out
 
     def _tris(self):
         v, t = self.vertices, self.triangles
@@ -382,11 +397,12 @@ class _GpuPasses:
     textures of one slab size. GL objects made here are released by release(); programs
     belong to the renderer's cache."""
 
-    def __init__(self, renderer, graph, grid):
+    def __init__(self, renderer, graph, grid, colors=False):
         self.r, self.grid = renderer, grid
         moderngl = renderer._moderngl
         ctx = renderer.ctx
-        self.compiled = codegen.generate(graph, params="block", material=False)
+        # mapMaterial() only when colours are asked for: it doubles the scene code to compile.
+        self.compiled = codegen.generate(graph, params="block", material=colors)
         scene = self.compiled.source
         self.sample_prog, self.sample_vao = renderer._program(
             "\n".join([GLSL_VERSION, scene, library.read("mesh/sample.glsl")]), self.compiled)
@@ -394,6 +410,7 @@ class _GpuPasses:
             "\n".join([GLSL_VERSION, library.read("mesh/classify.glsl")]), self.compiled)
         self._normal_source = "\n".join([GLSL_VERSION, scene, library.read("mesh/normals.glsl")])
         self._hermite_source = "\n".join([GLSL_VERSION, scene, library.read("mesh/hermite.glsl")])
+        self._color_source = "\n".join([GLSL_VERSION, scene, library.read("mesh/colors.glsl")]) if colors else None
         nx, ny, nz = grid.cells
         limit = min(ctx.info.get("GL_MAX_TEXTURE_SIZE", 16384), *ctx.info.get("GL_MAX_VIEWPORT_DIMS", (16384, 16384)))
         if nx + 1 > limit or 2 * (ny + 1) > limit:
@@ -450,6 +467,13 @@ class _GpuPasses:
         out = self._per_point(prog, vao, vertices, 3)
         return array("f", (v for q in range(0, len(out), 4) for v in out[q:q + 3]))
 
+    def colors(self, points):
+        """The scene's linear RGB at points (flat xyz), as flat rgb."""
+        prog, vao = self.r._program(self._color_source, self.compiled)
+        _set(prog, uPoints=0)
+        out = self._per_point(prog, vao, points, 3)
+        return array("f", (v for q in range(0, len(out), 4) for v in out[q:q + 3]))
+
     def hermite(self, edges, grad_step):
         """Dual contouring's hermite data for crossed edges given as flat (x, y, z, axis):
         (t per edge, unit gradient per edge as flat xyz)."""
@@ -492,7 +516,7 @@ class _GpuPasses:
 
 
 def bake(graph, resolution=128, bounds=None, normals="smooth", renderer=None,
-         progress=None, cancel=None, method="marching_cubes"):
+         progress=None, cancel=None, method="marching_cubes", colors=False):
     """Bake graph's output to a Mesh. resolution: cells along the longest axis of the box.
     bounds: ((x0, y0, z0), (x1, y1, z1)) to bake inside, else the shape's bounds (required
     when the shape is unbounded). normals: "smooth" (the field's gradient per vertex) or
@@ -502,8 +526,8 @@ def bake(graph, resolution=128, bounds=None, normals="smooth", renderer=None,
     cancelled=True. method: "marching_cubes" (the default: fast, vertices on grid edges,
     sharp edges bevelled by up to a voxel) or "dual_contouring" (glsl/mesh/dual_contouring.py:
     a vertex per cell and sheet placed by hermite data from a further GPU pass, so edges and
-    corners stay sharp, with about half the triangles). Raises MeshError, SceneError,
-    RenderError with a readable line."""
+    corners stay sharp). colors: also sample the scene's colour at each triangle's centre
+    (Mesh.face_colors). Raises MeshError, SceneError, RenderError with a readable line."""
     if normals not in NORMALS:
         raise MeshError(f"normals must be one of {', '.join(NORMALS)}, not {normals!r}")
     if method not in METHODS:
@@ -515,22 +539,22 @@ def bake(graph, resolution=128, bounds=None, normals="smooth", renderer=None,
         renderer = Renderer()
     try:
         renderer.current()
-        return _bake(renderer, graph, grid, normals, progress, cancel, method)
+        return _bake(renderer, graph, grid, normals, progress, cancel, method, colors)
     finally:
         if own:
             renderer.release()
 
 
-def _bake(renderer, graph, grid, normals, progress, cancel, method="marching_cubes"):
+def _bake(renderer, graph, grid, normals, progress, cancel, method="marching_cubes", colors=False):
     t0 = time.perf_counter()
-    passes = _GpuPasses(renderer, graph, grid)
+    passes = _GpuPasses(renderer, graph, grid, colors)
     mesh = Mesh(array("f"), array("i"), None, grid)
     dual = method == "dual_contouring"
     try:
         ex = dc.DualExtractor(grid, FORCED32) if dual else _Extractor(grid)
         nz = grid.cells[2]
         slabs = list(range(0, nz, passes.layers))
-        steps = len(slabs) + (1 if normals == "smooth" else 0) + (1 if dual else 0)
+        steps = len(slabs) + (1 if normals == "smooth" else 0) + (1 if dual else 0) + (1 if colors else 0)
         t_gpu = t_py = 0.0
         for n, k0 in enumerate(slabs):
             if cancel is not None and cancel():
@@ -574,6 +598,13 @@ def _bake(renderer, graph, grid, normals, progress, cancel, method="marching_cub
                 nrm[3 * v:3 * v + 3] = array("f", (x, y, z))
             mesh.normals = nrm
             mesh.timings["normals"] = time.perf_counter() - t3
+        if colors and mesh.triangle_count:
+            if cancel is not None and cancel():
+                mesh.cancelled = True
+                return mesh
+            t3 = time.perf_counter()
+            mesh.face_colors = passes.colors(mesh.centroids())
+            mesh.timings["colors"] = time.perf_counter() - t3
         if progress is not None:
             progress(steps, steps)
         mesh.timings["total"] = time.perf_counter() - t0

@@ -133,3 +133,41 @@ def test_operator_bounds_and_errors(tmp_path):
     if out["converter"] != "present":
         assert out["converter"][0] is None and "no node-tree converter" in out["converter"][1]
     assert out["unregistered"]
+
+
+def test_operator_bakes_colours_and_sharp_edges(tmp_path):
+    out = run_script("""
+        g = Graph()
+        g.add("block", "box", center=[-0.3, 0, 0], half_size=[0.6, 0.5, 0.4], color=[0.8, 0.1, 0.05])
+        g.add("ball", "sphere", center=[0.4, 0.1, 0.1], radius=0.5, color=[0.1, 0.3, 0.9])
+        g.output = g.add("u", "union", a="block", b="ball")
+        bake.graph_source = lambda context: g
+        result, error = run(resolution=24, method="DUAL_CONTOURING", shading="FLAT", colors=True)
+        me = bpy.context.view_layer.objects.active.data
+        ref = mesh.bake(g, 24, normals="flat", method="dual_contouring", colors=True)
+        attr = me.color_attributes.get("Color")
+        cols = [0.0] * (4 * len(me.loops))
+        attr.data.foreach_get("color", cols)
+        mat = me.materials[0]
+        links = [(l.from_node.bl_idname, l.to_socket.name) for l in mat.node_tree.links]
+        out["dc"] = {
+            "result": result, "error": error, "faces": len(me.polygons), "ref_faces": ref.triangle_count,
+            "domain": attr.domain, "type": attr.data_type,
+            "match": all(abs(cols[4 * (3 * f + q) + a] - ref.face_colors[3 * f + a]) < 1e-6
+                         for f in range(ref.triangle_count) for q in range(3) for a in range(3)),
+            "materials": len(me.materials), "reads": ("ShaderNodeVertexColor", "Base Color") in links,
+            "layer": mat.node_tree.nodes["SDF Colour"].layer_name,
+            "valid": not me.validate(),
+        }
+        run(resolution=16, colors=True)
+        out["reused"] = bpy.context.view_layer.objects.active.data.materials[0] == mat
+        run(resolution=16, colors=False)
+        me2 = bpy.context.view_layer.objects.active.data
+        out["plain"] = (len(me2.color_attributes), len(me2.materials))
+    """, tmp_path)
+    o = out["dc"]
+    assert o["result"] == ["FINISHED"], o["error"]
+    assert o["faces"] == o["ref_faces"] and o["valid"]
+    assert (o["domain"], o["type"]) == ("CORNER", "FLOAT_COLOR") and o["match"]
+    assert o["materials"] == 1 and o["reads"] and o["layer"] == "Color"
+    assert out["reused"] and out["plain"] == [0, 0]

@@ -39,21 +39,22 @@ class BakeJob:
     """One bake on its own thread with its own GL context. progress is 0..1; when done, mesh
     or error is set. cancel() stops it between slabs."""
 
-    def __init__(self, graph, resolution, bounds, normals):
+    def __init__(self, graph, resolution, bounds, normals, method="marching_cubes", colors=False):
         self.progress = 0.0
         self.mesh = None
         self.error = None
         self._cancel = threading.Event()
-        self._args = (graph, resolution, bounds, normals)
+        self._args = (graph, resolution, bounds, normals, method, colors)
         self.thread = threading.Thread(target=self._run, name="sdf-bake", daemon=True)
         self.thread.start()
 
     def _run(self):
-        graph, resolution, bounds, normals = self._args
+        graph, resolution, bounds, normals, method, colors = self._args
         try:
             with Renderer() as r:
                 self.mesh = mesh_mod.bake(graph, resolution, bounds, normals=normals, renderer=r,
-                                          progress=self._on_progress, cancel=self._cancel.is_set)
+                                          progress=self._on_progress, cancel=self._cancel.is_set,
+                                          method=method, colors=colors)
         except Exception as e:  # reported by the operator, on the main thread
             self.error = e
 
@@ -90,6 +91,16 @@ def mesh_object(context, mesh, name="SDF Bake", smooth=True):
             me.normals_split_custom_set_from_vertices([n[i:i + 3] for i in range(0, len(n), 3)])
     else:
         me.shade_flat()
+    if mesh.face_colors is not None and len(mesh.face_colors) == 3 * nt:
+        # Per corner, each corner its face's colour: borders between materials stay sharp.
+        fc = mesh.face_colors
+        corners = array("f")
+        for f in range(0, 3 * nt, 3):
+            corners.extend((fc[f], fc[f + 1], fc[f + 2], 1.0) * 3)
+        attr = me.color_attributes.new(COLOR_ATTRIBUTE, "FLOAT_COLOR", "CORNER")
+        attr.data.foreach_set("color", corners)
+        me.color_attributes.active_color = attr
+        me.materials.append(color_material())
     ob = bpy.data.objects.new(name, me)
     context.collection.objects.link(ob)
     for other in context.selected_objects:
@@ -99,8 +110,32 @@ def mesh_object(context, mesh, name="SDF Bake", smooth=True):
     return ob, changed
 
 
+COLOR_ATTRIBUTE = "Color"
+MATERIAL_NAME = "SDF Bake Colour"
+
+
+def color_material():
+    """The material every colour bake uses: one Principled BSDF whose base colour reads the
+    bake's colour attribute, so Cycles and EEVEE show the SDF's colours, and one material
+    serves any number of colours (a material per colour would need a face per colour class and
+    grow with the palette). Made once per file and reused while its nodes are ours."""
+    mat = bpy.data.materials.get(MATERIAL_NAME)
+    if mat is not None and mat.use_nodes and mat.node_tree.nodes.get("SDF Colour") is not None:
+        return mat
+    mat = bpy.data.materials.new(MATERIAL_NAME)
+    mat.use_nodes = True
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
+    bsdf = next(n for n in nodes if n.type == "BSDF_PRINCIPLED")
+    attr = nodes.new("ShaderNodeVertexColor")
+    attr.name = "SDF Colour"
+    attr.layer_name = COLOR_ATTRIBUTE
+    attr.location = (bsdf.location.x - 250, bsdf.location.y)
+    links.new(attr.outputs["Color"], bsdf.inputs["Base Color"])
+    return mat
+
+
 class SDF_OT_bake_mesh(bpy.types.Operator):
-    """Bake the scene's SDF tree to a mesh object (marching cubes on a grid sampled on the GPU)"""
+    """Bake the scene's SDF tree to a mesh object (marching cubes or dual contouring on a grid sampled on the GPU)"""
     bl_idname = "sdf.bake_mesh"
     bl_label = "Bake SDF to Mesh"
     # UNDO without REGISTER: no redo panel, which would rerun a bake of seconds on every tweak.
@@ -119,6 +154,14 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
         name="Shading", default="SMOOTH",
         items=[("SMOOTH", "Smooth", "Smooth shading with normals from the SDF gradient"),
                ("FLAT", "Flat", "Flat shading: crisper for boxes and other hard-surface shapes")])
+    method: EnumProperty(
+        name="Method", default="MARCHING_CUBES",
+        items=[("MARCHING_CUBES", "Marching Cubes", "Fast; edges and corners bevelled by up to a voxel"),
+               ("DUAL_CONTOURING", "Dual Contouring",
+                "Sharp edges and corners from the SDF's gradients; slower to extract")])
+    colors: BoolProperty(
+        name="Colours", default=True,
+        description="Bake the SDF's colours into a colour attribute with a material that reads it")
     name: StringProperty(name="Name", default="SDF Bake")
 
     _job = None
@@ -128,7 +171,9 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
         layout = self.layout
         layout.use_property_split = True
         layout.prop(self, "resolution")
+        layout.prop(self, "method")
         layout.prop(self, "shading")
+        layout.prop(self, "colors")
         layout.prop(self, "name")
         layout.prop(self, "use_bounds")
         col = layout.column()
@@ -147,7 +192,8 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
         except Exception as e:  # a converter bug: say what, without a traceback dialog
             self.report({"ERROR"}, f"could not read the SDF tree: {type(e).__name__}: {e}")
             return False
-        self._job = BakeJob(graph, self.resolution, bounds, "smooth" if self.shading == "SMOOTH" else "flat")
+        self._job = BakeJob(graph, self.resolution, bounds, "smooth" if self.shading == "SMOOTH" else "flat",
+                            self.method.lower(), self.colors)
         context.window_manager.progress_begin(0.0, 1.0)
         return True
 

@@ -339,3 +339,78 @@ def test_face_colours_are_the_scene_colour_at_each_face_centre(renderer, method)
     assert len(wrong) <= 2, wrong[:3]
     # Without colors=True the pass does not run.
     assert mesh_mod.bake(g, 16, renderer=renderer, method=method).face_colors is None
+
+
+# --- simplification under a tolerance ------------------------------------------------------------------
+
+@pytest.mark.parametrize("seed", range(8))
+def test_simplifying_random_meshes_keeps_them_closed_manifolds(seed):
+    """Random sign patterns make the most tangled meshes there are (tunnels, pinches a voxel
+    wide): simplifying them as far as the checks allow must leave closed 2-manifolds."""
+    from glsl.mesh import simplify
+    rng = random.Random(seed)
+    n = rng.choice((5, 7))
+    grid = Grid((0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (n, n + 1, n - 1))
+    method = mesh_mod.METHODS[seed % 2]
+    m = mesh_mod.extract_cpu(grid, random_field(rng, ties=False), method=method)
+    v, t = simplify.simplify(m.vertices, m.triangles, target=4)
+    s = mesh_mod.Mesh(v, t)
+    assert s.triangle_count < m.triangle_count / 2
+    assert s.topology_problems() == []
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    ({"tolerance": 0}, "tolerance must be a distance above 0"),
+    ({"tolerance": "1"}, "tolerance must be a distance above 0"),
+    ({"target_triangles": 2}, "target must be a whole number"),
+])
+def test_bad_simplify_requests_are_one_line_errors(kwargs, words):
+    with pytest.raises(mesh_mod.MeshError, match=words):
+        mesh_mod.bake(sphere(), 16, **kwargs)
+
+
+@pytest.mark.gpu
+def test_a_box_simplifies_to_its_corners(renderer):
+    center, half = (0.2, 0.1, 0.0), (1.0, 0.6, 0.3)
+    m = mesh_mod.bake(box(center, half), 48, renderer=renderer, method=DC, normals="flat", tolerance=1e-4)
+    assert m.topology_problems() == []
+    # Every vertex on a face, the eight corners kept, and few triangles: the faces are flat.
+    pts = [m.vertices[i:i + 3] for i in range(0, len(m.vertices), 3)]
+    assert max(abs(box_distance(p, center, half)) for p in pts) < 1e-4 * m.grid.voxel
+    for sx in (-1, 1):
+        for sy in (-1, 1):
+            for sz in (-1, 1):
+                corner = (center[0] + sx * half[0], center[1] + sy * half[1], center[2] + sz * half[2])
+                assert min(math.dist(p, corner) for p in pts) < 0.01 * m.grid.voxel
+    assert m.timings["triangles_before_simplify"] > 5000 and m.triangle_count < 200
+    assert m.volume() == pytest.approx(8 * half[0] * half[1] * half[2], rel=1e-4)
+
+
+@pytest.mark.gpu
+def test_simplified_facade_keeps_its_sharp_edges_with_a_fifth_of_the_triangles(renderer):
+    g = facade()
+    mc = mesh_mod.bake(g, 64, renderer=renderer, normals="flat")
+    m = mesh_mod.bake(g, 64, renderer=renderer, method=DC, normals="flat", tolerance=0.05 * mc.grid.voxel)
+    assert m.topology_problems() == []
+    assert m.triangle_count <= mc.triangle_count / 5
+    assert off_axis(m) == []
+
+
+@pytest.mark.gpu
+def test_simplified_sphere_stays_within_tolerance(renderer):
+    m0 = mesh_mod.bake(sphere(), 64, renderer=renderer, method=DC)
+    tol = 0.1 * m0.grid.voxel
+    m = mesh_mod.bake(sphere(), 64, renderer=renderer, method=DC, tolerance=tol)
+    assert m.topology_problems() == []
+    assert m.triangle_count < 0.7 * m0.triangle_count  # a curved shape keeps most of them
+    r = [math.sqrt(sum(m.vertices[i + a] ** 2 for a in range(3))) for i in range(0, len(m.vertices), 3)]
+    assert max(abs(x - 1.0) for x in r) < 0.05 * m0.grid.voxel  # surviving vertices are input ones
+    # The triangles between them: within the tolerance of the planes they replace, which on a
+    # sphere bounds the chord's sagitta.
+    c = m.centroids()
+    assert max(abs(1.0 - math.sqrt(sum(c[i + a] ** 2 for a in range(3)))) for i in range(0, len(c), 3)) < 2 * tol
+    assert m.volume() == pytest.approx(4 / 3 * math.pi, rel=0.01)
+    assert len(m.normals) == 3 * m.vertex_count
+    # A target alone: about that many triangles, still closed.
+    t = mesh_mod.bake(sphere(), 32, renderer=renderer, method=DC, target_triangles=500, normals="flat")
+    assert t.topology_problems() == [] and t.triangle_count <= 500

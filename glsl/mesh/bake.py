@@ -33,6 +33,7 @@ from ..render.renderer import GLSL_VERSION, Renderer
 from ..scene import codegen, library
 from . import dual_contouring as dc
 from . import marching_cubes as mc
+from . import simplify
 
 MIN_RESOLUTION = 8
 MAX_RESOLUTION = 2048
@@ -516,7 +517,8 @@ class _GpuPasses:
 
 
 def bake(graph, resolution=128, bounds=None, normals="smooth", renderer=None,
-         progress=None, cancel=None, method="marching_cubes", colors=False):
+         progress=None, cancel=None, method="marching_cubes", colors=False, tolerance=None,
+         target_triangles=None):
     """Bake graph's output to a Mesh. resolution: cells along the longest axis of the box.
     bounds: ((x0, y0, z0), (x1, y1, z1)) to bake inside, else the shape's bounds (required
     when the shape is unbounded). normals: "smooth" (the field's gradient per vertex) or
@@ -527,11 +529,20 @@ def bake(graph, resolution=128, bounds=None, normals="smooth", renderer=None,
     sharp edges bevelled by up to a voxel) or "dual_contouring" (glsl/mesh/dual_contouring.py:
     a vertex per cell and sheet placed by hermite data from a further GPU pass, so edges and
     corners stay sharp). colors: also sample the scene's colour at each triangle's centre
-    (Mesh.face_colors). Raises MeshError, SceneError, RenderError with a readable line."""
+    (Mesh.face_colors). tolerance: simplify (glsl/mesh/simplify.py) while every vertex stays
+    within this many metres of the planes of the triangles it replaces, so flat and gently
+    curved regions lose their triangles and detail keeps them; target_triangles: simplify down
+    to about this many triangles (with tolerance, whichever stops first). Raises MeshError,
+    SceneError, RenderError with a readable line."""
     if normals not in NORMALS:
         raise MeshError(f"normals must be one of {', '.join(NORMALS)}, not {normals!r}")
     if method not in METHODS:
         raise MeshError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
+    if tolerance is not None and not (isinstance(tolerance, (int, float)) and tolerance > 0 and math.isfinite(tolerance)):
+        raise MeshError(f"the tolerance must be a distance above 0 in metres, not {tolerance!r}")
+    if target_triangles is not None and (isinstance(target_triangles, bool) or not isinstance(target_triangles, int)
+                                         or target_triangles < 4):
+        raise MeshError(f"the target must be a whole number of triangles, 4 or more, not {target_triangles!r}")
     graph.check()
     grid = grid_for(graph, resolution, bounds)
     own = renderer is None
@@ -539,13 +550,14 @@ def bake(graph, resolution=128, bounds=None, normals="smooth", renderer=None,
         renderer = Renderer()
     try:
         renderer.current()
-        return _bake(renderer, graph, grid, normals, progress, cancel, method, colors)
+        return _bake(renderer, graph, grid, normals, progress, cancel, method, colors, tolerance, target_triangles)
     finally:
         if own:
             renderer.release()
 
 
-def _bake(renderer, graph, grid, normals, progress, cancel, method="marching_cubes", colors=False):
+def _bake(renderer, graph, grid, normals, progress, cancel, method="marching_cubes", colors=False,
+          tolerance=None, target_triangles=None):
     t0 = time.perf_counter()
     passes = _GpuPasses(renderer, graph, grid, colors)
     mesh = Mesh(array("f"), array("i"), None, grid)
@@ -554,7 +566,9 @@ def _bake(renderer, graph, grid, normals, progress, cancel, method="marching_cub
         ex = dc.DualExtractor(grid, FORCED32) if dual else _Extractor(grid)
         nz = grid.cells[2]
         slabs = list(range(0, nz, passes.layers))
-        steps = len(slabs) + (1 if normals == "smooth" else 0) + (1 if dual else 0) + (1 if colors else 0)
+        simplifying = tolerance is not None or target_triangles is not None
+        steps = (len(slabs) + (1 if normals == "smooth" else 0) + (1 if dual else 0) + (1 if colors else 0)
+                 + (1 if simplifying else 0))
         t_gpu = t_py = 0.0
         for n, k0 in enumerate(slabs):
             if cancel is not None and cancel():
@@ -586,6 +600,21 @@ def _bake(renderer, graph, grid, normals, progress, cancel, method="marching_cub
             mesh.vertices, mesh.triangles = ex.vertices, ex.triangles
             caps = ex.caps
         mesh.timings.update({"sample": t_gpu, "extract": t_py, "cells": ex.cells_visited})
+        if simplifying and mesh.triangle_count:
+            if cancel is not None and cancel():
+                mesh.cancelled = True
+                return mesh
+            t1 = time.perf_counter()
+            mesh.timings["triangles_before_simplify"] = mesh.triangle_count
+            mesh.vertices, mesh.triangles = simplify.simplify(
+                mesh.vertices, mesh.triangles, tolerance, target_triangles, cancel)
+            caps = {}  # vertices were renumbered; the caps' normals come from the gradient
+            mesh.timings["simplify"] = time.perf_counter() - t1
+            if cancel is not None and cancel():
+                mesh.cancelled = True
+                return mesh
+            if progress is not None:
+                progress(len(slabs) + (1 if dual else 0) + 1, steps)
         if mesh.triangle_count == 0:
             mesh.warnings.append("the surface does not cross the box: the mesh is empty")
         if normals == "smooth" and mesh.vertex_count:

@@ -171,3 +171,46 @@ def test_operator_bakes_colours_and_sharp_edges(tmp_path):
     assert (o["domain"], o["type"]) == ("CORNER", "FLOAT_COLOR") and o["match"]
     assert o["materials"] == 1 and o["reads"] and o["layer"] == "Color"
     assert out["reused"] and out["plain"] == [0, 0]
+
+
+def test_operator_options_voxel_size_bounds_object_simplify_auto_smooth(tmp_path):
+    out = run_script("""
+        g = Graph()
+        g.output = g.add("b", "box", half_size=[1.0, 0.5, 0.25])
+        bake.graph_source = lambda context: g
+        result, error = run(sizing="VOXEL", voxel_size=0.1, method="DUAL_CONTOURING", shading="AUTO",
+                            tolerance=0.001, colors=False)
+        me = bpy.context.view_layer.objects.active.data
+        ref = mesh.bake(g, mesh.resolution_for_voxel(g, 0.1), normals="flat", method="dual_contouring")
+        out["voxel"] = {"result": result, "error": error, "faces": len(me.polygons),
+                        "unsimplified": ref.triangle_count, "voxel": ref.grid.voxel,
+                        "smooth": all(p.use_smooth for p in me.polygons),
+                        "sharp": sum(1 for e in me.attributes["sharp_edge"].data if e.value)
+                                 if "sharp_edge" in me.attributes else 0,
+                        "valid": not me.validate()}
+        # A cube of side 2 moved to x = 0.5 and scaled by 0.5 in x: world box x from 0 to 1.
+        cm = bpy.data.meshes.new("ClipMesh")
+        cm.from_pydata([(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], [], [])
+        clip = bpy.data.objects.new("ClipBox", cm)
+        clip.location = (0.5, 0, 0)
+        clip.scale = (0.5, 1, 1)
+        bpy.context.collection.objects.link(clip)
+        bpy.context.view_layer.update()
+        result, error = run(resolution=24, bounds_object="ClipBox", colors=False)
+        me = bpy.context.view_layer.objects.active.data
+        xs = [v.co.x for v in me.vertices]
+        out["clip"] = {"result": result, "error": error, "min_x": min(xs), "max_x": max(xs)}
+        out["missing"] = run(resolution=24, bounds_object="Nope")
+        out["target"] = run(resolution=32, method="DUAL_CONTOURING", target_triangles=300, colors=False)
+        out["target_faces"] = len(bpy.context.view_layer.objects.active.data.polygons)
+    """, tmp_path)
+    o = out["voxel"]
+    assert o["result"] == ["FINISHED"], o["error"]
+    assert o["voxel"] == pytest.approx(0.1, rel=0.05)
+    assert o["faces"] < o["unsimplified"] / 10 and o["valid"] and o["smooth"]
+    assert o["sharp"] >= 12  # the box's 12 edges, at least one mesh edge each, are sharp
+    c = out["clip"]
+    assert c["result"] == ["FINISHED"], c["error"]
+    assert c["min_x"] > -0.01 and c["max_x"] <= 1.0 + 1e-6  # the box from x = 0 to 1 clips the bake
+    assert out["missing"][0] is None and "no object 'Nope'" in out["missing"][1]
+    assert out["target"][0] == ["FINISHED"] and out["target_faces"] <= 300

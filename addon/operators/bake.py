@@ -7,12 +7,14 @@ own drawing (docs/architecture.md, "Why the GL work runs off Blender's main thre
 UI the operator is modal: it shows progress, keeps the interface alive and stops between slabs
 on Esc. In background mode (`blender -b`, tests) it waits for the thread.
 """
+import math
 import threading
 import time
 from array import array
 
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatVectorProperty, IntProperty, StringProperty
+import mathutils
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty, StringProperty
 
 from ...glsl.mesh import bake as mesh_mod
 from ...glsl.render.renderer import Renderer, RenderError
@@ -39,12 +41,13 @@ class BakeJob:
     """One bake on its own thread with its own GL context. progress is 0..1; when done, mesh
     or error is set. cancel() stops it between slabs."""
 
-    def __init__(self, graph, resolution, bounds, normals, method="marching_cubes", colors=False):
+    def __init__(self, graph, resolution, bounds, normals, method="marching_cubes", colors=False, **options):
         self.progress = 0.0
         self.mesh = None
         self.error = None
         self._cancel = threading.Event()
         self._args = (graph, resolution, bounds, normals, method, colors)
+        self._options = options  # further keywords of mesh.bake(): tolerance, target_triangles
         self.thread = threading.Thread(target=self._run, name="sdf-bake", daemon=True)
         self.thread.start()
 
@@ -54,7 +57,7 @@ class BakeJob:
             with Renderer() as r:
                 self.mesh = mesh_mod.bake(graph, resolution, bounds, normals=normals, renderer=r,
                                           progress=self._on_progress, cancel=self._cancel.is_set,
-                                          method=method, colors=colors)
+                                          method=method, colors=colors, **self._options)
         except Exception as e:  # reported by the operator, on the main thread
             self.error = e
 
@@ -69,10 +72,12 @@ class BakeJob:
         return not self.thread.is_alive()
 
 
-def mesh_object(context, mesh, name="SDF Bake", smooth=True):
+def mesh_object(context, mesh, name="SDF Bake", smooth=True, sharp_angle=None):
     """A new object holding mesh (a glsl.mesh.bake.Mesh), linked to the active collection, selected
     and active. Arrays go in through foreach_set: no per-vertex Python work except the custom
-    normals, which Blender takes as one vector per vertex."""
+    normals, which Blender takes as one vector per vertex. sharp_angle (radians): smooth
+    shading with Blender's own normals split at edges sharper than it (auto smooth), instead of
+    the baked gradient normals, which blend across a sharp edge."""
     me = bpy.data.meshes.new(name)
     nv, nt = mesh.vertex_count, mesh.triangle_count
     me.vertices.add(nv)
@@ -84,7 +89,10 @@ def mesh_object(context, mesh, name="SDF Bake", smooth=True):
     me.polygons.foreach_set("loop_total", array("i", [3]) * nt)
     me.update(calc_edges=True)  # edges from the loops first: validate() counts missing ones as faults
     changed = me.validate(clean_customdata=False)
-    if smooth:
+    if sharp_angle is not None:
+        me.shade_smooth()
+        me.set_sharp_from_angle(angle=sharp_angle)
+    elif smooth:
         me.shade_smooth()
         if mesh.normals is not None and len(mesh.normals) == 3 * len(me.vertices):
             n = mesh.normals
@@ -153,12 +161,36 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
     shading: EnumProperty(
         name="Shading", default="SMOOTH",
         items=[("SMOOTH", "Smooth", "Smooth shading with normals from the SDF gradient"),
-               ("FLAT", "Flat", "Flat shading: crisper for boxes and other hard-surface shapes")])
+               ("FLAT", "Flat", "Flat shading: crisper for boxes and other hard-surface shapes"),
+               ("AUTO", "Auto Smooth", "Smooth shading, split at edges sharper than the angle below: "
+                                       "for dual contouring's sharp edges on curved shapes")])
+    sharp_angle: FloatProperty(
+        name="Sharp Angle", description="Auto Smooth: edges whose faces meet at more than this are sharp",
+        default=math.radians(30.0), min=0.0, max=math.pi, subtype="ANGLE")
     method: EnumProperty(
         name="Method", default="MARCHING_CUBES",
         items=[("MARCHING_CUBES", "Marching Cubes", "Fast; edges and corners bevelled by up to a voxel"),
                ("DUAL_CONTOURING", "Dual Contouring",
                 "Sharp edges and corners from the SDF's gradients; slower to extract")])
+    sizing: EnumProperty(
+        name="Size By", default="COUNT",
+        items=[("COUNT", "Cell Count", "Resolution: cells along the longest side of the box"),
+               ("VOXEL", "Voxel Size", "The edge of a cell in metres")])
+    voxel_size: FloatProperty(
+        name="Voxel Size", description="Edge of a grid cell", default=0.05, min=1e-4, soft_min=0.005,
+        unit="LENGTH")
+    bounds_object: StringProperty(
+        name="Bounds Object",
+        description="Bake inside this object's bounding box (world space), clipping the shape; "
+                    "overrides the box below")
+    tolerance: FloatProperty(
+        name="Simplify Tolerance",
+        description="Merge triangles while the surface moves by at most this much (0: keep every "
+                    "triangle). Flat regions lose most of theirs, detail keeps them",
+        default=0.0, min=0.0, soft_max=0.1, unit="LENGTH", precision=4)
+    target_triangles: IntProperty(
+        name="Target Triangles", description="Simplify down to about this many triangles (0: no target)",
+        default=0, min=0)
     colors: BoolProperty(
         name="Colours", default=True,
         description="Bake the SDF's colours into a colour attribute with a material that reads it")
@@ -170,10 +202,16 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
     def draw(self, context):
         layout = self.layout
         layout.use_property_split = True
-        layout.prop(self, "resolution")
+        layout.prop(self, "sizing")
+        layout.prop(self, "resolution" if self.sizing == "COUNT" else "voxel_size")
         layout.prop(self, "method")
+        layout.prop(self, "tolerance")
+        layout.prop(self, "target_triangles")
         layout.prop(self, "shading")
+        if self.shading == "AUTO":
+            layout.prop(self, "sharp_angle")
         layout.prop(self, "colors")
+        layout.prop_search(self, "bounds_object", bpy.data, "objects")
         layout.prop(self, "name")
         layout.prop(self, "use_bounds")
         col = layout.column()
@@ -181,19 +219,35 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
         col.prop(self, "bounds_min")
         col.prop(self, "bounds_max")
 
+    def _bounds(self):
+        """The box to bake in: the bounds object's world bounding box, the custom box, or None."""
+        if self.bounds_object:
+            ob = bpy.data.objects.get(self.bounds_object)
+            if ob is None:
+                raise mesh_mod.MeshError(f"there is no object {self.bounds_object!r} to take the bounds from")
+            corners = [ob.matrix_world @ mathutils.Vector(c) for c in ob.bound_box]
+            return (tuple(min(c[a] for c in corners) for a in range(3)),
+                    tuple(max(c[a] for c in corners) for a in range(3)))
+        return (tuple(self.bounds_min), tuple(self.bounds_max)) if self.use_bounds else None
+
     def _start(self, context):
         try:
             graph = graph_source(context)
-            bounds = (tuple(self.bounds_min), tuple(self.bounds_max)) if self.use_bounds else None
-            mesh_mod.grid_for(graph, self.resolution, bounds)  # bad requests fail here, at once
+            bounds = self._bounds()
+            resolution = self.resolution
+            if self.sizing == "VOXEL":
+                resolution = mesh_mod.resolution_for_voxel(graph, self.voxel_size, bounds)
+            mesh_mod.grid_for(graph, resolution, bounds)  # bad requests fail here, at once
         except READABLE as e:
             self.report({"ERROR"}, str(e))
             return False
         except Exception as e:  # a converter bug: say what, without a traceback dialog
             self.report({"ERROR"}, f"could not read the SDF tree: {type(e).__name__}: {e}")
             return False
-        self._job = BakeJob(graph, self.resolution, bounds, "smooth" if self.shading == "SMOOTH" else "flat",
-                            self.method.lower(), self.colors)
+        self._job = BakeJob(graph, resolution, bounds, "smooth" if self.shading == "SMOOTH" else "flat",
+                            self.method.lower(), self.colors,
+                            tolerance=self.tolerance if self.tolerance > 0.0 else None,
+                            target_triangles=self.target_triangles if self.target_triangles > 0 else None)
         context.window_manager.progress_begin(0.0, 1.0)
         return True
 
@@ -211,7 +265,8 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
         for w in m.warnings:
             self.report({"WARNING"}, w)
         t0 = time.perf_counter()
-        ob, changed = mesh_object(context, m, self.name, self.shading == "SMOOTH")
+        ob, changed = mesh_object(context, m, self.name, self.shading == "SMOOTH",
+                                  self.sharp_angle if self.shading == "AUTO" else None)
         if changed:
             self.report({"WARNING"}, "Blender's mesh validation corrected the baked mesh")
         self.report({"INFO"}, f"baked {ob.name}: {m.vertex_count} vertices, {m.triangle_count} triangles "

@@ -122,6 +122,27 @@ def grid_for(graph, resolution, bounds=None):
     return Grid(lo, tuple(ext[a] / cells[a] for a in range(3)), cells)
 
 
+def resolution_for_voxel(graph, voxel_size, bounds=None):
+    """The resolution (cells along the longest axis) whose voxels are about voxel_size metres,
+    for the same box grid_for() bakes in (the shape's bounds with their padding, or bounds)."""
+    if not (isinstance(voxel_size, (int, float)) and voxel_size > 0 and math.isfinite(voxel_size)):
+        raise MeshError(f"the voxel size must be a distance above 0, not {voxel_size!r}")
+    if bounds is None:
+        lo, hi = graph.bounds()
+        if not all(math.isfinite(v) for v in lo + hi):
+            raise MeshError("the shape is unbounded (an infinite plane or repetition reaches past "
+                            "any box): give bounds to bake inside")
+        # The padding is PAD_VOXELS voxels on each side of the shape's extent.
+        longest = max(hi[a] - lo[a] for a in range(3)) + 2 * PAD_VOXELS * voxel_size
+    else:
+        longest = max(float(bounds[1][a]) - float(bounds[0][a]) for a in range(3))
+    n = math.ceil(longest / voxel_size - 1e-9)
+    if not MIN_RESOLUTION <= n <= MAX_RESOLUTION:
+        raise MeshError(f"a voxel of {voxel_size:g} m makes {n} cells along the longest side; the bake "
+                        f"takes {MIN_RESOLUTION} to {MAX_RESOLUTION}")
+    return n
+
+
 @dataclass
 class Mesh:
     """Triangles over shared vertices. Arrays are flat: xyz per vertex, three vertex indices

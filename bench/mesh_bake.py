@@ -24,6 +24,11 @@ from glsl.mesh import bake as mesh_mod
 from glsl.render.renderer import Renderer
 
 METHODS = ("marching_cubes", "dual_contouring")
+# The adaptive variant: dual contouring simplified under this tolerance, in voxels of the grid
+# (the bake's setting is in metres; per voxel here so every scene and size asks alike).
+TOLERANCE_VOXELS = 0.1
+VARIANTS = {"mc": ("marching_cubes", None), "dc": ("dual_contouring", None),
+            "dca": ("dual_contouring", TOLERANCE_VOXELS)}
 MESH_SAMPLES = 4000     # points of each mesh (vertices and triangle centres) whose |distance| is taken
 SURFACE_SAMPLES = 2000  # points of the exact surface per mesh, seeded from its vertices
 
@@ -78,16 +83,20 @@ def box():
 SCENES = {"building": building, "box_minus_sphere": box_minus_sphere, "torus": torus}
 
 
-def bench_bake(graph, N, renderer=None, normals="smooth", method="marching_cubes"):
+def bench_bake(graph, N, renderer=None, normals="smooth", method="marching_cubes", tolerance_voxels=None):
     """Bake graph at resolution N and time it: {seconds, triangles, vertices, ...}, with the
     split into GPU sampling, Python extraction and normals."""
+    tolerance = None
+    if tolerance_voxels is not None:
+        tolerance = tolerance_voxels * mesh_mod.grid_for(graph, N).voxel
     t0 = time.perf_counter()
-    m = mesh_mod.bake(graph, N, normals=normals, renderer=renderer, method=method)
+    m = mesh_mod.bake(graph, N, normals=normals, renderer=renderer, method=method, tolerance=tolerance)
     seconds = time.perf_counter() - t0
     return {"seconds": seconds, "triangles": m.triangle_count, "vertices": m.vertex_count,
             "cells": m.grid.cells, "active_cells": m.timings.get("cells", 0),
             "sample_s": m.timings.get("sample", 0.0), "extract_s": m.timings.get("extract", 0.0),
             "normals_s": m.timings.get("normals", 0.0), "hermite_s": m.timings.get("hermite", 0.0),
+            "simplify_s": m.timings.get("simplify", 0.0),
             "mesh": m}
 
 
@@ -230,11 +239,12 @@ def crease_angles(mesh, threshold=30.0):
     return out
 
 
-def peak_memory(graph, N, renderer, method):
+def peak_memory(graph, N, renderer, method, tolerance_voxels=None):
     """Peak Python memory (MiB) of a bake, traced (tracemalloc slows Python, so not timed)."""
+    tolerance = None if tolerance_voxels is None else tolerance_voxels * mesh_mod.grid_for(graph, N).voxel
     tracemalloc.start()
     try:
-        mesh_mod.bake(graph, N, normals="flat", renderer=renderer, method=method)
+        mesh_mod.bake(graph, N, normals="flat", renderer=renderer, method=method, tolerance=tolerance)
         return tracemalloc.get_traced_memory()[1] / 2 ** 20
     finally:
         tracemalloc.stop()
@@ -249,21 +259,25 @@ def run(renderer, progress=print, sizes=(128, 256), scenes=None, memory=True):
             # Interleaved, the first round untimed (it pays for the shader compiles).
             for method in METHODS:
                 mesh_mod.bake(g, 16, normals="flat", renderer=renderer, method=method)
-            res = {method: bench_bake(g, n, renderer=renderer, normals="flat", method=method) for method in METHODS}
-            err = hausdorff({method: r["mesh"] for method, r in res.items()}, g)
-            voxel = res["marching_cubes"]["mesh"].grid.voxel
-            mc, dc = res["marching_cubes"], res["dual_contouring"]
-            row = {"scene": name, "resolution": n,
-                   "mc_triangles": mc["triangles"], "dc_triangles": dc["triangles"],
-                   "triangles_dc_over_mc": dc["triangles"] / mc["triangles"],
-                   "mc_hausdorff_voxels": err["marching_cubes"][0] / voxel,
-                   "dc_hausdorff_voxels": err["dual_contouring"][0] / voxel,
-                   "hausdorff_dc_over_mc": err["dual_contouring"][0] / err["marching_cubes"][0],
-                   "seconds_dc_over_mc": dc["seconds"] / mc["seconds"],
-                   "mc_seconds": mc["seconds"], "dc_seconds": dc["seconds"]}
+            res = {v: bench_bake(g, n, renderer=renderer, normals="flat", method=m, tolerance_voxels=tol)
+                   for v, (m, tol) in VARIANTS.items()}
+            err = hausdorff({v: r["mesh"] for v, r in res.items()}, g)
+            voxel = res["mc"]["mesh"].grid.voxel
+            row = {"scene": name, "resolution": n}
+            for v, r in res.items():
+                row[f"{v}_triangles"] = r["triangles"]
+            for v, r in res.items():
+                row[f"{v}_hausdorff_voxels"] = err[v][0] / voxel
+            for v in ("dc", "dca"):
+                row[f"triangles_{v}_over_mc"] = res[v]["triangles"] / res["mc"]["triangles"]
+                row[f"hausdorff_{v}_over_mc"] = err[v][0] / err["mc"][0]
+                row[f"seconds_{v}_over_mc"] = res[v]["seconds"] / res["mc"]["seconds"]
+            row["mc_seconds"] = res["mc"]["seconds"]
+            row["dca_simplify_share"] = res["dca"]["simplify_s"] / res["dca"]["seconds"]
             if memory and name == "building":
-                row["memory_dc_over_mc"] = (peak_memory(g, n, renderer, "dual_contouring")
-                                            / peak_memory(g, n, renderer, "marching_cubes"))
+                mc_mem = peak_memory(g, n, renderer, "marching_cubes")
+                row["memory_dc_over_mc"] = peak_memory(g, n, renderer, "dual_contouring") / mc_mem
+                row["memory_dca_over_mc"] = peak_memory(g, n, renderer, "dual_contouring", TOLERANCE_VOXELS) / mc_mem
             rows.append(row)
     progress("box edges")
     box_angles = {}
@@ -271,10 +285,11 @@ def run(renderer, progress=print, sizes=(128, 256), scenes=None, memory=True):
         a = crease_angles(mesh_mod.bake(box(), 64, normals="flat", renderer=renderer, method=method))
         box_angles[method] = max(abs(x - 90.0) for x in a) if a else None
     building_rows = [r for r in rows if r["scene"] == "building"]
-    met = bool(building_rows) and all(r["hausdorff_dc_over_mc"] <= 1 / 3 and r["triangles_dc_over_mc"] <= 1 / 5
+    met = bool(building_rows) and all(r["hausdorff_dca_over_mc"] <= 1 / 3 and r["triangles_dca_over_mc"] <= 1 / 5
                                       for r in building_rows)
     return {"name": "mesh_bake",
-            "aim": "building: DC error <= 1/3 of MC's at <= 1/5 of its triangles; box edges within 5 deg of 90",
+            "aim": "building: adaptive DC error <= 1/3 of MC's at <= 1/5 of its triangles; box edges within 5 deg of 90",
+            "tolerance_voxels": TOLERANCE_VOXELS,
             "met": met and box_angles["dual_contouring"] is not None and box_angles["dual_contouring"] < 5.0,
             "box_edge_worst_deg_from_90_dc": box_angles["dual_contouring"],
             "box_edge_worst_deg_from_90_mc": box_angles["marching_cubes"],

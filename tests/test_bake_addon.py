@@ -214,3 +214,67 @@ def test_operator_options_voxel_size_bounds_object_simplify_auto_smooth(tmp_path
     assert c["min_x"] > -0.01 and c["max_x"] <= 1.0 + 1e-6  # the box from x = 0 to 1 clips the bake
     assert out["missing"][0] is None and "no object 'Nope'" in out["missing"][1]
     assert out["target"][0] == ["FINISHED"] and out["target_faces"] <= 300
+
+
+def test_cycles_render_of_the_bake_matches_the_sdf_engine(tmp_path):
+    """The flat-lit test scene: two boxes of two colours with coplanar tops, seen straight down
+    by an orthographic camera, lit by a uniform white sky and nothing else (SDF engine: sun off,
+    no AO, no shadows, sky white of strength 1, so a top face shows its albedo; Cycles: a white
+    world, which gives a Lambertian top face its albedo too). The bake's colour attribute and
+    material must make the two images agree: mean difference under 4/255 (the issue's bound;
+    the silhouettes' anti-aliasing is most of what differs)."""
+    out = run_script("""
+        import OpenImageIO as oiio
+        from sdf_raymarch.glsl.render.renderer import Renderer
+        for o in list(bpy.data.objects):  # the startup cube, light and camera
+            bpy.data.objects.remove(o)
+        W = H = 48
+        g = Graph()
+        g.add("red", "box", center=[-0.35, 0, 0], half_size=[0.5, 0.6, 0.3], color=[0.8, 0.1, 0.05])
+        g.add("blue", "box", center=[0.45, 0.1, 0.0], half_size=[0.4, 0.4, 0.3], color=[0.1, 0.3, 0.9])
+        g.output = g.add("u", "union", a="red", b="blue")
+        g.sections["camera"] = {"type": "orthographic", "location": [0, 0, 5], "rotation": [0, 0, 0],
+                                "ortho_scale": 2.4}
+        bake.graph_source = lambda context: g
+        out["bake"] = run(resolution=48, method="DUAL_CONTOURING", shading="FLAT", colors=True)
+        sc = bpy.context.scene
+        cam_data = bpy.data.cameras.new("Cam")
+        cam_data.type, cam_data.ortho_scale = "ORTHO", 2.4
+        cam = bpy.data.objects.new("Cam", cam_data)
+        cam.location, cam.rotation_euler = (0, 0, 5), (0, 0, 0)
+        sc.collection.objects.link(cam)
+        sc.camera = cam
+        sc.render.engine = "CYCLES"
+        sc.cycles.samples, sc.cycles.device = 16, "CPU"
+        sc.render.resolution_x, sc.render.resolution_y, sc.render.resolution_percentage = W, H, 100
+        sc.render.film_transparent = True  # background 0, as the SDF render's black background
+        world = bpy.data.worlds.new("White")
+        sc.world = world
+        world.use_nodes = True
+        world.node_tree.nodes["Background"].inputs["Color"].default_value = (1, 1, 1, 1)
+        world.node_tree.nodes["Background"].inputs["Strength"].default_value = 1.0
+        sc.render.image_settings.media_type = "MULTI_LAYER_IMAGE"
+        sc.render.image_settings.file_format = "OPEN_EXR_MULTILAYER"  # linear, as the SDF image
+        sc.render.filepath = os.path.join(tmp, "cycles.exr")
+        bpy.ops.render.render(write_still=True)
+        inp = oiio.ImageInput.open(sc.render.filepath)
+        names = list(inp.spec().channelnames)
+        px = inp.read_image(0, 0, 0, len(names), "float")
+        inp.close()
+        idx = [names.index(f"ViewLayer.Combined.{c}") for c in "RGB"]
+        cycles = [[float(px[y][x][i]) for i in idx] for y in range(H) for x in range(W)]  # top row first
+        with Renderer() as r:
+            img = r.render(g, W, H, ao=False, shadows="off", sun_strength=0.0, sky_color=(1.0, 1.0, 1.0),
+                           sky_strength=1.0, background=(0.0, 0.0, 0.0), samples=16)
+        c = img.color  # bottom row first
+        sdf = [[c[4 * ((H - 1 - y) * W + x) + i] for i in range(3)] for y in range(H) for x in range(W)]
+        diffs = [abs(a - b) for p, q in zip(cycles, sdf) for a, b in zip(p, q)]
+        out["mean255"] = 255 * sum(diffs) / len(diffs)
+        out["covered"] = sum(1 for p in sdf if max(p) > 0.01) / len(sdf)
+        out["red"] = [cycles[(H // 2) * W + W // 4], sdf[(H // 2) * W + W // 4]]
+    """, tmp_path)
+    assert out["bake"][0] == ["FINISHED"], out["bake"][1]
+    assert out["covered"] > 0.2  # the boxes fill a good part of the frame: the mean is about them
+    assert out["mean255"] < 4.0
+    cycles, sdf = out["red"]
+    assert cycles == pytest.approx([0.8, 0.1, 0.05], abs=0.01) and sdf == pytest.approx([0.8, 0.1, 0.05], abs=0.01)

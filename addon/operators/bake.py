@@ -139,6 +139,10 @@ def color_material():
     attr.layer_name = COLOR_ATTRIBUTE
     attr.location = (bsdf.location.x - 250, bsdf.location.y)
     links.new(attr.outputs["Color"], bsdf.inputs["Base Color"])
+    # The SDF engine shades Lambertian (albedo times light, raymarch.glsl): no specular layer
+    # and full roughness make the Principled BSDF the same, so a bake lit alike looks alike.
+    bsdf.inputs["Specular IOR Level"].default_value = 0.0
+    bsdf.inputs["Roughness"].default_value = 1.0
     return mat
 
 

@@ -151,10 +151,12 @@ class TriangleIndex:
                     for k in range(lo[2], hi[2] + 1):
                         self.buckets.setdefault((i, j, k), []).append(n)
 
-    def distance(self, p):
+    def distance(self, p, rings=6):
+        """Distance from p to the nearest triangle, searched over `rings` shells of cells
+        around p (beyond them: the best found, or inf)."""
         c = [math.floor(p[a] / self.cell) for a in range(3)]
         best, seen = math.inf, set()
-        for r in range(0, 64):
+        for r in range(0, rings + 1):
             for i in range(c[0] - r, c[0] + r + 1):
                 for j in range(c[1] - r, c[1] + r + 1):
                     for k in range(c[2] - r, c[2] + r + 1):
@@ -172,19 +174,20 @@ class TriangleIndex:
 
 def _project(ev, p, h):
     """p moved onto the zero set of ev by Newton steps along the gradient (central differences
-    with step h): a point of the exact surface near p."""
+    with step h): a point of the exact surface near p, or None when the steps do not get there
+    (a point between two sheets may be pushed back and forth)."""
     p = list(p)
-    for _ in range(6):
+    for _ in range(8):
         d = ev.distance(tuple(p))
-        if abs(d) < 1e-7:
-            break
+        if abs(d) < 1e-6:
+            return tuple(p)
         g = [(ev.distance(tuple(p[b] + (h if b == a else 0.0) for b in range(3)))
               - ev.distance(tuple(p[b] - (h if b == a else 0.0) for b in range(3)))) / (2 * h) for a in range(3)]
         gg = sum(x * x for x in g)
         if gg == 0.0:
             break
         p = [p[a] - d * g[a] / gg for a in range(3)]
-    return tuple(p)
+    return None
 
 
 def hausdorff(meshes, graph, seed=1):
@@ -200,7 +203,9 @@ def hausdorff(meshes, graph, seed=1):
         h = 1e-3 * m.grid.voxel
         v = m.vertices
         for q in rng.sample(range(m.vertex_count), min(SURFACE_SAMPLES, m.vertex_count)):
-            surface.append(_project(ev, v[3 * q:3 * q + 3], h))
+            s = _project(ev, v[3 * q:3 * q + 3], h)
+            if s is not None and math.dist(s, v[3 * q:3 * q + 3]) < 2 * m.grid.voxel:
+                surface.append(s)
     out = {}
     for name, m in meshes.items():
         v, c = m.vertices, m.centroids()
@@ -276,8 +281,10 @@ def run(renderer, progress=print, sizes=(128, 256), scenes=None, memory=True):
             row["dca_simplify_share"] = res["dca"]["simplify_s"] / res["dca"]["seconds"]
             if memory and name == "building":
                 mc_mem = peak_memory(g, n, renderer, "marching_cubes")
+                row["mc_peak_mib"] = mc_mem
                 row["memory_dc_over_mc"] = peak_memory(g, n, renderer, "dual_contouring") / mc_mem
-                row["memory_dca_over_mc"] = peak_memory(g, n, renderer, "dual_contouring", TOLERANCE_VOXELS) / mc_mem
+                if n <= 128:  # traced, the simplification takes minutes at 256
+                    row["memory_dca_over_mc"] = peak_memory(g, n, renderer, "dual_contouring", TOLERANCE_VOXELS) / mc_mem
             rows.append(row)
     progress("box edges")
     box_angles = {}

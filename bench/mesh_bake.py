@@ -282,9 +282,8 @@ def run(renderer, progress=print, sizes=(128, 256), scenes=None, memory=True):
             if memory and name == "building":
                 mc_mem = peak_memory(g, n, renderer, "marching_cubes")
                 row["mc_peak_mib"] = mc_mem
+                # Not dca: traced, the simplification's millions of small objects take minutes.
                 row["memory_dc_over_mc"] = peak_memory(g, n, renderer, "dual_contouring") / mc_mem
-                if n <= 128:  # traced, the simplification takes minutes at 256
-                    row["memory_dca_over_mc"] = peak_memory(g, n, renderer, "dual_contouring", TOLERANCE_VOXELS) / mc_mem
             rows.append(row)
     progress("box edges")
     box_angles = {}

@@ -414,3 +414,19 @@ def test_simplified_sphere_stays_within_tolerance(renderer):
     # A target alone: about that many triangles, still closed.
     t = mesh_mod.bake(sphere(), 32, renderer=renderer, method=DC, target_triangles=500, normals="flat")
     assert t.topology_problems() == [] and t.triangle_count <= 500
+
+
+@pytest.mark.gpu
+@pytest.mark.parametrize("binary", [True, False])
+def test_face_colours_travel_in_ply(renderer, tmp_path, binary):
+    from glsl.mesh import files as mesh_io
+    m = mesh_mod.bake(two_colours(), 24, renderer=renderer, method=DC, colors=True, normals="flat")
+    path = tmp_path / "c.ply"
+    mesh_io.write_mesh(path, m, binary=binary)
+    back = mesh_io.read_mesh(path)
+    assert back.vertices == m.vertices and back.triangles == m.triangles
+    # 8-bit sRGB in the file: within half a step of 255 in sRGB, which near 0.9 linear is 0.0043.
+    assert max(abs(a - b) for a, b in zip(back.face_colors, m.face_colors)) < 0.005
+    plain = mesh_mod.bake(two_colours(), 16, renderer=renderer, method=DC, normals="flat")
+    mesh_io.write_mesh(tmp_path / "p.ply", plain)
+    assert mesh_io.read_mesh(tmp_path / "p.ply").face_colors is None

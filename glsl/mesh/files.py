@@ -58,18 +58,36 @@ def write_obj(path, mesh):
             f.write("".join(face.format(chunk[i] + 1, chunk[i + 1] + 1, chunk[i + 2] + 1) for i in range(0, len(chunk), 3)))
 
 
+def _srgb8(x):
+    """A linear colour channel as the 8-bit sRGB value PLY readers expect of `uchar red`."""
+    x = min(max(x, 0.0), 1.0)
+    x = 12.92 * x if x <= 0.0031308 else 1.055 * x ** (1 / 2.4) - 0.055
+    return int(round(255 * x))
+
+
+def _linear(c):
+    x = c / 255.0
+    return x / 12.92 if x <= 0.04045 else ((x + 0.055) / 1.055) ** 2.4
+
+
 def write_ply(path, mesh, binary=True):
     """PLY with float x y z (and nx ny nz when the mesh has normals) per vertex and a uchar-
-    counted int list per face. The binary body is assembled with strided slice copies (no
-    per-vertex Python work): vertex records interleave positions and normals, and each face
-    record is the byte 3 followed by its three int32 indices."""
+    counted int list per face, then uchar red green blue per face when the mesh has face colours
+    (8-bit sRGB, as PLY tools read them; per face so material borders stay sharp). The binary
+    body is assembled with strided slice copies (no per-vertex Python work): vertex records
+    interleave positions and normals, and each face record is the byte 3 followed by its three
+    int32 indices (and its three colour bytes)."""
     v, t, nrm = mesh.vertices, mesh.triangles, mesh.normals
     nv, nt = mesh.vertex_count, mesh.triangle_count
+    fc = getattr(mesh, "face_colors", None)
+    rgb = bytes(_srgb8(x) for x in fc) if fc is not None else None
     props = ["x", "y", "z"] + (["nx", "ny", "nz"] if nrm is not None else [])
     header = ["ply", f"format {'binary_little_endian' if binary else 'ascii'} 1.0",
               "comment SDF Raymarch bake", f"element vertex {nv}"]
     header += [f"property float {p}" for p in props]
-    header += [f"element face {nt}", "property list uchar int vertex_indices", "end_header"]
+    header += [f"element face {nt}", "property list uchar int vertex_indices"]
+    header += [f"property uchar {c}" for c in ("red", "green", "blue")] if rgb is not None else []
+    header += ["end_header"]
     with _open(path, "wb") as f:
         f.write(("\n".join(header) + "\n").encode("ascii"))
         if binary:
@@ -85,17 +103,22 @@ def write_ply(path, mesh, binary=True):
                 ints.byteswap()
             f.write(rec.tobytes())
             raw = ints.tobytes()
-            faces = bytearray(13 * nt)
-            faces[0::13] = b"\x03" * nt
+            size = 13 if rgb is None else 16
+            faces = bytearray(size * nt)
+            faces[0::size] = b"\x03" * nt
             for b in range(12):
-                faces[1 + b::13] = raw[b::12]
+                faces[1 + b::size] = raw[b::12]
+            if rgb is not None:
+                for b in range(3):
+                    faces[13 + b::size] = rgb[b::3]
             f.write(bytes(faces))
         else:
             lines = []
             for i in range(nv):
                 vals = list(v[3 * i:3 * i + 3]) + (list(nrm[3 * i:3 * i + 3]) if nrm is not None else [])
                 lines.append(" ".join(_g(x) for x in vals))
-            lines.extend(f"3 {t[3 * i]} {t[3 * i + 1]} {t[3 * i + 2]}" for i in range(nt))
+            tail = (lambda i: f" {rgb[3 * i]} {rgb[3 * i + 1]} {rgb[3 * i + 2]}") if rgb is not None else (lambda i: "")
+            lines.extend(f"3 {t[3 * i]} {t[3 * i + 1]} {t[3 * i + 2]}{tail(i)}" for i in range(nt))
             f.write(("\n".join(lines) + "\n").encode("ascii"))
 
 
@@ -178,7 +201,7 @@ def read_ply(path):
             elements[-1][2].append(tuple(p[1:]))
     if fmt not in ("ascii", "binary_little_endian"):
         raise MeshFileError(f"{path}: PLY format {fmt!r} is not read here")
-    verts, normals, tris = array("f"), array("f"), array("i")
+    verts, normals, tris, colors = array("f"), array("f"), array("i"), array("f")
     try:
         if fmt == "ascii":
             tokens = data[body_start:].split()
@@ -194,7 +217,7 @@ def read_ply(path):
                         else:
                             rec[prop[-1]] = float(tokens[pos])
                             pos += 1
-                    _ply_record(name, rec, verts, normals, tris)
+                    _ply_record(name, rec, verts, normals, tris, colors)
         else:
             pos = body_start
             for name, count, props in elements:
@@ -211,17 +234,22 @@ def read_ply(path):
                             t = _PLY_TYPES[prop[0]]
                             (rec[prop[-1]],) = struct.unpack_from("<" + t, data, pos)
                             pos += struct.calcsize(t)
-                    _ply_record(name, rec, verts, normals, tris)
+                    _ply_record(name, rec, verts, normals, tris, colors)
     except (IndexError, ValueError, KeyError, struct.error):
         raise MeshFileError(f"{path}: the PLY body does not match its header") from None
     nv = len(verts) // 3
-    return Mesh(verts, tris, normals if len(normals) == 3 * nv and nv else None)
+    m = Mesh(verts, tris, normals if len(normals) == 3 * nv and nv else None)
+    if colors and len(colors) == len(tris):  # one colour per face, and every face a triangle
+        m.face_colors = colors
+    return m
 
 
-def _ply_record(name, rec, verts, normals, tris):
+def _ply_record(name, rec, verts, normals, tris, colors):
     if name == "vertex":
         verts.extend((rec["x"], rec["y"], rec["z"]))
         if "nx" in rec:
             normals.extend((rec["nx"], rec["ny"], rec["nz"]))
     elif name == "face":
         _triangulate_into(tris, rec.get("vertex_indices") or rec.get("vertex_index") or [])
+        if "red" in rec and colors is not None:
+            colors.extend(_linear(rec[c]) for c in ("red", "green", "blue"))

@@ -133,3 +133,148 @@ def test_operator_bounds_and_errors(tmp_path):
     if out["converter"] != "present":
         assert out["converter"][0] is None and "no node-tree converter" in out["converter"][1]
     assert out["unregistered"]
+
+
+def test_operator_bakes_colours_and_sharp_edges(tmp_path):
+    out = run_script("""
+        g = Graph()
+        g.add("block", "box", center=[-0.3, 0, 0], half_size=[0.6, 0.5, 0.4], color=[0.8, 0.1, 0.05])
+        g.add("ball", "sphere", center=[0.4, 0.1, 0.1], radius=0.5, color=[0.1, 0.3, 0.9])
+        g.output = g.add("u", "union", a="block", b="ball")
+        bake.graph_source = lambda context: g
+        result, error = run(resolution=24, method="DUAL_CONTOURING", shading="FLAT", colors=True)
+        me = bpy.context.view_layer.objects.active.data
+        ref = mesh.bake(g, 24, normals="flat", method="dual_contouring", colors=True)
+        attr = me.color_attributes.get("Color")
+        cols = [0.0] * (4 * len(me.loops))
+        attr.data.foreach_get("color", cols)
+        mat = me.materials[0]
+        links = [(l.from_node.bl_idname, l.to_socket.name) for l in mat.node_tree.links]
+        out["dc"] = {
+            "result": result, "error": error, "faces": len(me.polygons), "ref_faces": ref.triangle_count,
+            "domain": attr.domain, "type": attr.data_type,
+            "match": all(abs(cols[4 * (3 * f + q) + a] - ref.face_colors[3 * f + a]) < 1e-6
+                         for f in range(ref.triangle_count) for q in range(3) for a in range(3)),
+            "materials": len(me.materials), "reads": ("ShaderNodeVertexColor", "Base Color") in links,
+            "layer": mat.node_tree.nodes["SDF Colour"].layer_name,
+            "valid": not me.validate(),
+        }
+        run(resolution=16, colors=True)
+        out["reused"] = bpy.context.view_layer.objects.active.data.materials[0] == mat
+        run(resolution=16, colors=False)
+        me2 = bpy.context.view_layer.objects.active.data
+        out["plain"] = (len(me2.color_attributes), len(me2.materials))
+    """, tmp_path)
+    o = out["dc"]
+    assert o["result"] == ["FINISHED"], o["error"]
+    assert o["faces"] == o["ref_faces"] and o["valid"]
+    assert (o["domain"], o["type"]) == ("CORNER", "FLOAT_COLOR") and o["match"]
+    assert o["materials"] == 1 and o["reads"] and o["layer"] == "Color"
+    assert out["reused"] and out["plain"] == [0, 0]
+
+
+def test_operator_options_voxel_size_bounds_object_simplify_auto_smooth(tmp_path):
+    out = run_script("""
+        g = Graph()
+        g.output = g.add("b", "box", half_size=[1.0, 0.5, 0.25])
+        bake.graph_source = lambda context: g
+        result, error = run(sizing="VOXEL", voxel_size=0.1, method="DUAL_CONTOURING", shading="AUTO",
+                            tolerance=0.001, colors=False)
+        me = bpy.context.view_layer.objects.active.data
+        ref = mesh.bake(g, mesh.resolution_for_voxel(g, 0.1), normals="flat", method="dual_contouring")
+        out["voxel"] = {"result": result, "error": error, "faces": len(me.polygons),
+                        "unsimplified": ref.triangle_count, "voxel": ref.grid.voxel,
+                        "smooth": all(p.use_smooth for p in me.polygons),
+                        "sharp": sum(1 for e in me.attributes["sharp_edge"].data if e.value)
+                                 if "sharp_edge" in me.attributes else 0,
+                        "valid": not me.validate()}
+        # A cube of side 2 moved to x = 0.5 and scaled by 0.5 in x: world box x from 0 to 1.
+        cm = bpy.data.meshes.new("ClipMesh")
+        cm.from_pydata([(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], [], [])
+        clip = bpy.data.objects.new("ClipBox", cm)
+        clip.location = (0.5, 0, 0)
+        clip.scale = (0.5, 1, 1)
+        bpy.context.collection.objects.link(clip)
+        bpy.context.view_layer.update()
+        result, error = run(resolution=24, bounds_object="ClipBox", colors=False)
+        me = bpy.context.view_layer.objects.active.data
+        xs = [v.co.x for v in me.vertices]
+        out["clip"] = {"result": result, "error": error, "min_x": min(xs), "max_x": max(xs)}
+        out["missing"] = run(resolution=24, bounds_object="Nope")
+        out["target"] = run(resolution=32, method="DUAL_CONTOURING", target_triangles=300, colors=False)
+        out["target_faces"] = len(bpy.context.view_layer.objects.active.data.polygons)
+    """, tmp_path)
+    o = out["voxel"]
+    assert o["result"] == ["FINISHED"], o["error"]
+    assert o["voxel"] == pytest.approx(0.1, rel=0.05)
+    assert o["faces"] < o["unsimplified"] / 10 and o["valid"] and o["smooth"]
+    assert o["sharp"] >= 12  # the box's 12 edges, at least one mesh edge each, are sharp
+    c = out["clip"]
+    assert c["result"] == ["FINISHED"], c["error"]
+    assert c["min_x"] > -0.01 and c["max_x"] <= 1.0 + 1e-6  # the box from x = 0 to 1 clips the bake
+    assert out["missing"][0] is None and "no object 'Nope'" in out["missing"][1]
+    assert out["target"][0] == ["FINISHED"] and out["target_faces"] <= 300
+
+
+def test_cycles_render_of_the_bake_matches_the_sdf_engine(tmp_path):
+    """The flat-lit test scene: two boxes of two colours with coplanar tops, seen straight down
+    by an orthographic camera, lit by a uniform white sky and nothing else (SDF engine: sun off,
+    no AO, no shadows, sky white of strength 1, so a top face shows its albedo; Cycles: a white
+    world, which gives a Lambertian top face its albedo too). The bake's colour attribute and
+    material must make the two images agree: mean difference under 4/255 (the issue's bound;
+    the silhouettes' anti-aliasing is most of what differs)."""
+    out = run_script("""
+        import OpenImageIO as oiio
+        from sdf_raymarch.glsl.render.renderer import Renderer
+        for o in list(bpy.data.objects):  # the startup cube, light and camera
+            bpy.data.objects.remove(o)
+        W = H = 48
+        g = Graph()
+        g.add("red", "box", center=[-0.35, 0, 0], half_size=[0.5, 0.6, 0.3], color=[0.8, 0.1, 0.05])
+        g.add("blue", "box", center=[0.45, 0.1, 0.0], half_size=[0.4, 0.4, 0.3], color=[0.1, 0.3, 0.9])
+        g.output = g.add("u", "union", a="red", b="blue")
+        g.sections["camera"] = {"type": "orthographic", "location": [0, 0, 5], "rotation": [0, 0, 0],
+                                "ortho_scale": 2.4}
+        bake.graph_source = lambda context: g
+        out["bake"] = run(resolution=48, method="DUAL_CONTOURING", shading="FLAT", colors=True)
+        sc = bpy.context.scene
+        cam_data = bpy.data.cameras.new("Cam")
+        cam_data.type, cam_data.ortho_scale = "ORTHO", 2.4
+        cam = bpy.data.objects.new("Cam", cam_data)
+        cam.location, cam.rotation_euler = (0, 0, 5), (0, 0, 0)
+        sc.collection.objects.link(cam)
+        sc.camera = cam
+        sc.render.engine = "CYCLES"
+        sc.cycles.samples, sc.cycles.device = 16, "CPU"
+        sc.render.resolution_x, sc.render.resolution_y, sc.render.resolution_percentage = W, H, 100
+        sc.render.film_transparent = True  # background 0, as the SDF render's black background
+        world = bpy.data.worlds.new("White")
+        sc.world = world
+        world.use_nodes = True
+        world.node_tree.nodes["Background"].inputs["Color"].default_value = (1, 1, 1, 1)
+        world.node_tree.nodes["Background"].inputs["Strength"].default_value = 1.0
+        sc.render.image_settings.media_type = "MULTI_LAYER_IMAGE"
+        sc.render.image_settings.file_format = "OPEN_EXR_MULTILAYER"  # linear, as the SDF image
+        sc.render.filepath = os.path.join(tmp, "cycles.exr")
+        bpy.ops.render.render(write_still=True)
+        inp = oiio.ImageInput.open(sc.render.filepath)
+        names = list(inp.spec().channelnames)
+        px = inp.read_image(0, 0, 0, len(names), "float")
+        inp.close()
+        idx = [names.index(f"ViewLayer.Combined.{c}") for c in "RGB"]
+        cycles = [[float(px[y][x][i]) for i in idx] for y in range(H) for x in range(W)]  # top row first
+        with Renderer() as r:
+            img = r.render(g, W, H, ao=False, shadows="off", sun_strength=0.0, sky_color=(1.0, 1.0, 1.0),
+                           sky_strength=1.0, background=(0.0, 0.0, 0.0), samples=16)
+        c = img.color  # bottom row first
+        sdf = [[c[4 * ((H - 1 - y) * W + x) + i] for i in range(3)] for y in range(H) for x in range(W)]
+        diffs = [abs(a - b) for p, q in zip(cycles, sdf) for a, b in zip(p, q)]
+        out["mean255"] = 255 * sum(diffs) / len(diffs)
+        out["covered"] = sum(1 for p in sdf if max(p) > 0.01) / len(sdf)
+        out["red"] = [cycles[(H // 2) * W + W // 4], sdf[(H // 2) * W + W // 4]]
+    """, tmp_path)
+    assert out["bake"][0] == ["FINISHED"], out["bake"][1]
+    assert out["covered"] > 0.2  # the boxes fill a good part of the frame: the mean is about them
+    assert out["mean255"] < 4.0
+    cycles, sdf = out["red"]
+    assert cycles == pytest.approx([0.8, 0.1, 0.05], abs=0.01) and sdf == pytest.approx([0.8, 0.1, 0.05], abs=0.01)

@@ -10,12 +10,14 @@ whose cell table is derived so that neighbouring cells always agree: meshes of c
 are closed, manifold and wound outward, with one vertex per crossed grid edge, shared by index.
 Smooth normals are the field's gradient at each vertex, on the GPU (bake_normals.glsl).
 
-Why marching cubes: its vertices lie on grid edges where the field crosses zero, so a shared
-face needs nothing but the face itself to agree, which is what makes the manifold guarantee
-provable. Surface nets and dual contouring place one vertex per cell and need extra repair
-where a cell holds two sheets (non-manifold vertices) or a face is ambiguous (edges with four
-faces). Marching cubes pays with about twice as many triangles and corners bevelled by up to a
-voxel.
+Two extractions share the passes. Marching cubes (the default, the fast one): its vertices lie
+on grid edges where the field crosses zero, so a shared face needs nothing but the face itself
+to agree, which is what makes the manifold guarantee provable; it pays with corners and edges
+bevelled by up to a voxel. Dual contouring (method="dual_contouring",
+glsl/mesh/dual_contouring.py) builds on the same cells: one vertex per surface loop of a cell,
+placed by a QEF over hermite data from one more GPU pass (hermite.glsl: the root of map()
+on each crossed edge and its gradient there), so boxes and booleans keep sharp edges and
+corners; its mesh is the dual of the marching-cubes polygons, manifold for the same reason.
 
 The outermost layer of grid points is always outside, so a shape that the box cuts is closed
 with a flat cap at the box face: every bake is closed.
@@ -29,7 +31,9 @@ from dataclasses import dataclass, field
 
 from ..render.renderer import GLSL_VERSION, Renderer
 from ..scene import codegen, library
+from . import dual_contouring as dc
 from . import marching_cubes as mc
+from . import simplify
 
 MIN_RESOLUTION = 8
 MAX_RESOLUTION = 2048
@@ -51,6 +55,11 @@ NORMAL_STEP = 1.0
 FORCED = 1e-20  # the value of boundary points that would be inside (see bake_sample.glsl)
 FORCED32 = struct.unpack("f", struct.pack("f", FORCED))[0]
 NORMALS = ("smooth", "flat")
+METHODS = ("marching_cubes", "dual_contouring")
+# Central-difference step of dual contouring's hermite normals, in voxels: short, so a crossing
+# next to a sharp edge still sees its own face's normal (the QEF needs the true planes), long
+# enough that float32 rounding in map() (about 1e-7 of the coordinates) stays below 0.1 degree.
+HERMITE_STEP = 0.01
 _ACTIVE = re.compile(rb"[^\x00]+")
 
 
@@ -113,6 +122,27 @@ def grid_for(graph, resolution, bounds=None):
     return Grid(lo, tuple(ext[a] / cells[a] for a in range(3)), cells)
 
 
+def resolution_for_voxel(graph, voxel_size, bounds=None):
+    """The resolution (cells along the longest axis) whose voxels are about voxel_size metres,
+    for the same box grid_for() bakes in (the shape's bounds with their padding, or bounds)."""
+    if not (isinstance(voxel_size, (int, float)) and voxel_size > 0 and math.isfinite(voxel_size)):
+        raise MeshError(f"the voxel size must be a distance above 0, not {voxel_size!r}")
+    if bounds is None:
+        lo, hi = graph.bounds()
+        if not all(math.isfinite(v) for v in lo + hi):
+            raise MeshError("the shape is unbounded (an infinite plane or repetition reaches past "
+                            "any box): give bounds to bake inside")
+        # The padding is PAD_VOXELS voxels on each side of the shape's extent.
+        longest = max(hi[a] - lo[a] for a in range(3)) + 2 * PAD_VOXELS * voxel_size
+    else:
+        longest = max(float(bounds[1][a]) - float(bounds[0][a]) for a in range(3))
+    n = math.ceil(longest / voxel_size - 1e-9)
+    if not MIN_RESOLUTION <= n <= MAX_RESOLUTION:
+        raise MeshError(f"a voxel of {voxel_size:g} m makes {n} cells along the longest side; the bake "
+                        f"takes {MIN_RESOLUTION} to {MAX_RESOLUTION}")
+    return n
+
+
 @dataclass
 class Mesh:
     """Triangles over shared vertices. Arrays are flat: xyz per vertex, three vertex indices
@@ -121,6 +151,10 @@ class Mesh:
     triangles: array
     normals: array = None
     grid: Grid = None
+    # Linear RGB per triangle (flat), the scene's colour at the triangle's centre, or None.
+    # Per face, not per vertex: where two materials meet, the border runs along triangle edges
+    # and stays sharp instead of blending across a triangle.
+    face_colors: array = None
     cancelled: bool = False
     warnings: list = field(default_factory=list)
     timings: dict = field(default_factory=dict)
@@ -132,6 +166,17 @@ class Mesh:
     @property
     def triangle_count(self):
         return len(self.triangles) // 3
+
+    def centroids(self):
+        """The centre of each triangle, flat xyz."""
+        v, t = self.vertices, self.triangles
+        out = array("f", bytes(4 * len(t)))
+        for n in range(0, len(t), 3):
+            a, b, c = 3 * t[n], 3 * t[n + 1], 3 * t[n + 2]
+            out[n] = (v[a] + v[b] + v[c]) / 3.0
+            out[n + 1] = (v[a + 1] + v[b + 1] + v[c + 1]) / 3.0
+            out[n + 2] = (v[a + 2] + v[b + 2] + v[c + 2]) / 3.0
+        return out
 
     def _tris(self):
         v, t = self.vertices, self.triangles
@@ -342,16 +387,22 @@ def cpu_slab(grid, value, k0, layers):
     return samples, bytes(cells)
 
 
-def extract_cpu(grid, value, layers=4):
+def extract_cpu(grid, value, layers=4, method="marching_cubes", hermite=None):
     """A mesh from a field given per grid point, all in Python (no GPU): tests of the
-    extraction on random sign patterns, and slabs of any thickness."""
-    ex = _Extractor(grid)
+    extraction on random sign patterns, and slabs of any thickness. For dual contouring,
+    hermite(points) gives (t, normals) per crossing from the flat (x, y, z, axis) list of
+    crossed edges (see DualExtractor.crossings()); without it, linear roots and axis normals."""
+    ex = _Extractor(grid) if method == "marching_cubes" else dc.DualExtractor(grid, FORCED32)
     nz = grid.cells[2]
     for k0 in range(0, nz, layers):
         n = min(layers, nz - k0)
         samples, cells = cpu_slab(grid, value, k0, n)
         ex.add_slab(k0, n, samples, cells)
-    return Mesh(ex.vertices, ex.triangles, None, grid)
+    if method == "marching_cubes":
+        return Mesh(ex.vertices, ex.triangles, None, grid)
+    t, nrm = hermite(ex.crossings()) if hermite is not None else (None, None)
+    verts, tris, _, _ = ex.finish(t, nrm)
+    return Mesh(verts, tris, None, grid)
 
 
 # --- the GPU passes -----------------------------------------------------------------------------
@@ -368,17 +419,20 @@ class _GpuPasses:
     textures of one slab size. GL objects made here are released by release(); programs
     belong to the renderer's cache."""
 
-    def __init__(self, renderer, graph, grid):
+    def __init__(self, renderer, graph, grid, colors=False):
         self.r, self.grid = renderer, grid
         moderngl = renderer._moderngl
         ctx = renderer.ctx
-        self.compiled = codegen.generate(graph, params="block", material=False)
+        # mapMaterial() only when colours are asked for: it doubles the scene code to compile.
+        self.compiled = codegen.generate(graph, params="block", material=colors)
         scene = self.compiled.source
         self.sample_prog, self.sample_vao = renderer._program(
             "\n".join([GLSL_VERSION, scene, library.read("mesh/sample.glsl")]), self.compiled)
         self.classify_prog, self.classify_vao = renderer._program(
             "\n".join([GLSL_VERSION, library.read("mesh/classify.glsl")]), self.compiled)
         self._normal_source = "\n".join([GLSL_VERSION, scene, library.read("mesh/normals.glsl")])
+        self._hermite_source = "\n".join([GLSL_VERSION, scene, library.read("mesh/hermite.glsl")])
+        self._color_source = "\n".join([GLSL_VERSION, scene, library.read("mesh/colors.glsl")]) if colors else None
         nx, ny, nz = grid.cells
         limit = min(ctx.info.get("GL_MAX_TEXTURE_SIZE", 16384), *ctx.info.get("GL_MAX_VIEWPORT_DIMS", (16384, 16384)))
         if nx + 1 > limit or 2 * (ny + 1) > limit:
@@ -432,16 +486,39 @@ class _GpuPasses:
         """Unit gradients of the field at the vertices (flat xyz), NORMAL_CHUNK at a time."""
         prog, vao = self.r._program(self._normal_source, self.compiled)
         _set(prog, uNormalStep=float(step), uPoints=0)
+        out = self._per_point(prog, vao, vertices, 3)
+        return array("f", (v for q in range(0, len(out), 4) for v in out[q:q + 3]))
+
+    def colors(self, points):
+        """The scene's linear RGB at points (flat xyz), as flat rgb."""
+        prog, vao = self.r._program(self._color_source, self.compiled)
+        _set(prog, uPoints=0)
+        out = self._per_point(prog, vao, points, 3)
+        return array("f", (v for q in range(0, len(out), 4) for v in out[q:q + 3]))
+
+    def hermite(self, edges, grad_step):
+        """Dual contouring's hermite data for crossed edges given as flat (x, y, z, axis):
+        (t per edge, unit gradient per edge as flat xyz)."""
+        prog, vao = self.r._program(self._hermite_source, self.compiled)
+        _set(prog, uGridStep=tuple(map(float, self.grid.step)), uGradStep=float(grad_step), uEdges=0)
+        out = self._per_point(prog, vao, edges, 4)
+        t = array("f", out[0::4])
+        nrm = array("f", (v for q in range(0, len(out), 4) for v in out[q + 1:q + 4]))
+        return t, nrm
+
+    def _per_point(self, prog, vao, data, components):
+        """Draw prog once per item of data (flat, `components` floats each) into an RGBA float
+        texture, NORMAL_CHUNK items at a time: the four outputs per item, flat."""
         out = array("f")
-        n = len(vertices) // 3
+        n = len(data) // components
         ctx = self.r.ctx
         for start in range(0, n, NORMAL_CHUNK):
             count = min(NORMAL_CHUNK, n - start)
             width = min(count, 1024)
             height = (count + width - 1) // width
-            data = vertices[3 * start:3 * (start + count)]
-            data.extend(array("f", bytes(12 * (width * height - count))))  # the last row's tail
-            points = self.r.ctx.texture((width, height), 3, data=data.tobytes(), dtype="f4")
+            chunk_in = data[components * start:components * (start + count)]
+            chunk_in.extend(array("f", bytes(4 * components * (width * height - count))))  # the last row's tail
+            points = ctx.texture((width, height), components, data=chunk_in.tobytes(), dtype="f4")
             target = ctx.texture((width, height), 4, dtype="f4")
             fbo = ctx.framebuffer(color_attachments=[target])
             try:
@@ -451,8 +528,8 @@ class _GpuPasses:
                 ctx.viewport = (0, 0, width, height)
                 vao.render(vertices=3)
                 chunk = array("f")
-                chunk.frombytes(fbo.read(components=3, dtype="f4"))
-                out.extend(chunk[:3 * count])
+                chunk.frombytes(fbo.read(components=4, dtype="f4"))
+                out.extend(chunk[:4 * count])
             finally:
                 fbo.release()
                 target.release()
@@ -461,16 +538,32 @@ class _GpuPasses:
 
 
 def bake(graph, resolution=128, bounds=None, normals="smooth", renderer=None,
-         progress=None, cancel=None):
+         progress=None, cancel=None, method="marching_cubes", colors=False, tolerance=None,
+         target_triangles=None):
     """Bake graph's output to a Mesh. resolution: cells along the longest axis of the box.
     bounds: ((x0, y0, z0), (x1, y1, z1)) to bake inside, else the shape's bounds (required
     when the shape is unbounded). normals: "smooth" (the field's gradient per vertex) or
     "flat" (none). renderer: a glsl.render.renderer.Renderer to use (default: a new EGL one, released
     after). progress(done, total) is called after each slab and after the normals pass;
     cancel() is asked before each, and when it returns True the bake stops and returns a Mesh with
-    cancelled=True. Raises MeshError, SceneError, RenderError with a readable line."""
+    cancelled=True. method: "marching_cubes" (the default: fast, vertices on grid edges,
+    sharp edges bevelled by up to a voxel) or "dual_contouring" (glsl/mesh/dual_contouring.py:
+    a vertex per cell and sheet placed by hermite data from a further GPU pass, so edges and
+    corners stay sharp). colors: also sample the scene's colour at each triangle's centre
+    (Mesh.face_colors). tolerance: simplify (glsl/mesh/simplify.py) while every vertex stays
+    within this many metres of the planes of the triangles it replaces, so flat and gently
+    curved regions lose their triangles and detail keeps them; target_triangles: simplify down
+    to about this many triangles (with tolerance, whichever stops first). Raises MeshError,
+    SceneError, RenderError with a readable line."""
     if normals not in NORMALS:
         raise MeshError(f"normals must be one of {', '.join(NORMALS)}, not {normals!r}")
+    if method not in METHODS:
+        raise MeshError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
+    if tolerance is not None and not (isinstance(tolerance, (int, float)) and tolerance > 0 and math.isfinite(tolerance)):
+        raise MeshError(f"the tolerance must be a distance above 0 in metres, not {tolerance!r}")
+    if target_triangles is not None and (isinstance(target_triangles, bool) or not isinstance(target_triangles, int)
+                                         or target_triangles < 4):
+        raise MeshError(f"the target must be a whole number of triangles, 4 or more, not {target_triangles!r}")
     graph.check()
     grid = grid_for(graph, resolution, bounds)
     own = renderer is None
@@ -478,21 +571,25 @@ def bake(graph, resolution=128, bounds=None, normals="smooth", renderer=None,
         renderer = Renderer()
     try:
         renderer.current()
-        return _bake(renderer, graph, grid, normals, progress, cancel)
+        return _bake(renderer, graph, grid, normals, progress, cancel, method, colors, tolerance, target_triangles)
     finally:
         if own:
             renderer.release()
 
 
-def _bake(renderer, graph, grid, normals, progress, cancel):
+def _bake(renderer, graph, grid, normals, progress, cancel, method="marching_cubes", colors=False,
+          tolerance=None, target_triangles=None):
     t0 = time.perf_counter()
-    passes = _GpuPasses(renderer, graph, grid)
+    passes = _GpuPasses(renderer, graph, grid, colors)
     mesh = Mesh(array("f"), array("i"), None, grid)
+    dual = method == "dual_contouring"
     try:
-        ex = _Extractor(grid)
+        ex = dc.DualExtractor(grid, FORCED32) if dual else _Extractor(grid)
         nz = grid.cells[2]
         slabs = list(range(0, nz, passes.layers))
-        steps = len(slabs) + (1 if normals == "smooth" else 0)
+        simplifying = tolerance is not None or target_triangles is not None
+        steps = (len(slabs) + (1 if normals == "smooth" else 0) + (1 if dual else 0) + (1 if colors else 0)
+                 + (1 if simplifying else 0))
         t_gpu = t_py = 0.0
         for n, k0 in enumerate(slabs):
             if cancel is not None and cancel():
@@ -507,8 +604,38 @@ def _bake(renderer, graph, grid, normals, progress, cancel):
             t_py += time.perf_counter() - t2
             if progress is not None:
                 progress(n + 1, steps)
-        mesh.vertices, mesh.triangles = ex.vertices, ex.triangles
-        mesh.timings = {"sample": t_gpu, "extract": t_py, "cells": ex.cells_visited}
+        caps = {}
+        if dual:
+            if cancel is not None and cancel():
+                mesh.cancelled = True
+                return mesh
+            t1 = time.perf_counter()
+            t, hn = passes.hermite(ex.crossings(), HERMITE_STEP * min(grid.step))
+            t2 = time.perf_counter()
+            mesh.vertices, mesh.triangles, _, _ = ex.finish(t, hn)
+            mesh.timings["hermite"] = t2 - t1
+            t_py += time.perf_counter() - t2
+            if progress is not None:
+                progress(len(slabs) + 1, steps)
+        else:
+            mesh.vertices, mesh.triangles = ex.vertices, ex.triangles
+            caps = ex.caps
+        mesh.timings.update({"sample": t_gpu, "extract": t_py, "cells": ex.cells_visited})
+        if simplifying and mesh.triangle_count:
+            if cancel is not None and cancel():
+                mesh.cancelled = True
+                return mesh
+            t1 = time.perf_counter()
+            mesh.timings["triangles_before_simplify"] = mesh.triangle_count
+            mesh.vertices, mesh.triangles = simplify.simplify(
+                mesh.vertices, mesh.triangles, tolerance, target_triangles, cancel)
+            caps = {}  # vertices were renumbered; the caps' normals come from the gradient
+            mesh.timings["simplify"] = time.perf_counter() - t1
+            if cancel is not None and cancel():
+                mesh.cancelled = True
+                return mesh
+            if progress is not None:
+                progress(len(slabs) + (1 if dual else 0) + 1, steps)
         if mesh.triangle_count == 0:
             mesh.warnings.append("the surface does not cross the box: the mesh is empty")
         if normals == "smooth" and mesh.vertex_count:
@@ -516,11 +643,18 @@ def _bake(renderer, graph, grid, normals, progress, cancel):
                 mesh.cancelled = True
                 return mesh
             t3 = time.perf_counter()
-            nrm = passes.normals(ex.vertices, NORMAL_STEP * min(grid.step))
-            for v, (x, y, z) in ex.caps.items():
+            nrm = passes.normals(mesh.vertices, NORMAL_STEP * min(grid.step))
+            for v, (x, y, z) in caps.items():
                 nrm[3 * v:3 * v + 3] = array("f", (x, y, z))
             mesh.normals = nrm
             mesh.timings["normals"] = time.perf_counter() - t3
+        if colors and mesh.triangle_count:
+            if cancel is not None and cancel():
+                mesh.cancelled = True
+                return mesh
+            t3 = time.perf_counter()
+            mesh.face_colors = passes.colors(mesh.centroids())
+            mesh.timings["colors"] = time.perf_counter() - t3
         if progress is not None:
             progress(steps, steps)
         mesh.timings["total"] = time.perf_counter() - t0

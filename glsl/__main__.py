@@ -155,10 +155,14 @@ def cmd_mesh(args):
     if bounds is None and not all(math.isfinite(x) for b in graph.bounds() for x in b):
         raise CliError(f"{args.scene}: the shape is unbounded (an infinite plane or repetition): "
                        "give a box with --bounds x0 y0 z0 x1 y1 z1")
+    tolerance = parse_number(args.tolerance, "--tolerance", float) if args.tolerance is not None else None
+    target = parse_number(args.target_triangles, "--target-triangles", int) if args.target_triangles else None
     mesh_mod.grid_for(graph, resolution, bounds)  # bad requests fail before a GL context opens
     with Renderer() as r:
         m = mesh_mod.bake(graph, resolution, bounds, normals=args.normals, renderer=r,
-                          progress=ProgressBar(f"baking at {resolution}", "slabs"))
+                          progress=ProgressBar(f"baking at {resolution}", "slabs"),
+                          method=args.method.replace("-", "_"), colors=args.colors,
+                          tolerance=tolerance, target_triangles=target)
     for warning in m.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     mesh_io.write_mesh(out, m, binary=not args.ascii)
@@ -228,6 +232,14 @@ def build_parser():
     m.add_argument("--normals", choices=("smooth", "flat"), default="smooth",
                    help="smooth: vertex normals from the SDF gradient (default); flat: none")
     m.add_argument("--ascii", action="store_true", help="write PLY as text instead of binary")
+    m.add_argument("--method", choices=("marching-cubes", "dual-contouring"), default="marching-cubes",
+                   help="marching-cubes: fast, edges bevelled by up to a voxel (default); "
+                        "dual-contouring: sharp edges and corners")
+    m.add_argument("--colors", action="store_true",
+                   help="the scene's colours per face (PLY face colours; OBJ has none)")
+    m.add_argument("--tolerance", metavar="METRES",
+                   help="simplify while every vertex stays this close to the surface it replaces")
+    m.add_argument("--target-triangles", metavar="N", help="simplify down to about N triangles")
     return ap, sub
 
 

@@ -414,8 +414,31 @@ def test_cli_bounds_clip(tmp_path, run_cli):
     assert m.volume() == pytest.approx(4.0 - 20 * h * h / 2, rel=0.005) and m.topology_problems() == []
 
 
+@pytest.mark.gpu
+def test_cli_dual_contouring_keeps_the_block_sharp_with_colours(tmp_path, run_cli):
+    """--method dual-contouring: the block under the plane keeps its edges (within 0.1 % of its
+    volume, where marching cubes' bevels take 1 % at this grid, test above); --colors writes PLY
+    face colours; --tolerance simplifies the flat faces away."""
+    scene = tmp_path / "scene.json"
+    g = Graph()
+    g.output = g.add("p", "plane", color=[0.2, 0.4, 0.8])
+    g.save(scene)
+    common = ["--resolution", "32", "--bounds", "-1", "-1", "-1", "1", "1", "0.5", "--method", "dual-contouring"]
+    r = run_cli("glsl", "mesh", str(scene), "-o", str(tmp_path / "dc.ply"), *common, "--colors")
+    assert r.returncode == 0, r.stderr
+    m = mesh_io.read_mesh(tmp_path / "dc.ply")
+    assert m.volume() == pytest.approx(4.0, rel=1e-3) and m.topology_problems() == []
+    assert m.face_colors is not None and len(m.face_colors) == 3 * m.triangle_count
+    assert {tuple(round(c, 2) for c in m.face_colors[i:i + 3]) for i in range(0, len(m.face_colors), 3)} == {(0.2, 0.4, 0.8)}
+    r = run_cli("glsl", "mesh", str(scene), "-o", str(tmp_path / "s.ply"), *common, "--tolerance", "0.001")
+    assert r.returncode == 0, r.stderr
+    s = mesh_io.read_mesh(tmp_path / "s.ply")
+    assert s.triangle_count < m.triangle_count / 20 and s.volume() == pytest.approx(4.0, rel=1e-3)
+
+
 @pytest.mark.parametrize("args, words", [
     (["-o", "{tmp}/x.stl"], "must be a .obj or .ply"),
+    (["-o", "{tmp}/x.obj", "--tolerance", "-1"], "tolerance must be a distance above 0"),
     (["-o", "{tmp}/x.obj", "--resolution", "abc"], "whole number"),
     (["-o", "{tmp}/x.obj", "--resolution", "3"], "between 8 and 2048"),
     (["-o", "{tmp}/x.obj", "--bounds", "0", "0", "0", "1", "1"], "expected 6 arguments"),

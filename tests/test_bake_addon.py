@@ -173,6 +173,48 @@ def test_operator_bakes_colours_and_sharp_edges(tmp_path):
     assert out["reused"] and out["plain"] == [0, 0]
 
 
+def test_operator_materials_per_colour_and_quads(tmp_path):
+    """Materials "One per Colour": a material per distinct colour, each face the one of its
+    colour; Quads: dual contouring's quads come back where they are flat, the mesh stays
+    closed and no quad spans the colour border."""
+    out = run_script("""
+        g = Graph()
+        g.add("block", "box", center=[-0.5, 0, 0], half_size=[0.5, 0.5, 0.5], color=[0.8, 0.1, 0.05])
+        g.add("other", "box", center=[0.5, 0, 0], half_size=[0.5, 0.5, 0.5], color=[0.1, 0.3, 0.9])
+        g.output = g.add("u", "union", a="block", b="other")
+        bake.graph_source = lambda context: g
+        result, error = run(resolution=16, method="DUAL_CONTOURING", shading="FLAT", colors=True,
+                            materials="PER_COLOR", quads=True)
+        me = bpy.context.view_layer.objects.active.data
+        ref = mesh.bake(g, 16, normals="flat", method="dual_contouring", colors=True)
+        import bmesh
+        bm = bmesh.new()
+        bm.from_mesh(me)
+        out["r"] = {
+            "result": result, "error": error,
+            "materials": sorted(m.name for m in me.materials),
+            "colours": sorted(tuple(round(c, 3) for c in m.node_tree.nodes["Principled BSDF"].inputs["Base Color"].default_value[:3])
+                              for m in me.materials),
+            # each face's material matches the side of x = 0 it lies on
+            "sides": all((p.center.x < 0) == (me.materials[p.material_index].diffuse_color[0] > 0.5)
+                         for p in me.polygons if abs(p.center.x) > 1e-3),
+            "quads": sum(len(p.vertices) == 4 for p in me.polygons),
+            "tris": sum(len(p.vertices) == 3 for p in me.polygons),
+            "faces": len(me.polygons), "triangles": ref.triangle_count,
+            "closed": all(e.is_manifold for e in bm.edges),
+        }
+        bm.free()
+    """, tmp_path)
+    r = out["r"]
+    assert r["result"] == ["FINISHED"], r["error"]
+    assert len(r["materials"]) == 2 and all(n.startswith("SDF Bake #") for n in r["materials"])
+    assert r["colours"] == [[0.1, 0.3, 0.9], [0.8, 0.1, 0.05]] and r["sides"]
+    # Quads everywhere but where a pair is bent across an edge of the boxes or split by the
+    # colour border (Tris to Quads joins near-planar pairs of one colour only).
+    assert r["quads"] + r["tris"] == r["faces"] and 2 * r["quads"] + r["tris"] == r["triangles"]
+    assert r["quads"] >= 0.85 * r["faces"] and r["closed"]
+
+
 def test_operator_options_voxel_size_bounds_object_simplify_auto_smooth(tmp_path):
     out = run_script("""
         g = Graph()

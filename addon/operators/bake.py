@@ -72,12 +72,17 @@ class BakeJob:
         return not self.thread.is_alive()
 
 
-def mesh_object(context, mesh, name="SDF Bake", smooth=True, sharp_angle=None):
+def mesh_object(context, mesh, name="SDF Bake", smooth=True, sharp_angle=None, materials="ATTRIBUTE",
+                quads=False):
     """A new object holding mesh (a glsl.mesh.bake.Mesh), linked to the active collection, selected
     and active. Arrays go in through foreach_set: no per-vertex Python work except the custom
     normals, which Blender takes as one vector per vertex. sharp_angle (radians): smooth
     shading with Blender's own normals split at edges sharper than it (auto smooth), instead of
-    the baked gradient normals, which blend across a sharp edge."""
+    the baked gradient normals, which blend across a sharp edge. materials, for a bake with
+    colours: "ATTRIBUTE" (one material reading the colour attribute) or "PER_COLOR" (a material
+    per distinct colour, assigned per face). quads: join triangle pairs back into quads where
+    the extraction made them (dual contouring's faces are quads split along a diagonal), with
+    Blender's own Tris to Quads (bmesh join_triangles), never across a colour border."""
     me = bpy.data.meshes.new(name)
     nv, nt = mesh.vertex_count, mesh.triangle_count
     me.vertices.add(nv)
@@ -108,7 +113,18 @@ def mesh_object(context, mesh, name="SDF Bake", smooth=True, sharp_angle=None):
         attr = me.color_attributes.new(COLOR_ATTRIBUTE, "FLOAT_COLOR", "CORNER")
         attr.data.foreach_set("color", corners)
         me.color_attributes.active_color = attr
-        me.materials.append(color_material())
+        if materials == "PER_COLOR":
+            palette, index = {}, array("i")  # 10-bit key -> (slot, the first face's colour)
+            for f in range(0, 3 * nt, 3):
+                rgb = tuple(fc[f:f + 3])
+                index.append(palette.setdefault(tuple(round(c * 1023) for c in rgb), (len(palette), rgb))[0])
+            for _slot, rgb in palette.values():
+                me.materials.append(flat_color_material(rgb))
+            me.polygons.foreach_set("material_index", index)
+        else:
+            me.materials.append(color_material())
+    if quads:
+        _join_quads(me)
     ob = bpy.data.objects.new(name, me)
     context.collection.objects.link(ob)
     for other in context.selected_objects:
@@ -120,6 +136,43 @@ def mesh_object(context, mesh, name="SDF Bake", smooth=True, sharp_angle=None):
 
 COLOR_ATTRIBUTE = "Color"
 MATERIAL_NAME = "SDF Bake Colour"
+QUAD_ANGLE = math.radians(10.0)  # Tris to Quads' face and shape thresholds: near-planar pairs only
+
+
+def _join_quads(me):
+    import bmesh
+    bm = bmesh.new()
+    try:
+        bm.from_mesh(me)
+        bmesh.ops.join_triangles(bm, faces=bm.faces[:], angle_face_threshold=QUAD_ANGLE,
+                                 angle_shape_threshold=math.radians(40.0), cmp_materials=True,
+                                 cmp_vcols=True)
+        bm.to_mesh(me)
+    finally:
+        bm.free()
+    me.update()
+
+
+def _lambertian(bsdf):
+    # The SDF engine shades Lambertian (albedo times light, raymarch.glsl): no specular layer
+    # and full roughness make the Principled BSDF the same, so a bake lit alike looks alike.
+    bsdf.inputs["Specular IOR Level"].default_value = 0.0
+    bsdf.inputs["Roughness"].default_value = 1.0
+
+
+def flat_color_material(rgb):
+    """A Lambertian material of one colour, named by it ("SDF Bake #rrggbb"), reused when the
+    file has it."""
+    name = "SDF Bake #" + "".join(f"{round(min(max(c, 0.0), 1.0) * 255):02x}" for c in rgb)
+    mat = bpy.data.materials.get(name)
+    if mat is None:
+        mat = bpy.data.materials.new(name)
+        mat.use_nodes = True
+        bsdf = next(n for n in mat.node_tree.nodes if n.type == "BSDF_PRINCIPLED")
+        bsdf.inputs["Base Color"].default_value = (*rgb, 1.0)
+        _lambertian(bsdf)
+        mat.diffuse_color = (*rgb, 1.0)  # what Solid mode shows
+    return mat
 
 
 def color_material():
@@ -139,10 +192,7 @@ def color_material():
     attr.layer_name = COLOR_ATTRIBUTE
     attr.location = (bsdf.location.x - 250, bsdf.location.y)
     links.new(attr.outputs["Color"], bsdf.inputs["Base Color"])
-    # The SDF engine shades Lambertian (albedo times light, raymarch.glsl): no specular layer
-    # and full roughness make the Principled BSDF the same, so a bake lit alike looks alike.
-    bsdf.inputs["Specular IOR Level"].default_value = 0.0
-    bsdf.inputs["Roughness"].default_value = 1.0
+    _lambertian(bsdf)
     return mat
 
 
@@ -197,7 +247,14 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
         default=0, min=0)
     colors: BoolProperty(
         name="Colours", default=True,
-        description="Bake the SDF's colours into a colour attribute with a material that reads it")
+        description="Bake the SDF's colours into a colour attribute, with materials (below)")
+    materials: EnumProperty(
+        name="Materials", default="ATTRIBUTE",
+        items=[("ATTRIBUTE", "One Reading the Colours", "One material whose colour is the colour attribute"),
+               ("PER_COLOR", "One per Colour", "A material for each distinct colour, assigned per face")])
+    quads: BoolProperty(
+        name="Quads", default=False,
+        description="Join triangle pairs into quads where the extraction made quads (dual contouring)")
     name: StringProperty(name="Name", default="SDF Bake")
 
     _job = None
@@ -215,6 +272,10 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
         if self.shading == "AUTO":
             layout.prop(self, "sharp_angle")
         layout.prop(self, "colors")
+        row = layout.row()
+        row.enabled = self.colors
+        row.prop(self, "materials")
+        layout.prop(self, "quads")
         layout.prop_search(self, "bounds_object", bpy.data, "objects")
         layout.prop(self, "name")
         layout.prop(self, "use_bounds")
@@ -270,10 +331,12 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
             self.report({"WARNING"}, w)
         t0 = time.perf_counter()
         ob, changed = mesh_object(context, m, self.name, self.shading == "SMOOTH",
-                                  self.sharp_angle if self.shading == "AUTO" else None)
+                                  self.sharp_angle if self.shading == "AUTO" else None,
+                                  materials=self.materials, quads=self.quads)
         if changed:
             self.report({"WARNING"}, "Blender's mesh validation corrected the baked mesh")
-        self.report({"INFO"}, f"baked {ob.name}: {m.vertex_count} vertices, {m.triangle_count} triangles "
+        faces = f", {len(ob.data.polygons)} faces" if self.quads else ""
+        self.report({"INFO"}, f"baked {ob.name}: {m.vertex_count} vertices, {m.triangle_count} triangles{faces} "
                               f"({'x'.join(map(str, m.grid.cells))} grid, {m.timings.get('total', 0.0):.1f} s "
                               f"+ {time.perf_counter() - t0:.1f} s to build)")
         return {"FINISHED"}

@@ -1,11 +1,14 @@
 import os
 import shutil
 import subprocess
+import sys
 
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-PYTHON = os.path.join(ROOT, ".venv", "bin", "python")
+# The Python that child processes (bpy scripts, the CLI, the demo job) run: the environment
+# running the suite, so tools/versions.sh's suites try their own bpy; .venv's from elsewhere.
+PYTHON = sys.executable if sys.prefix != sys.base_prefix else os.path.join(ROOT, ".venv", "bin", "python")
 
 
 def glslang():

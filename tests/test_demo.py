@@ -12,7 +12,8 @@ pytestmark = [pytest.mark.blender, pytest.mark.gpu]
 
 def test_demo_job_renders_saves_and_exports(tmp_path):
     r = subprocess.run([PYTHON, os.path.join(ROOT, "tools", "demo.py"), "--out", str(tmp_path),
-                        "--size", "160x90", "--samples", "1"], capture_output=True, text=True, cwd=ROOT)
+                        "--size", "160x90", "--samples", "1"], capture_output=True, text=True, cwd=ROOT,
+                       timeout=300)  # bpy 4.5 used to hang at exit, after its last line
     assert r.returncode == 0, r.stdout + r.stderr
     for name in ("city.png", "city.blend", "city.shadertoy.glsl", "city.html", "city.snippet.glsl"):
         assert (tmp_path / name).stat().st_size > 1000, name

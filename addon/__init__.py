@@ -11,14 +11,15 @@ Entry points for the render engine are gathered in addon/api.py.
 import bpy
 
 from . import (bake, demo_scene, diagnostics, engine, events, export_glsl, groups, handlers, menus, nodes,
-               objects, operators, output, panels, preview, scene_settings, sockets, tree)
+               objects, operators, output, panels, preview, scene_settings, shutdown, sockets, tree)
 from .console import reset as reset_console
 
 _classes = []
 _settings_class = None
-# Modules with their own register()/unregister(): the render engine (final render and viewport),
-# demo scenes, GLSL export, node preview, mesh bake.
-_MODULES = (engine, demo_scene, export_glsl, preview, bake)
+# Modules with their own register()/unregister(): the exit hook (shutdown.py: unregisters at
+# Python's exit where Blender would not), the render engine (final render and viewport), demo
+# scenes, GLSL export, node preview, mesh bake.
+_MODULES = (shutdown, engine, demo_scene, export_glsl, preview, bake)
 _registered_modules = []
 
 

@@ -11,6 +11,7 @@ The lead registers this module from addon/__init__.py with bake.register() / bak
 """
 import threading
 import time
+import weakref
 from array import array
 
 import bpy
@@ -45,6 +46,9 @@ def scene_graph(context):
 graph_source = scene_graph
 
 
+_jobs = weakref.WeakSet()  # bakes whose thread may still run, stopped by unregister()
+
+
 class BakeJob:
     """One bake on its own thread with its own GL context. progress is 0..1; when done, mesh
     or error is set. cancel() stops it between slabs."""
@@ -57,6 +61,7 @@ class BakeJob:
         self._args = (graph, resolution, bounds, normals)
         self.thread = threading.Thread(target=self._run, name="sdf-bake", daemon=True)
         self.thread.start()
+        _jobs.add(self)
 
     def _run(self):
         graph, resolution, bounds, normals = self._args
@@ -230,3 +235,6 @@ def register():
 def unregister():
     bpy.types.VIEW3D_MT_object.remove(menu_entry)
     _unregister_classes()
+    for job in list(_jobs):  # a bake still running (Blender quits, the add-on is disabled)
+        job.cancel()
+        job.thread.join(timeout=10.0)

@@ -10,6 +10,7 @@ REST_SECONDS a full-resolution frame follows. Nothing renders while nothing chan
 import os
 import threading
 import time
+import weakref
 from array import array
 
 import bpy
@@ -36,6 +37,9 @@ class Job:
         self.width, self.height = width, height
 
 
+_workers = weakref.WeakSet()  # running workers, closed by unregister()
+
+
 class Worker:
     """One thread, one EGL context; the newest job replaces any job still waiting."""
 
@@ -48,6 +52,7 @@ class Worker:
         self.renders = 0
         self._thread = threading.Thread(target=self._run, name="sdf-viewport", daemon=True)
         self._thread.start()
+        _workers.add(self)
 
     def submit(self, job):
         with self._cond:
@@ -301,3 +306,7 @@ def register():
 def unregister():
     if bpy.app.timers.is_registered(_redraw_timer):
         bpy.app.timers.unregister(_redraw_timer)
+    # Each worker releases its own GL context as its thread ends: before gl_context.release_all,
+    # and before Blender exits (add-ons are unregistered then) with the threads still rendering.
+    for worker in list(_workers):
+        worker.close()

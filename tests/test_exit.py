@@ -72,6 +72,27 @@ JOBS = {
         bpy.ops.render.render()
         pkg.unregister()
     """,
+    # Disabling the add-on (Blender does it as it quits) stops its threads, and each releases
+    # its GL context: a viewport worker that rendered a frame, a bake still running.
+    "threads stopped": """
+        import threading, time
+        from sdf_raymarch.addon import bake, gl_context, viewport
+        from sdf_raymarch.glsl import camera
+        from sdf_raymarch.sdf_nodes import Graph
+        g = Graph()
+        g.output = g.add("ball", "sphere")
+        done = threading.Event()
+        worker = viewport.Worker(done.set)
+        worker.submit(viewport.Job(g, {}, camera.framing(g.focus_bounds(), 32, 18), 32, 18))
+        assert done.wait(120) and worker.take()[1] is not None
+        job = bake.BakeJob(g, 400, None, "smooth")  # long enough to be running at unregister
+        time.sleep(0.5)
+        assert not job.done and len(gl_context._all) == 1
+        pkg.unregister()
+        alive = [t.name for t in threading.enumerate() if t.name.startswith("sdf-")]
+        assert alive == [] and gl_context._all == [], (alive, gl_context._all)
+        assert job.done and job.mesh.cancelled  # stopped between slabs, not finished
+    """,
     "registered twice": """
         demo()
         pkg.unregister()

@@ -10,8 +10,8 @@ Entry points for the render engine are gathered in addon/api.py.
 """
 import bpy
 
-from . import (bake, demo_scene, diagnostics, engine, events, export_glsl, groups, handlers, menus, nodes,
-               objects, operators, output, panels, preview, scene_settings, shutdown, sockets, tree)
+from . import (bake, compat, demo_scene, diagnostics, engine, events, export_glsl, groups, handlers, menus,
+               nodes, objects, operators, output, panels, preview, scene_settings, shutdown, sockets, tree)
 from .console import reset as reset_console
 
 _classes = []
@@ -63,6 +63,7 @@ def register():
 def unregister():
     global _settings_class
     events.enabled = False
+    trees = compat.release_evaluated_trees()  # Blender 4.2 (see compat.py)
     handlers.unregister()
     while _registered_modules:
         try:
@@ -86,3 +87,4 @@ def unregister():
     diagnostics.unregister()
     events.clear()
     reset_console()
+    compat.restore_scene_trees(trees)

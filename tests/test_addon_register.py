@@ -74,6 +74,22 @@ def test_register_unregister_twice_leaves_nothing(pkg, scene):
     assert graph.to_dict()["nodes"] == {"Ball": {"type": "sphere", "params": {"radius": 0.75}}}
 
 
+def test_unregister_keeps_the_scenes_evaluated_tree(pkg, scene):
+    """Blender 4.2 needs the tree out of the depsgraph before its types go (addon/compat.py):
+    the scene still renders that tree once the add-on is back."""
+    tree = blender_env.new_tree("Evaluated")
+    blender_env.output(tree, blender_env.add(tree, "box", "Crate", half_size=(0.5, 0.25, 1.0)))
+    scene.sdf_raymarch.tree = tree
+    bpy.context.view_layer.update()
+    pkg.unregister()
+    assert "Evaluated" in bpy.data.node_groups
+    pkg.register()
+    assert scene.sdf_raymarch.tree is not None and scene.sdf_raymarch.tree.name == "Evaluated"
+    from sdf_raymarch.addon import api
+    graph, _ = api.scene_graph(scene)
+    assert graph.to_dict()["nodes"] == {"Crate": {"type": "box", "params": {"half_size": [0.5, 0.25, 1.0]}}}
+
+
 def test_register_twice_without_unregister(pkg):
     pkg.register()
     pkg.register()

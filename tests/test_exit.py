@@ -93,6 +93,14 @@ JOBS = {
         assert alive == [] and gl_context._all == [], (alive, gl_context._all)
         assert job.done and job.mesh.cancelled  # stopped between slabs, not finished
     """,
+    # Blender 4.2 crashed here every time: its depsgraph kept the evaluated tree with the node
+    # types unregistered, and loading a file frees that depsgraph (addon/compat.py).
+    "unregistered, then a file loaded": """
+        demo()
+        bpy.context.view_layer.update()
+        pkg.unregister()
+        bpy.ops.wm.read_homefile(use_empty=True)
+    """,
     "registered twice": """
         demo()
         pkg.unregister()

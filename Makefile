@@ -3,8 +3,13 @@
 PY := .venv/bin/python
 SETUP_STAMP := .venv/.requirements.sha
 
+# Blender lines the suite runs on, each as the bpy module in its own environment
+# (tools/versions.sh; 5.0 is the pinned .venv). make test runs the oldest and the newest too.
+VERSIONS := 4.2 4.5 5.0 5.3
+TEST_VERSIONS := 4.2 5.3
+
 .DEFAULT_GOAL := help
-.PHONY: help setup build test test-gui test-unit docs clean
+.PHONY: help setup build test test-gui test-unit test-versions docs clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | awk -F'\t' '{printf "  make %-12s %s\n", $$1, $$2}'
@@ -20,9 +25,16 @@ build: setup  ## the extension zip build/sdf_raymarch-VERSION.zip, wheels bundle
 
 # The GUI tests run once, in their own step: they need root and the chroot, and a machine that
 # cannot run them says so and goes on (unless CI is set, see tests/gui_harness.py).
-test: setup  ## run every test: the pytest suite, then the real-window tests (test-gui)
+# The version environments come first: the pinned suite's cross-version tests (marker
+# `versions`) open files of one Blender in another.
+test: setup  ## run every test: the suite on the pinned, oldest and newest bpy, then test-gui
+	@bash tools/versions.sh ensure $(TEST_VERSIONS)
 	$(PY) -m pytest -q -m "not gui"
+	@bash tools/versions.sh suites $(TEST_VERSIONS)
 	@$(MAKE) --no-print-directory test-gui
+
+test-versions: setup  ## the non-GUI suite on bpy 4.2 LTS, 4.5 LTS, 5.0 and 5.3 (cached envs)
+	@bash tools/versions.sh test $(VERSIONS)
 
 # chroot.sh runs first, outside pytest, so its one-time build (about 1.5 minutes) shows progress;
 # exit 77 (cannot run here) is left for the tests to skip or, under CI, fail.

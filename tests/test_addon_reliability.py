@@ -52,6 +52,8 @@ from blender_env import pkg, scene  # noqa: E402,F401
 @pytest.mark.blender
 def test_blend_file_from_add_on_0_1_0_opens_with_its_tree(pkg):
     bpy.ops.wm.open_mainfile(filepath=os.path.join(FIXTURES, "addon-0.1.0.blend"))
+    # Saved by the oldest supported Blender (tools/make_fixtures.py), so every version reads it.
+    assert tuple(bpy.data.version[:2]) == (4, 2)
     from sdf_raymarch.addon import api
     from sdf_raymarch.sdf_nodes import Graph
     scene = bpy.context.scene

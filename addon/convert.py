@@ -24,7 +24,7 @@ import bpy
 
 from ..sdf_nodes import CATALOG, Graph, Node, Problem
 from ..sdf_nodes.graph import MAX_NODES
-from . import groups, ids, images, objects, output, properties
+from . import compat, groups, ids, images, objects, output, properties
 from .console import log_once
 
 SEPARATOR = "/"       # between a Group node's id and the ids of the nodes it inlines
@@ -352,7 +352,11 @@ def _empty_messages(t, params, name):
 def tree_to_graph(tree):
     """(Graph, NodeMap) for an SdfSceneTree; see the module doc. Never raises for a bad tree:
     what is wrong is in graph.validate(), each problem naming a node id that NodeMap resolves."""
-    return _Converter(tree).run()
+    graph, node_map = _Converter(tree).run()
+    lost = compat.problem(tree)  # from a newer Blender's file, without its node settings
+    if lost is not None:  # first: what follows from it (a Group node without a group) comes after
+        graph._load_problems.insert(0, lost)
+    return graph, node_map
 
 
 # --- Graph -> tree ------------------------------------------------------------------------------

@@ -9,7 +9,7 @@ All persistent (they outlive file loads) and removed by unregister.
 import bpy
 from bpy.app.handlers import persistent
 
-from . import events, ids
+from . import compat, events, ids
 from .console import log_once
 
 
@@ -29,6 +29,7 @@ def _is_animated(tree):
 @persistent
 def on_load_post(*_args):
     try:
+        compat.note_loaded_file()
         for tree in sdf_trees():
             events.tree_changed(tree)
     except Exception:

@@ -60,7 +60,7 @@ def test_manifest_lock_and_wheels_agree():
     for w in wanted:
         name, version, py, abi, plats = fetch_wheels.wheel_tags(os.path.basename(w))
         assert (name, version) in {("moderngl", "5.13.0"), ("glcontext", "3.1.0")}
-        assert py in {"3.11", "3.13"}
+        assert py in {"3.11", "3.13"} or (py == "3.14" and all("linux" in p for p in plats)), w  # Debian sid
 
 
 def test_check_catches_disagreement(tmp_path):

@@ -36,10 +36,12 @@ test: setup  ## run every test: the suite on the pinned, oldest and newest bpy, 
 test-versions: setup  ## the non-GUI suite on bpy 4.2 LTS, 4.5 LTS, 5.0 and 5.3 (cached envs)
 	@bash tools/versions.sh test $(VERSIONS)
 
-# chroot.sh runs first, outside pytest, so its one-time build (about 1.5 minutes) shows progress;
-# exit 77 (cannot run here) is left for the tests to skip or, under CI, fail.
-test-gui: build  ## real Blender 4.3.2 window tests under Xvfb (root; a cached trixie chroot)
+# chroot.sh runs first, outside pytest, so its one-time builds (about 1.5 and 3 minutes) show
+# progress; exit 77 (cannot run here) is left for the tests to skip or, under CI, fail, and 78
+# (Debian unstable's Blender not installable at present) for the sid test to skip.
+test-gui: build  ## real-window tests, Blender 4.3.2 (trixie) and blender -b on 5.2 (sid); root
 	@bash tools/gui/chroot.sh ensure || [ $$? = 77 ]
+	@SDF_GUI_SUITE=sid bash tools/gui/chroot.sh ensure || { rc=$$?; [ $$rc = 77 ] || [ $$rc = 78 ]; }
 	$(PY) -m pytest -q -m gui -rs
 
 test-unit: setup  ## the pure-Python tests only (no GPU, no Blender)

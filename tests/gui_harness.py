@@ -46,10 +46,12 @@ def _in_ci():
     return os.environ.get("CI", "").lower() not in ("", "0", "false", "no")
 
 
-def require_gui():
+def require_gui(suite=None):
     """Skip (or, under CI, fail) unless GUI sessions can run; return the chroot's path."""
     try:
-        return _rs.ensure_chroot()
+        return _rs.ensure_chroot(suite)
+    except _rs.SuiteUnavailable as e:  # Debian unstable between versions: not ours to fix, said
+        pytest.skip(str(e))
     except GuiUnavailable as e:
         if _in_ci():
             pytest.fail(f"{e} (CI is set, so this is a failure)", pytrace=False)
@@ -61,15 +63,16 @@ def _test_name():
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", current.split("::", 1)[-1])[:80] or "session"
 
 
-def run_blender_session(script_text, blend=None, timeout=90, name=None, files=None):
+def run_blender_session(script_text, blend=None, timeout=90, name=None, files=None, suite=None):
     """Run script_text in a real Blender window; return a SessionResult.
 
     result.ok, .screenshots {name: png path}, .log (Blender's output), .python_errors,
     .data (gui_session.record values), .error, .timings, .artefacts, .summary().
+    suite: None for trixie's Blender 4.3.2, "sid" for unstable's 5.x (tools/gui/chroot.sh).
     """
-    require_gui()
+    require_gui(suite)
     return _rs.run_session(script_text, blend=blend, timeout=timeout,
-                           name=name or _test_name(), files=files)
+                           name=name or _test_name(), files=files, suite=suite)
 
 
 class Image:

@@ -1,6 +1,7 @@
-"""Batch renders with the real `blender` binary (Debian's Blender 4.3.2, in the GUI chroot): the
-command a render farm runs, `blender -b FILE.blend -E SDF_RAYMARCH -f N` and `-a`, renders
-every frame of an animation with keyframed node parameters and a moving object."""
+"""Batch renders with the real `blender` binary, in the GUI chroots: Debian 13's Blender 4.3.2
+and Debian unstable's 5.2 (Python 3.14). The command a render farm runs,
+`blender -b FILE.blend -E SDF_RAYMARCH -f N` and `-a`, renders every frame of an animation with
+keyframed node parameters and a moving object, and Blender exits with status 0 after the last."""
 import pytest
 
 from gui_harness import read_png, run_blender_session
@@ -53,19 +54,27 @@ def steps():
                            capture_output=True, text=True, timeout=120, env=env)
         runs[name] = {"rc": r.returncode, "log": r.stdout[-20000:] + r.stderr[-2000:]}
     g.record("runs", runs)
+    g.record("version", bpy.app.version_string)
     g.record("files", sorted(f for f in os.listdir(g.SHOTS_DIR) if f.endswith(".png")))
 
 g.run(steps)
 '''
 
 
-def test_blender_b_renders_every_frame_of_an_animation():
-    r = run_blender_session(SESSION, timeout=240)
+# (chroot suite, the Blender it packages)
+LINES = [(None, "4.3"), ("sid", "5.")]
+
+
+@pytest.mark.parametrize("suite, line", LINES, ids=["trixie-4.3", "sid-5.x"])
+def test_blender_b_renders_every_frame_of_an_animation(suite, line):
+    r = run_blender_session(SESSION, timeout=240, suite=suite)
     assert r.ok, r.summary()
+    assert r.data["version"].startswith(line), r.data["version"]
     runs = r.data["runs"]
     for name, run in runs.items():
         assert run["rc"] == 0, (name, run["log"])
         assert "Traceback" not in run["log"] and "Error:" not in run["log"], run["log"]
+        assert "Not freed memory blocks" not in run["log"], run["log"]  # Blender's own exit ran
     assert r.data["files"] == ["anim_0001.png", "anim_0002.png", "anim_0003.png", "one_0002.png"]
     frames = [read_png(r.screenshots[f[:-4]]) for f in r.data["files"]]
     pixels = [[f.pixel(x, y) for y in range(0, 36, 3) for x in range(0, 64, 3)] for f in frames]

@@ -1,4 +1,5 @@
-"""Smoke tests of the real-window harness: Debian trixie's Blender 4.3.2 under Xvfb, in a chroot.
+"""Smoke tests of the real-window harness: Debian trixie's Blender 4.3.2 under Xvfb, in a chroot,
+and the same window with Debian unstable's Blender 5.2 (the second line, its own chroot).
 
 The `gui` tests need root (see tests/gui_harness.py); `make test-gui` runs them, `make test` runs
 them after the rest. The unmarked tests check the harness's own parsing and run everywhere.
@@ -43,17 +44,19 @@ g.run(steps)
 
 
 @pytest.mark.gui
-def test_extension_and_moderngl_in_a_real_window():
-    r = run_blender_session(SMOKE, timeout=90)
+@pytest.mark.parametrize("suite, blender, python", [(None, "4.3.2", [3, 13]), ("sid", "5.2", [3, 14])],
+                         ids=["trixie-4.3", "sid-5.x"])
+def test_extension_and_moderngl_in_a_real_window(suite, blender, python):
+    r = run_blender_session(SMOKE, timeout=90, suite=suite)
     assert r.ok, r.summary()
     assert r.python_errors == [], r.summary()
     assert "Traceback" not in r.log
     d = r.data
-    assert d["blender"] == "4.3.2" and d["python"] == [3, 13]
+    assert d["blender"].startswith(blender) and d["python"] == python
     assert d["enabled"], "install-file did not enable the extension"
     assert "/extensions/user_default/sdf_raymarch/" in d["ext_file"]
     # From the wheel the zip bundles (Blender unpacks it under extensions/.local), not the system.
-    assert "/extensions/.local/lib/python3.13/site-packages/moderngl/" in d["moderngl_file"]
+    assert f"/extensions/.local/lib/python{python[0]}.{python[1]}/site-packages/moderngl/" in d["moderngl_file"]
     assert d["moderngl_version"] == "5.13.0"
     assert "llvmpipe" in d["renderer"]
     assert d["pixel"] == [64, 128, 191, 255]

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The Debian 13 (trixie) chroot that gives the GUI tests a real Blender 4.3.2 window.
+# The Debian chroots that give the GUI tests a real Blender window: trixie's Blender 4.3.2 (the
+# default) and, with SDF_GUI_SUITE=sid, unstable's Blender 5.2 (Python 3.14).
 #
 #   tools/gui/chroot.sh ensure            create it once (cached outside the repo), print its path
 #   tools/gui/chroot.sh exec CMD [ARG...] run CMD inside it with /proc, /dev, /sys mounted
@@ -7,20 +8,34 @@
 #
 # Why a chroot: this host is Debian 12, which has no Blender new enough for extensions; trixie
 # packages Blender 4.3.2 and Mesa, so a minbase debootstrap (~1.5 min, ~1.4 GB) is the cheapest
-# way to a windowed Blender without a GPU. It lives under /var/cache so fresh clones and
-# `make clean` on the same machine reuse it. SDF_GUI_CHROOT moves it.
+# way to a windowed Blender without a GPU. Debian's testing (forky) has no Blender at present;
+# unstable (sid) has 5.2, the second line, the same way (~2 min, ~1.5 GB more). They live under
+# /var/cache so fresh clones and `make clean` on the same machine reuse them. SDF_GUI_CHROOT
+# moves the trixie one.
 #
-# Exit codes: 0 ok; 77 the GUI tests cannot run here (not root, no debootstrap); other: failure.
+# Exit codes: 0 ok; 77 the GUI tests cannot run here (not root, no debootstrap); 78 sid's Blender
+# cannot be installed at present (unstable is between versions; retried a day later); other: failure.
 set -euo pipefail
 
 CANNOT_RUN=77
-SUITE=trixie
+SUITE_BROKEN=78
+SUITE=${SDF_GUI_SUITE:-trixie}
 # libegl1 is the EGL loader (libEGL.so.1): Blender does not pull it in, and without it moderngl's
 # EGL backend fails with "libEGL.so not loaded".
 PACKAGES=blender,xvfb,xauth,libgl1-mesa-dri,libegl-mesa0,libegl1,imagemagick
-ROOT_DIR=${SDF_GUI_CHROOT:-/var/cache/sdf-raymarch/trixie-blender}
+case "$SUITE" in
+  trixie) ROOT_DIR=${SDF_GUI_CHROOT:-/var/cache/sdf-raymarch/trixie-blender} ;;
+  # debootstrap resolves no virtual packages: sid's Blender needs the OpenEXR library by the name
+  # libopenexr-3-4-33 provides, so it is named here (unstable moves: this may need a new name).
+  # python3-cattr, python3-requests: Blender 5.2's extension add-on imports cattrs and requests, which
+  # the package does not pull in (without them it prints a traceback at every start).
+  sid) ROOT_DIR=/var/cache/sdf-raymarch/sid-blender
+       PACKAGES=$PACKAGES,libopenexr-3-4-33,python3-cattr,python3-requests ;;
+  *) echo "chroot.sh: SDF_GUI_SUITE must be trixie or sid, not $SUITE" >&2; exit 2 ;;
+esac
 STAMP="$ROOT_DIR/.sdf-raymarch-stamp"
 WANT_STAMP="suite=$SUITE packages=$PACKAGES"
+FAILED_STAMP="$ROOT_DIR.failed"  # sid only: the last failed debootstrap, so CI does not retry it every run
 
 cannot_run() { echo "GUI tests cannot run: $*"; exit $CANNOT_RUN; }
 
@@ -50,13 +65,19 @@ create() {
   # Built beside the final path and renamed at the end, so an interrupted debootstrap never
   # looks like a finished chroot; a changed package list starts over from nothing.
   rm -rf "$tmp" "$ROOT_DIR"
-  echo "chroot.sh: creating the $SUITE chroot in $ROOT_DIR from $mirror (once; about 1.5 minutes, 1.4 GB)" >&2
+  echo "chroot.sh: creating the $SUITE chroot in $ROOT_DIR from $mirror (once; about 2 to 4 minutes, 1.2 to 1.7 GB)" >&2
   debootstrap --variant=minbase --include="$PACKAGES" "$SUITE" "$tmp" "$mirror" \
       >"$ROOT_DIR.debootstrap.log" 2>&1 || {
     echo "chroot.sh: debootstrap failed; last lines of $ROOT_DIR.debootstrap.log:" >&2
     tail -n 20 "$ROOT_DIR.debootstrap.log" >&2
+    if [ "$SUITE" = sid ]; then
+      echo "$WANT_STAMP" > "$FAILED_STAMP"
+      echo "sid's Blender cannot be installed at present (see $ROOT_DIR.debootstrap.log); retried after a day"
+      exit $SUITE_BROKEN
+    fi
     exit 1
   }
+  rm -f "$FAILED_STAMP"
   rm -f "$tmp"/var/cache/apt/archives/*.deb  # ~300 MB nobody needs again
   echo "$WANT_STAMP" > "$tmp/.sdf-raymarch-stamp"
   mv "$tmp" "$ROOT_DIR"
@@ -66,6 +87,11 @@ create() {
 ensure() {
   if ! is_ready; then
     command -v debootstrap >/dev/null || cannot_run "debootstrap is not installed (make setup installs it)"
+    if [ -f "$FAILED_STAMP" ] && [ "$(cat "$FAILED_STAMP")" = "$WANT_STAMP" ] \
+        && [ -n "$(find "$FAILED_STAMP" -mmin -1440)" ]; then
+      echo "sid's Blender could not be installed less than a day ago (see $ROOT_DIR.debootstrap.log)"
+      exit $SUITE_BROKEN
+    fi
     mkdir -p "$(dirname "$ROOT_DIR")"
     # Two test runs starting at once must not debootstrap into the same folder; the subshell
     # releases the lock when it ends.

@@ -28,11 +28,16 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 CHROOT_SH = os.path.join(HERE, "chroot.sh")
 OUT_DIR = os.path.join(ROOT, "out", "gui")
 CANNOT_RUN = 77
+SUITE_BROKEN = 78  # chroot.sh: sid's Blender cannot be installed at present
 SCREEN = "1280x800x24"
 
 
 class GuiUnavailable(Exception):
     """This machine cannot run GUI sessions (not root, no debootstrap): a reason, not a bug."""
+
+
+class SuiteUnavailable(Exception):
+    """Debian unstable's Blender cannot be installed at present (the suite is mid-transition)."""
 
 
 @dataclasses.dataclass
@@ -66,11 +71,20 @@ def python_errors(text):
     return [m.group(0) for m in _TRACEBACK.finditer(text)]
 
 
-def ensure_chroot():
-    """The chroot's path on this machine; builds it the first time (about 2 minutes)."""
-    r = subprocess.run(["bash", CHROOT_SH, "ensure"], stdout=subprocess.PIPE, text=True)
+def _chroot_env(suite):
+    """The environment for chroot.sh: SDF_GUI_SUITE picks the Debian suite (None: trixie)."""
+    return dict(os.environ, SDF_GUI_SUITE=suite) if suite else None
+
+
+def ensure_chroot(suite=None):
+    """The chroot's path on this machine; builds it the first time (about 2 minutes).
+    suite: "sid" for the second Blender line (see chroot.sh), None for trixie's 4.3.2."""
+    r = subprocess.run(["bash", CHROOT_SH, "ensure"], stdout=subprocess.PIPE, text=True,
+                       env=_chroot_env(suite))
     if r.returncode == CANNOT_RUN:
         raise GuiUnavailable(r.stdout.strip())
+    if r.returncode == SUITE_BROKEN:
+        raise SuiteUnavailable(r.stdout.strip())
     if r.returncode != 0:
         raise RuntimeError(f"tools/gui/chroot.sh ensure failed (rc {r.returncode}): {r.stdout}")
     return r.stdout.strip().splitlines()[-1]
@@ -116,15 +130,16 @@ def _timings(path, total):
 
 
 def run_session(script_text, blend=None, timeout=90, name="session", zip_path=None,
-                files=None, screen=SCREEN):
+                files=None, screen=SCREEN, suite=None):
     """Run `script_text` in a real Blender window; see the module docstring.
 
     blend: a .blend (host path) to open; files: {name: host path} copied next to the script
-    (the script finds them in gui_session.SESSION_DIR); timeout: seconds for Blender itself.
+    (the script finds them in gui_session.SESSION_DIR); timeout: seconds for Blender itself;
+    suite: the chroot's Debian suite (None: trixie's Blender 4.3.2, "sid": unstable's 5.x).
     Raises GuiUnavailable when the machine cannot run it.
     """
     t0 = time.monotonic()
-    chroot = ensure_chroot()
+    chroot = ensure_chroot(suite)
     zip_path = zip_path or build_zip()
     inner = f"/tmp/sdf-gui-{name}-{uuid.uuid4().hex[:8]}"
     sess = chroot + inner
@@ -150,7 +165,7 @@ def run_session(script_text, blend=None, timeout=90, name="session", zip_path=No
                str(int(timeout)), screen, *blend_arg]
         # Its own process group, so a timeout takes down chroot.sh, Xvfb and Blender together.
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                text=True, start_new_session=True)
+                                text=True, start_new_session=True, env=_chroot_env(suite))
         try:
             outer_log, _ = proc.communicate(timeout=timeout + 150)
         except subprocess.TimeoutExpired:
@@ -214,13 +229,14 @@ def main(argv=None):
     ap.add_argument("--zip", help="extension zip (default: build it like `make build`)")
     ap.add_argument("--name", default="manual", help="artefacts go to out/gui/NAME/")
     ap.add_argument("--timeout", type=int, default=90, help="seconds for Blender")
+    ap.add_argument("--suite", choices=("trixie", "sid"), help="the chroot (default trixie)")
     args = ap.parse_args(argv)
     with open(args.script) as f:
         text = f.read()
     try:
         r = run_session(text, blend=args.blend, timeout=args.timeout, name=args.name,
-                        zip_path=args.zip)
-    except GuiUnavailable as e:
+                        zip_path=args.zip, suite=args.suite)
+    except (GuiUnavailable, SuiteUnavailable) as e:
         print(e)
         return CANNOT_RUN
     print(r.summary())

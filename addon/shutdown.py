@@ -46,10 +46,16 @@ def exit_needs_help():
     return as_module() and tuple(bpy.app.version) < (5, 0, 0)
 
 
+def _ours(cls):
+    module = getattr(cls, "__module__", "") or ""
+    return module == ROOT or module.startswith(ROOT + ".")
+
+
 def our_classes():
     """Every bpy_struct subclass defined in this add-on that is still alive, registered or not
-    (register() makes new node classes each time, the old ones live on in Blender's data)."""
-    found, todo = [], list(bpy.types.bpy_struct.__subclasses__())
+    (register() makes new node classes each time, the old ones live on in Blender's data), with
+    the add-on's plain mixin classes they inherit methods from (base.SdfNode)."""
+    found, todo = {}, list(bpy.types.bpy_struct.__subclasses__())
     seen = set()
     while todo:
         cls = todo.pop()
@@ -57,10 +63,11 @@ def our_classes():
             continue
         seen.add(id(cls))
         todo.extend(cls.__subclasses__())
-        module = getattr(cls, "__module__", "") or ""
-        if module == ROOT or module.startswith(ROOT + "."):
-            found.append(cls)
-    return found
+        if _ours(cls):
+            for base in cls.__mro__:
+                if _ours(base):
+                    found[id(base)] = base
+    return list(found.values())
 
 
 _CODE = (types.FunctionType, classmethod, staticmethod, property)
@@ -91,8 +98,9 @@ def at_exit():
             except Exception as e:  # exiting: say so and go on
                 print(f"SDF Raymarch: unregister at exit: {type(e).__name__}: {e}", flush=True)
     if exit_needs_help():
-        for cls in our_classes():
-            if not getattr(cls, "is_registered", False):
+        classes = our_classes()
+        if not any(getattr(cls, "is_registered", False) for cls in classes if hasattr(cls, "bl_rna")):
+            for cls in classes:  # (a class still registered is Blender's to free: leave them all)
                 scrub(cls)
 
 

@@ -8,20 +8,21 @@
     api.py      a Blender scene read into a Graph, for the engine, the operators and scripts
 
 Every module that adds something to Blender has register() and unregister(); register() calls
-them in the order of MODULES (sockets before the nodes that use them, the scene settings before
-the panels that draw them, the handlers last) and unregister() in reverse, so register,
-unregister, register works and leaves nothing behind.
+them in the order of MODULES (the exit hook first, sockets before the nodes that use them, the
+scene settings before the panels that draw them, the handlers last) and unregister() in
+reverse, so register, unregister, register works and leaves nothing behind. compat.py holds
+what differs between the Blender lines (4.2's depsgraphs that outlive unregistered types).
 """
 import bpy
 
-from . import handlers, panels, scene_settings
+from . import compat, handlers, panels, scene_settings, shutdown
 from .console import reset as reset_console
 from .node_tree import (add_menu, catalog_nodes, diagnostics, events, groups, object_transform, output,
                         sockets, tree, tree_ops)
 from .operators import bake, demo_scene, export_glsl, preview, scene_files
 from .render import engine
 
-MODULES = (sockets, tree, catalog_nodes, output, groups, object_transform, add_menu, diagnostics,
+MODULES = (shutdown, sockets, tree, catalog_nodes, output, groups, object_transform, add_menu, diagnostics,
            scene_settings, panels, tree_ops, scene_files, engine, demo_scene, export_glsl, preview, bake,
            handlers)
 _registered = []
@@ -46,6 +47,7 @@ def register():
 
 def unregister():
     events.enabled = False
+    trees = compat.release_evaluated_trees()  # Blender 4.2 (see compat.py)
     while _registered:
         module = _registered.pop()
         try:
@@ -54,4 +56,5 @@ def unregister():
             print(f"SDF Raymarch: unregister {module.__name__}: {e}")
     events.clear()
     reset_console()
+    compat.restore_scene_trees(trees)
 

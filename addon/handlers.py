@@ -9,7 +9,7 @@ All persistent (they outlive file loads) and removed by unregister.
 import bpy
 from bpy.app.handlers import persistent
 
-from . import ids
+from . import compat, ids
 from .console import log_once
 from .node_tree import events
 
@@ -30,6 +30,7 @@ def _is_animated(tree):
 @persistent
 def on_load_post(*_args):
     try:
+        compat.note_loaded_file()
         for tree in sdf_trees():
             events.tree_changed(tree)
     except Exception:

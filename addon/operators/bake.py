@@ -10,6 +10,7 @@ on Esc. In background mode (`blender -b`, tests) it waits for the thread.
 import math
 import threading
 import time
+import weakref
 from array import array
 
 import bpy
@@ -36,6 +37,8 @@ def scene_graph(context):
 # by anything that wants to bake a Graph it already has).
 graph_source = scene_graph
 
+_jobs = weakref.WeakSet()  # bakes whose thread may still run, stopped by unregister()
+
 
 class BakeJob:
     """One bake on its own thread with its own GL context. progress is 0..1; when done, mesh
@@ -50,6 +53,7 @@ class BakeJob:
         self._options = options  # further keywords of mesh.bake(): tolerance, target_triangles
         self.thread = threading.Thread(target=self._run, name="sdf-bake", daemon=True)
         self.thread.start()
+        _jobs.add(self)
 
     def _run(self):
         graph, resolution, bounds, normals, method, colors = self._args
@@ -374,4 +378,11 @@ def menu_entry(self, context):
 
 
 CLASSES = (SDF_OT_bake_mesh,)
-register, unregister = registration(CLASSES, menus=[("VIEW3D_MT_object", menu_entry)])
+register, _unregister_classes = registration(CLASSES, menus=[("VIEW3D_MT_object", menu_entry)])
+
+
+def unregister():
+    for job in list(_jobs):  # a bake still running (Blender quits, the add-on is disabled)
+        job.cancel()
+        job.thread.join(timeout=10.0)
+    _unregister_classes()

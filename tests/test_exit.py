@@ -78,7 +78,7 @@ JOBS = {
         import threading, time
         from sdf_raymarch.addon.operators import bake
         from sdf_raymarch.addon.render import gl_context, viewport
-        from sdf_raymarch.glsl import camera
+        from sdf_raymarch.glsl.render import camera
         from sdf_raymarch.sdf_nodes import Graph
         g = Graph()
         g.output = g.add("ball", "sphere")

@@ -91,7 +91,7 @@ OPEN_AND_IMPORT = """
         out["problems"] = [str(p) for p in graph.validate()]
         out["max_steps"] = scene.sdf_raymarch.max_steps
         try:
-            engine.scene_graph(scene)  # what a render reads first
+            engine.frame_graph(scene)  # what a render reads first
             out["render_error"] = None
         except SceneError as e:
             out["render_error"] = str(e)

@@ -7,6 +7,15 @@ uniform mat4 uInvViewProj;     // clip space -> world
 uniform mat4 uView;            // world -> camera (planar depth)
 uniform vec2 uResolution;      // the whole image, in pixels
 uniform vec2 uTileOffset;      // this tile's lower-left pixel within the image
+// Progressive frames (glsl/render/progressive.py) draw a lattice of every uPixelStride-th pixel
+// (in x and in y) into a compact tile, and anti-aliasing samples one at a time: uFirstSample is
+// the first sample's index, and with uAccumWeight < 1 the colour becomes the running mean
+// mix(previous mean, this sample, uAccumWeight), the previous mean read from uAccum. A whole
+// image at once is stride 1, first sample 0, weight 1.
+uniform vec2 uPixelStride;
+uniform int uFirstSample;
+uniform float uAccumWeight;
+uniform sampler2D uAccum;
 
 layout(location = 0) out vec4 outColor;
 layout(location = 1) out vec4 outNormalDepth;  // world normal, planar depth (1e10 on a miss)
@@ -30,11 +39,13 @@ float viewDepth(vec3 p) {
 }
 
 void main() {
-    vec2 base = floor(gl_FragCoord.xy) + uTileOffset;
-    Sample first = shade(base + sampleOffset(0));
+    vec2 base = floor(gl_FragCoord.xy) * uPixelStride + uTileOffset;
+    Sample first = shade(base + sampleOffset(uFirstSample));
     vec3 color = first.color;
-    for (int k = 1; k < uSamples; k++) color += shade(base + sampleOffset(k)).color;
-    outColor = vec4(color / float(max(uSamples, 1)), 1.0);
+    for (int k = 1; k < uSamples; k++) color += shade(base + sampleOffset(uFirstSample + k)).color;
+    color /= float(max(uSamples, 1));
+    if (uAccumWeight < 1.0) color = mix(texelFetch(uAccum, ivec2(base), 0).rgb, color, uAccumWeight);
+    outColor = vec4(color, 1.0);
     // Depth, normal and statistics are those of the pixel centre: averaging them across an
     // edge would describe no surface at all.
     outNormalDepth = vec4(first.normal, first.depth);

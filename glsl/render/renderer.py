@@ -237,8 +237,10 @@ class Renderer:
         self._programs = LRU(PROGRAM_CACHE, lambda entry: [o.release() for o in entry])
         self._framebuffers = LRU(FRAMEBUFFER_CACHE, lambda entry: [o.release() for o in (entry[0], *entry[1])])
         self._ubo = None
+        self._active_frame = None  # the Frame whose uniforms the programs hold (Frame.draw)
         self._textures = None    # heightfield textures by content (glsl/heightfield/textures.py)
         self.compiles = 0        # shader programs linked by this renderer (benchmarks count them)
+        self.on_compile = None   # called before the driver compiles a program (a status to show)
         self.device = ctx.info.get("GL_RENDERER", "unknown")
         software = any(name in self.device.lower() for name in ("llvmpipe", "softpipe", "swiftshader"))
         self.bounds = (not software) if bounds == "auto" else bool(bounds)
@@ -273,6 +275,7 @@ class Renderer:
         self.ctx = None
 
     def _release_objects(self):
+        self._active_frame = None
         self._programs.clear()
         self._framebuffers.clear()
         if self._ubo is not None:
@@ -293,6 +296,8 @@ class Renderer:
         cached = self._programs.get(key)
         if cached:
             return cached[1], cached[0]
+        if self.on_compile is not None:
+            self.on_compile()
         try:
             prog = self.ctx.program(vertex_shader=VERTEX_SHADER, fragment_shader=fragment_source)
         except self._moderngl.Error as e:
@@ -315,6 +320,9 @@ class Renderer:
             self._framebuffers.put(key, entry)
         return entry[0]
 
+    def _vao_render(self, vao):
+        vao.render(mode=self._moderngl.TRIANGLES, vertices=3)
+
     @_gl
     def clear_programs(self):
         """Drop every compiled program (benchmarks measure cold compiles with this)."""
@@ -327,6 +335,7 @@ class Renderer:
         return n + (self._ubo is not None)
 
     def _upload_params(self, compiled):
+        self._active_frame = None  # whichever frame held the block, it holds these now
         data = compiled.pack().tobytes()
         if self._ubo is None or self._ubo.size < len(data):
             if self._ubo is not None:
@@ -366,6 +375,35 @@ class Renderer:
         return compiled, source
 
     @_gl
+    def prepare(self, graph, width, height, camera=None, settings=None, root=None,
+                scene_source=None, interactive=False, **overrides):
+        """Compile (or find) the program for graph and return a Frame: the image's program,
+        parameters and uniforms, ready to draw any region of it (Frame.draw). render() draws
+        a whole image in tiles; progressive frames (progressive.py) draw lattices and samples.
+        The arguments are render()'s."""
+        if width <= 0 or height <= 0:
+            raise RenderError(f"image size must be positive, got {width}x{height}")
+        if settings is None:
+            settings, warnings = render_settings(graph, **overrides)
+        else:
+            settings, warnings = render_settings(None, **{**settings, **overrides})
+        compiled = None
+        if scene_source is None:
+            fold = self.fold and not interactive and width * height >= FOLD_MIN_PIXELS
+            compiled, source = self.compile(graph, root, "constants" if fold else "block")
+        else:
+            source = "\n".join([GLSL_VERSION, scene_source, shading_source()])
+        cam = camera or scene_camera(graph, width, height)
+        return Frame(self, graph, compiled, source, settings, cam, width, height, warnings)
+
+    def has_program(self, graph, root=None, interactive=True):
+        """Whether prepare() would find graph's program compiled (no compile to wait for)."""
+        compiled = codegen.generate(graph.check(), root, params="block" if interactive else "constants",
+                                    bounds=self.bounds)
+        source = "\n".join([GLSL_VERSION, compiled.source, shading_source()])
+        return self._programs.get(codegen.hashlib.sha1(source.encode()).hexdigest()) is not None
+
+    @_gl
     def render(self, graph, width, height, camera=None, settings=None, root=None,
                tile=DEFAULT_TILE, progress=None, cancel=None, scene_source=None, interactive=False,
                **overrides):
@@ -377,52 +415,27 @@ class Renderer:
         numbers are its own. The graph still gives the camera, the settings and the framing,
         and the shading is the same. interactive: a frame of a live view (the viewport, an
         edit), which must never wait for a compile: parameters stay in the uniform block."""
-        if width <= 0 or height <= 0:
-            raise RenderError(f"image size must be positive, got {width}x{height}")
-        if settings is None:
-            settings, warnings = render_settings(graph, **overrides)
-        else:
-            settings, warnings = render_settings(None, **{**settings, **overrides})
-        if scene_source is None:
-            fold = self.fold and not interactive and width * height >= FOLD_MIN_PIXELS
-            compiled, source = self.compile(graph, root, "constants" if fold else "block")
-            prog, vao = self._program(source, compiled)
-            self._upload_params(compiled)
-            self._bind_textures(prog, compiled, graph)
-        else:
-            source = "\n".join([GLSL_VERSION, scene_source, shading_source()])
-            prog, vao = self._program(source, None)
-        cam = camera or scene_camera(graph, width, height)
-        self._set_uniforms(prog, settings, cam, width, height, graph)
-
+        frame = self.prepare(graph, width, height, camera=camera, settings=settings, root=root,
+                             scene_source=scene_source, interactive=interactive, **overrides)
         tile = max(16, int(tile))
         tw, th = min(tile, width), min(tile, height)
-        fbo = self._framebuffer(tw, th, 3)
         planes = [array("f", bytes(16 * width * height)) for _ in range(3)]
         tiles = [(x, y) for y in range(0, height, th) for x in range(0, width, tw)]
         image = Image(width, height, planes[0], planes[1], planes[2],
-                      "linear" if settings["view"] == "beauty" else "display", warnings)
+                      "linear" if frame.settings["view"] == "beauty" else "display", frame.warnings)
         t_render = t_read = 0.0
         for n, (x, y) in enumerate(tiles):
             if cancel is not None and cancel():
                 image.cancelled = True
                 break
             w, h = min(tw, width - x), min(th, height - y)
-            t0 = time.perf_counter()
-            fbo.use()
-            self.ctx.viewport = (0, 0, w, h)
-            prog["uTileOffset"].value = (float(x), float(y))
-            vao.render(mode=self._moderngl.TRIANGLES, vertices=3)
-            self.ctx.finish()  # one tile at a time: no GPU watchdog sees a whole 8K frame
-            t1 = time.perf_counter()
-            for i, plane in enumerate(planes):
-                data = array("f")
-                data.frombytes(fbo.read(viewport=(0, 0, w, h), components=4, dtype="f4", attachment=i))
+            data = frame.draw(x, y, w, h, fbo_size=(tw, th))
+            for plane, tile_plane in zip(planes, data):
                 for row in range(h):
                     dst = 4 * ((y + row) * width + x)
-                    plane[dst:dst + 4 * w] = data[4 * row * w:4 * (row + 1) * w]
-            t_render += t1 - t0
-            t_read += time.perf_counter() - t1
+                    plane[dst:dst + 4 * w] = tile_plane[4 * row * w:4 * (row + 1) * w]
+            t_render += frame.last_timings["render"]
+            t_read += frame.last_timings["readback"]
             if progress is not None:
                 progress(n + 1, len(tiles))
         image.timings = {"render": t_render, "readback": t_read}
@@ -435,6 +448,10 @@ class Renderer:
             "uView": camera_mod.flat_column_major(cam.view),
             "uResolution": (float(width), float(height)),
             "uTileOffset": (0.0, 0.0),
+            "uPixelStride": (1.0, 1.0),
+            "uFirstSample": 0,
+            "uAccumWeight": 1.0,
+            "uAccum": 0,
         })
         for name, value in values.items():
             if name in prog:
@@ -455,6 +472,7 @@ class Renderer:
         else:
             compiled, source = None, "\n".join([GLSL_VERSION, scene_source, PROBE_MAIN])
         prog, vao = self._program(source, compiled)
+        self._active_frame = None  # the textures and the uniforms may be the probe's now
         n = len(points)
         if n == 0:
             return ([], []) if with_material else []
@@ -485,6 +503,76 @@ class Renderer:
         if not with_material:
             return distances
         return distances, [(dist[4 * i + 1], mat[4 * i], mat[4 * i + 1], mat[4 * i + 2]) for i in range(n)]
+
+
+class Frame:
+    """One image's program, parameters and uniforms (Renderer.prepare), drawn region by region.
+
+    draw() renders a rectangle of a lattice of the image (every stride-th pixel from offset,
+    packed: its pixel (i, j) is the image's (offset + stride * (x + i), ...)), with samples
+    first_sample.. of the anti-aliasing sequence, each region finished before it returns, so
+    one call is one bounded piece of GPU work. Another frame prepared on the same renderer in
+    between is fine: draw() sets this frame's state again when it was not the last drawn."""
+
+    def __init__(self, renderer, graph, compiled, source, settings, camera, width, height, warnings):
+        self.renderer, self.graph, self.compiled = renderer, graph, compiled
+        self.settings, self.camera = settings, camera
+        self.width, self.height, self.warnings = width, height, warnings
+        self.prog, self.vao = renderer._program(source, compiled)
+        self.last_timings = {}
+        self._activate()
+
+    def _activate(self):
+        r = self.renderer
+        if self.compiled is not None:
+            r._upload_params(self.compiled)
+            r._bind_textures(self.prog, self.compiled, self.graph)
+        r._set_uniforms(self.prog, self.settings, self.camera, self.width, self.height, self.graph)
+        r._active_frame = self
+
+    def draw(self, x, y, w, h, stride=1, offset=(0, 0), first_sample=0, samples=None,
+             accumulate=None, planes=3, fbo_size=None):
+        """Draw the region (x, y, w, h) of the lattice (stride: one number, or (x, y)) and read
+        it back: `planes` arrays of
+        RGBA floats (colour, normal and depth, statistics), w*h pixels each, bottom row first.
+        samples: how many samples per pixel (default: the settings'). accumulate: (texture,
+        weight) to blend this colour into the running mean held in the texture (an RGBA32F
+        texture of the whole image, as moderngl.Texture): colour = mix(mean, new, weight).
+        fbo_size: the framebuffer to draw into (a tile size reused by every tile)."""
+        r = self.renderer
+        r._make_current()
+        if r._active_frame is not self:
+            self._activate()
+        prog = self.prog
+        fw, fh = fbo_size or (w, h)
+        fbo = r._framebuffer(fw, fh, 3)
+        ox, oy = offset
+        sx, sy = (stride, stride) if isinstance(stride, int) else stride
+        t0 = time.perf_counter()
+        fbo.use()
+        r.ctx.viewport = (0, 0, w, h)
+        prog["uTileOffset"].value = (float(ox + sx * x), float(oy + sy * y))
+        if "uPixelStride" in prog:
+            prog["uPixelStride"].value = (float(sx), float(sy))
+        if "uFirstSample" in prog:
+            prog["uFirstSample"].value = int(first_sample)
+        if "uSamples" in prog:
+            prog["uSamples"].value = int(self.settings["samples"] if samples is None else samples)
+        if "uAccumWeight" in prog:
+            prog["uAccumWeight"].value = 1.0 if accumulate is None else float(accumulate[1])
+        if accumulate is not None:
+            accumulate[0].use(location=0)
+        r._vao_render(self.vao)
+        r.ctx.finish()  # one region at a time: no GPU watchdog sees a whole 8K frame
+        t1 = time.perf_counter()
+        out = []
+        for i in range(planes):
+            data = array("f")
+            data.frombytes(fbo.read(viewport=(0, 0, w, h), components=4, dtype="f4", attachment=i))
+            out.append(data)
+        self.last_timings = {"render": t1 - t0, "readback": time.perf_counter() - t1}
+        return out
+
 
 
 _LINE = re.compile(r"^\s*(?:\d+:(\d+)\(\d+\)|\d+\((\d+)\)|ERROR: \d+:(\d+))", re.M)

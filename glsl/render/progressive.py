@@ -1,0 +1,339 @@
+"""Progressive frames: a picture at once, then refinement in bounded pieces to the final image.
+
+A frame of W x H pixels is drawn as a sequence of passes that never draw a pixel twice:
+
+- the first pass draws the lattice of every S-th pixel (S = 1, 2, 4, 8 or 16: the largest
+  resolution whose cost fits the time budget, CostModel.first_stride);
+- each later level halves the stride: the rows between the coarse rows (every s-th pixel of
+  every 2s-th row from row s) and then the columns between the coarse columns (every 2s-th
+  pixel from column s of every 2s-th row) complete the lattice of stride s, so after the level
+  of stride 1 every pixel was drawn exactly once, with the pixel-centre sample an F12 render
+  gives it. (Rows rather than three square lattices: neighbouring rays along a row keep the
+  GPU's pixel blocks coherent; the city's stride-2 square lattices cost about 15 % more per
+  pixel than whole rows on llvmpipe, stride 4 about 35 %);
+- then anti-aliasing samples 1 .. N-1, one whole-image pass each, blended into the running
+  mean on the GPU (main_renderer.glsl's uAccumWeight), so the converged colour is the mean of
+  the same N samples, at the same offsets, as a render with `samples = N`.
+
+A lattice is drawn packed (its pixel (i, j) is the image's (ox + s i, oy + s j)), so every
+pass keeps the GPU's pixel blocks full; each pass is cut into regions whose estimated cost is
+a fraction of the budget, and each region is one draw finished before the next
+(Frame.draw), so a newer job waits at most about one budget. The passes' pixels land in a
+Canvas (the full-resolution colour and depth, CPU side); what is shown after level s is the
+Canvas's lattice of stride s (a picture W/s x H/s, drawn upscaled with nearest filtering),
+and while a level is under way the pixels it has not reached yet show their coarser
+neighbour's value, so the picture sharpens strip by strip.
+
+Pure standard library apart from the Renderer it drives; no numpy: the scatter and gather
+are strided slice copies of array('f'), one per row and channel.
+"""
+import time
+from array import array
+from dataclasses import dataclass, field
+
+STRIDES = (1, 2, 4, 8, 16)
+TILE_FRACTION = 0.5      # one draw is estimated at this fraction of the budget
+DRAW_OVERHEAD = 0.002    # seconds a draw costs beyond its pixels (llvmpipe: about 1.8 ms)
+MAX_TILE = 1024
+
+
+def pair(stride):
+    return (stride, stride) if isinstance(stride, int) else tuple(stride)
+
+
+def lattice_size(width, height, stride, offset=(0, 0)):
+    """Pixels of the lattice of every stride-th pixel from offset, in x and in y; stride is
+    one number or (x, y)."""
+    sx, sy = pair(stride)
+    ox, oy = offset
+    return max(0, -(-(width - ox) // sx)), max(0, -(-(height - oy) // sy))
+
+
+@dataclass
+class Pass:
+    """One pass: lattices to draw (stride, offset) and, for sample passes, which sample."""
+    kind: str                 # "lattice" (the pixel-centre sample) or "sample"
+    stride: int               # the resolution shown once this pass is done
+    lattices: list            # [((sx, sy), (ox, oy))]
+    sample: int = 0           # the anti-aliasing sample this pass draws
+    pixels: int = 0
+
+
+def schedule(width, height, first_stride, samples):
+    """The passes of a frame, in order (see the module docstring)."""
+    passes = [Pass("lattice", first_stride, [((first_stride, first_stride), (0, 0))])]
+    s = first_stride // 2
+    while s >= 1:
+        passes.append(Pass("lattice", s, [((s, 2 * s), (0, s)), ((2 * s, 2 * s), (s, 0))]))
+        s //= 2
+    for k in range(1, max(1, int(samples))):
+        passes.append(Pass("sample", 1, [((1, 1), (0, 0))], sample=k))
+    for p in passes:
+        p.pixels = sum(a * b for a, b in (lattice_size(width, height, st, off) for st, off in p.lattices))
+    return passes
+
+
+class CostModel:
+    """Seconds per pixel of a scene, from the draws it has seen: rises at once when a draw was
+    dearer than expected (so the next region is smaller), falls gradually."""
+
+    def __init__(self, per_pixel=None):
+        self.per_pixel = per_pixel
+
+    def observe(self, seconds, pixels):
+        if pixels <= 0:
+            return
+        # A draw of a few pixels is mostly overhead: never believe a scene is free.
+        c = max(seconds - DRAW_OVERHEAD, 0.5 * seconds) / pixels
+        if self.per_pixel is None or c > self.per_pixel:
+            self.per_pixel = c
+        else:
+            self.per_pixel = 0.6 * self.per_pixel + 0.4 * c
+
+    def estimate(self, pixels):
+        return None if self.per_pixel is None else DRAW_OVERHEAD + pixels * self.per_pixel
+
+    def first_stride(self, width, height, budget, lowest=16):
+        """The smallest stride (highest resolution) whose first pass fits the budget; the
+        lowest resolution when the scene's cost is not known yet."""
+        lowest = max(s for s in STRIDES if s <= max(1, lowest))
+        if self.per_pixel is None:
+            return lowest
+        for s in STRIDES:
+            if s > lowest:
+                break
+            w, h = lattice_size(width, height, s)
+            draws = 1 + int(w * h * self.per_pixel / max(budget * TILE_FRACTION, 1e-6))
+            # Room for the hand-over and Blender's upload: the picture must be on screen
+            # within the budget, not just drawn.
+            if w * h * self.per_pixel + draws * DRAW_OVERHEAD <= 0.8 * budget:
+                return s
+        return lowest
+
+    def tile(self, width, height, budget):
+        """(w, h) of a region of a width x height lattice estimated to take TILE_FRACTION of
+        the budget: whole rows when they fit, full-width strips drawn bottom to top."""
+        target = max(budget * TILE_FRACTION - DRAW_OVERHEAD, 1e-4)
+        if self.per_pixel is None:
+            px = 1024  # the first draw of an unknown scene: small, so it teaches the cost
+        else:
+            px = MAX_TILE * MAX_TILE if self.per_pixel <= 0 else target / self.per_pixel
+        px = max(64, int(px))
+        tw = min(width, MAX_TILE, max(64, px))
+        th = max(1, min(height, MAX_TILE, px // max(tw, 1)))
+        return tw, th
+
+
+class Canvas:
+    """The frame's full-resolution colour (RGBA) and depth, filled lattice by lattice."""
+
+    def __init__(self, width, height):
+        self.width, self.height = width, height
+        self.color = array("f", bytes(16 * width * height))
+        self.depth = array("f", [1e10]) * (width * height)
+
+    def scatter(self, stride, offset, x, y, w, h, color, normal_depth=None):
+        """Put a drawn region of a lattice (packed RGBA rows, bottom first) in its pixels."""
+        W = self.width
+        sx, sy = pair(stride)
+        ox, oy = offset
+        X0 = ox + sx * x
+        n = 4 * w
+        for row in range(h):
+            Y = oy + sy * (y + row)
+            base = Y * W + X0
+            src = 4 * row * w
+            if sx == 1:
+                self.color[4 * base:4 * base + n] = color[src:src + n]
+            else:
+                stop = 4 * (base + sx * (w - 1)) + 4
+                for c in range(4):
+                    self.color[4 * base + c:stop:4 * sx] = color[src + c:src + n:4]
+            if normal_depth is not None:
+                self.depth[base:base + sx * (w - 1) + 1:sx] = normal_depth[src + 3:src + n:4]
+
+    def fill_level(self, stride):
+        """Before the level of `stride` is drawn, give its pixels the value of the lattice of
+        2 * stride they refine (the nearest one below-left), so a picture taken mid-level
+        shows coarse blocks where the level has not been yet."""
+        H, s = self.height, stride
+        for Y in range(0, H, 2 * s):
+            # In the row of the coarse lattice: odd lattice columns from their left neighbour.
+            self._copy_row(Y, s, Y, 0, 2 * s)
+            if Y + s < H:  # the row between: the whole stride-s row from the row below
+                self._copy_row(Y + s, 0, Y, 0, s)
+
+    def _copy_row(self, dst_y, dst_x0, src_y, src_x0, step):
+        W = self.width
+        count = len(range(dst_x0, W, step))
+        if count == 0:
+            return
+        d = dst_y * W + dst_x0
+        s = src_y * W + src_x0
+        self.depth[d:d + step * (count - 1) + 1:step] = self.depth[s:s + step * (count - 1) + 1:step]
+        for c in range(4):
+            self.color[4 * d + c:4 * (d + step * (count - 1)) + c + 1:4 * step] = \
+                self.color[4 * s + c:4 * (s + step * (count - 1)) + c + 1:4 * step]
+
+    def gather(self, stride):
+        """The lattice of `stride` as a packed picture: (w, h, colour RGBA, depth)."""
+        if stride == 1:
+            return self.width, self.height, self.color, self.depth
+        W = self.width
+        w, h = lattice_size(self.width, self.height, stride)
+        color = array("f", bytes(16 * w * h))
+        depth = array("f", bytes(4 * w * h))
+        for j in range(h):
+            base = stride * j * W
+            stop = base + stride * (w - 1) + 1
+            depth[j * w:(j + 1) * w] = self.depth[base:stop:stride]
+            for c in range(4):
+                color[4 * j * w + c:4 * (j + 1) * w:4] = self.color[4 * base + c:4 * (stop - 1) + c + 1:4 * stride]
+        return w, h, color, depth
+
+
+@dataclass
+class Picture:
+    """What a progressive frame shows now: the lattice of `stride`, packed (w x h)."""
+    stride: int
+    width: int
+    height: int
+    color: array
+    depth: array
+    depth_changed: bool
+    pass_index: int           # the pass under way (or done, when final), from 0
+    passes: int
+    sample: int               # samples every pixel has (1 during the lattice passes)
+    final: bool               # converged: nothing more will be drawn
+    elapsed: float            # seconds since the frame started
+    stats: dict = field(default_factory=dict)
+
+
+class ProgressiveFrame:
+    """Drives a renderer through a frame's passes. steps() is a generator: it yields after
+    every draw (None) or with a Picture when there is something new to show; a caller that
+    stops iterating has stopped the frame, at a draw boundary."""
+
+    def __init__(self, renderer, graph, width, height, camera=None, settings=None, root=None,
+                 samples=1, budget=0.1, lowest=16, cost=None, show_every=1.0):
+        self.renderer = renderer
+        self.width, self.height = width, height
+        self.samples = max(1, int(samples))
+        self.budget = budget
+        self.cost = cost if cost is not None else CostModel()
+        self.show_every = show_every
+        compiles = renderer.compiles
+        self.frame = renderer.prepare(graph, width, height, camera=camera,
+                                      settings=dict(settings or graph.sections.get("render") or {}, samples=1),
+                                      root=root, interactive=True)
+        self._accum = None
+        self.canvas = Canvas(width, height)
+        self.warmed = renderer.compiles != compiles
+        if self.warmed:
+            self._warm()
+        self.first_stride = self.cost.first_stride(width, height, budget, lowest)
+        self.passes = schedule(width, height, self.first_stride, self.samples)
+        self.draws = 0
+        self.draw_seconds = 0.0
+        self.pass_stats = []      # per pass: pixels, draws, seconds (GPU), readback seconds
+
+    def _warm(self):
+        """A program just compiled: llvmpipe compiles the fragment shader at its first draw,
+        and again for the sample passes' state (the running mean's texture bound): seconds for
+        the city, which must count neither as the scene's cost nor against the first
+        picture's budget. One pixel of each pays it, before the status says "rendering"."""
+        self.frame.draw(0, 0, 1, 1, samples=1, planes=1)
+        if self.samples > 1:
+            self.frame.draw(0, 0, 1, 1, samples=1, planes=1, accumulate=(self._accum_texture(), 0.5))
+
+    def release(self):
+        if self._accum is not None:
+            self._accum.release()
+            self._accum = None
+
+    def steps(self):
+        t_start = time.perf_counter()
+        canvas = self.canvas
+        last_shown = t_start
+        try:
+            for index, p in enumerate(self.passes):
+                t_pass = time.perf_counter()
+                stats = {"pass": index, "kind": p.kind, "stride": p.stride, "pixels": p.pixels,
+                         "draws": 0, "render": 0.0, "readback": 0.0, "scatter": 0.0}
+                if p.kind == "lattice" and index > 0:
+                    canvas.fill_level(p.stride)
+                accumulate = None
+                if p.kind == "sample":
+                    accumulate = (self._accum_texture(), 1.0 / (p.sample + 1))
+                for stride, offset in p.lattices:
+                    lw, lh = lattice_size(self.width, self.height, stride, offset)
+                    y = 0
+                    while y < lh:
+                        tw, th = self.cost.tile(lw, lh - y, self.budget)
+                        x = 0
+                        while x < lw:
+                            w = min(tw, lw - x)
+                            h = min(th, lh - y)
+                            planes = self.frame.draw(x, y, w, h, stride=stride, offset=offset,
+                                                     first_sample=p.sample, samples=1,
+                                                     accumulate=accumulate,
+                                                     planes=2 if p.kind == "lattice" else 1,
+                                                     fbo_size=(_round_up(tw, 64), _pow2(th)))
+                            t = self.frame.last_timings
+                            self.cost.observe(t["render"], w * h)
+                            t0 = time.perf_counter()
+                            canvas.scatter(stride, offset, x, y, w, h, planes[0],
+                                           planes[1] if p.kind == "lattice" else None)
+                            stats["scatter"] += time.perf_counter() - t0
+                            stats["draws"] += 1
+                            stats["render"] += t["render"]
+                            stats["readback"] += t["readback"]
+                            self.draws += 1
+                            self.draw_seconds += t["render"]
+                            x += w
+                            now = time.perf_counter()
+                            if index > 0 and now - last_shown >= self.show_every and \
+                                    (x < lw or y + h < lh or (stride, offset) != p.lattices[-1]):
+                                last_shown = now
+                                yield self._picture(index, p, False, now - t_start, partial=True)
+                            else:
+                                yield None
+                        y += th
+                stats["seconds"] = time.perf_counter() - t_pass
+                self.pass_stats.append(stats)
+                last_shown = time.perf_counter()
+                final = index == len(self.passes) - 1
+                yield self._picture(index, p, final, last_shown - t_start)
+        finally:
+            self.release()
+
+    def _picture(self, index, p, final, elapsed, partial=False):
+        w, h, color, depth = self.canvas.gather(p.stride)
+        # Depth is the pixel centre's: it changes with the lattice passes, never with samples.
+        depth_changed = p.kind == "lattice"
+        sample = p.sample + (0 if partial else 1) if p.kind == "sample" else 1
+        return Picture(p.stride, w, h, color, depth, depth_changed, index, len(self.passes),
+                       sample, final, elapsed,
+                       {"draws": self.draws, "draw_seconds": self.draw_seconds,
+                        "per_pixel": self.cost.per_pixel, "first_stride": self.first_stride})
+
+    def _accum_texture(self):
+        """The running mean so far, as the texture a sample pass reads (the whole canvas)."""
+        ctx = self.renderer.current()
+        if self._accum is None:
+            self._accum = ctx.texture((self.width, self.height), 4, dtype="f4")
+            moderngl = self.renderer._moderngl
+            self._accum.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self._accum.write(self.canvas.color)
+        return self._accum
+
+
+def _round_up(n, m):
+    return -(-n // m) * m
+
+
+def _pow2(n):
+    p = 1
+    while p < n:
+        p *= 2
+    return p

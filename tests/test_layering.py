@@ -3,7 +3,7 @@ product code (module level or inside a function), resolved to the project module
 
 - sdf_nodes/ imports only the standard library and itself;
 - glsl/ never imports addon/ or anything of Blender's; its stages import one way:
-  scene <- heightfield <- render <- {export, mesh};
+  scene <- heightfield <- render <- {export, mesh} <- service;
 - nothing in the product imports numpy;
 - no two project modules import each other, directly or around a longer loop.
 """
@@ -24,6 +24,7 @@ GLSL_STAGES = {
     "render": {"scene", "heightfield"},
     "export": {"scene", "heightfield", "render"},
     "mesh": {"scene", "heightfield", "render"},
+    "service": {"scene", "heightfield", "render", "export", "mesh"},
 }
 
 

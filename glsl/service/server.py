@@ -1,0 +1,410 @@
+"""The render process: jobs in, pictures, images, meshes and exports out (protocol.py).
+
+Started by client.py with the interpreter Blender runs and Blender's sys.path; it imports only
+the glsl stages and the standard library (and moderngl through them). One main thread owns the
+EGL context and runs the jobs; a reader thread takes the messages off stdin as they come, so
+a job is replaced or cancelled between two draws of the one before it.
+
+Jobs run on channels (one per viewport, one per F12 render, one per bake or export): a new
+job on a channel replaces the one running there (the newest view wins); the channels' jobs
+take turns draw by draw. Each job is a generator that yields after every bounded piece of GPU
+work, so the scheduler can look at new messages in between:
+
+- "view": a progressive viewport frame (glsl/render/progressive.py): "frame" messages with
+  pictures in shared memory, coarse first, until the converged one ("final": true);
+- "render": a final image (F12, `blender -b`) in tiles with "progress", then "image";
+- "bake": glsl.mesh.bake with "progress", then "mesh";
+- "export": glsl.export.exporters.export_files, then "export".
+Errors go back as "error" messages with one readable line; the process never stops for them.
+"""
+import base64
+import collections
+import os
+import sys
+import threading
+import time
+import traceback
+from array import array
+
+from .._siblings import sdf_nodes
+from ..render import camera as camera_mod
+from ..render import progressive
+from ..render import renderer as renderer_mod
+from . import protocol
+
+MAX_SEGMENTS = 8
+SHOW_EVERY = 1.0   # seconds between pictures handed over while one pass is under way
+
+
+WAIT = "wait"      # what a job yields while it cannot go on (no free segment)
+
+
+class Stop(Exception):
+    pass
+
+
+class Server:
+    def __init__(self, inp, out):
+        self._in, self._out = inp, out
+        self._cond = threading.Condition()
+        self._inbox = collections.deque()
+        self._eof = False
+        self.tasks = collections.OrderedDict()   # channel -> (job id, generator)
+        self.segments = {}
+        self._next_segment = 1
+        self._renderer = None
+        self.costs = {}                          # channel -> progressive.CostModel
+        self._reader = threading.Thread(target=self._read, name="sdf-service-reader", daemon=True)
+
+    # --- messages -------------------------------------------------------------------------------
+
+    def _read(self):
+        try:
+            for line in self._in:
+                if not line.strip():
+                    continue
+                try:
+                    message = protocol.decode(line)
+                except ValueError:
+                    continue
+                with self._cond:
+                    self._inbox.append(message)
+                    self._cond.notify()
+        finally:
+            with self._cond:
+                self._eof = True
+                self._cond.notify()
+
+    def send(self, message):
+        self._out.write(protocol.encode(message))
+        self._out.flush()
+
+    def _take(self, block, timeout=None):
+        with self._cond:
+            if block:
+                deadline = None if timeout is None else time.monotonic() + timeout
+                while not self._inbox and not self._eof:
+                    left = 1.0 if deadline is None else deadline - time.monotonic()
+                    if left <= 0:
+                        break
+                    self._cond.wait(min(left, 1.0))
+            if not self._inbox and self._eof:
+                raise Stop()
+            out = list(self._inbox)
+            self._inbox.clear()
+            return out
+
+    def pending_for(self, channel):
+        """Whether a message waiting in the inbox replaces or cancels channel's job (the bake
+        and export look, since they run to the end without yielding)."""
+        with self._cond:
+            return any(m.get("channel") == channel and m.get("op") in ("view", "render", "bake", "export", "cancel")
+                       for m in self._inbox) or self._eof
+
+    # --- resources ------------------------------------------------------------------------------
+
+    def renderer(self):
+        if self._renderer is None or self._renderer.ctx is None:
+            self._renderer = renderer_mod.Renderer()
+        return self._renderer
+
+    def segment(self, nbytes):
+        """A free segment of at least nbytes, or None while every one is held by Blender."""
+        free = [s for s in self.segments.values() if not s.busy and s.size >= nbytes]
+        if free:
+            seg = min(free, key=lambda s: s.size)
+        else:
+            if len(self.segments) >= MAX_SEGMENTS:
+                idle = [s for s in self.segments.values() if not s.busy]
+                if not idle:
+                    return None
+                drop = max(idle, key=lambda s: s.size)
+                del self.segments[drop.id]
+                drop.close()
+                self.send({"type": "drop", "seg": drop.id})
+            seg = protocol.Segment.create(self._next_segment, nbytes)
+            self._next_segment += 1
+            self.segments[seg.id] = seg
+            self.send({"type": "segment", "seg": seg.id, "path": seg.path, "size": seg.size})
+        seg.busy = True
+        return seg
+
+    def wait_segment(self, nbytes):
+        """A generator step: yields until a segment is free (Blender releases them after
+        uploading), then returns it."""
+        while True:
+            seg = self.segment(nbytes)
+            if seg is not None:
+                return seg
+            yield WAIT
+
+    # --- the loop -------------------------------------------------------------------------------
+
+    def run(self):
+        self._reader.start()
+        self.send({"type": "hello", "pid": os.getpid(), "python": list(sys.version_info[:3])})
+        waiting = set()   # channels whose job waits for Blender to give memory back
+        try:
+            while True:
+                stalled = bool(self.tasks) and waiting >= set(self.tasks)
+                messages = self._take(block=not self.tasks or stalled, timeout=0.05 if stalled else None)
+                if messages:
+                    waiting.clear()
+                for m in messages:
+                    self.handle(m)
+                if self.tasks:
+                    channel, (job, gen) = next(iter(self.tasks.items()))
+                    self.tasks.move_to_end(channel)  # round robin between channels
+                    try:
+                        if next(gen) == WAIT:
+                            waiting.add(channel)
+                        else:
+                            waiting.discard(channel)
+                    except StopIteration:
+                        if self.tasks.get(channel, (None,))[0] == job:
+                            del self.tasks[channel]
+                    except Exception as e:  # a job's failure is its own, never the process's
+                        if self.tasks.get(channel, (None,))[0] == job:
+                            del self.tasks[channel]
+                        self.send(error_message(channel, job, e))
+        except Stop:
+            pass
+        finally:
+            self.shutdown()
+
+    def shutdown(self):
+        for _, gen in self.tasks.values():
+            gen.close()
+        self.tasks.clear()
+        for seg in self.segments.values():
+            seg.close()
+        self.segments.clear()
+        if self._renderer is not None:
+            try:
+                self._renderer.release()
+            except Exception:
+                pass
+            self._renderer = None
+
+    def handle(self, m):
+        op, channel, job = m.get("op"), m.get("channel"), m.get("job")
+        if op in TASKS:
+            old = self.tasks.pop(channel, None)
+            if old is not None:
+                old[1].close()
+            self.tasks[channel] = (job, TASKS[op](self, m))
+        elif op == "cancel":
+            old = self.tasks.pop(channel, None)
+            if old is not None:
+                old[1].close()
+                self.send({"type": "cancelled", "channel": channel, "job": old[0]})
+        elif op == "release":
+            seg = self.segments.get(m.get("seg"))
+            if seg is not None:
+                seg.busy = False
+        elif op == "ping":
+            self.send({"type": "pong", "channel": channel, "t": m.get("t")})
+        elif op == "stats":
+            r = self._renderer
+            self.send({"type": "stats", "channel": channel,
+                       "gl_objects": r.live_objects() if r is not None and r.ctx is not None else 0,
+                       "segments": len(self.segments), "rss_kib": rss_kib(),
+                       "tasks": len(self.tasks), "compiles": r.compiles if r is not None else 0})
+        elif op == "quit":
+            raise Stop()
+
+
+def error_message(channel, job, e):
+    readable = (renderer_mod.RenderError, sdf_nodes.SceneError)
+    text = str(e) if isinstance(e, readable) else f"{type(e).__name__}: {e}"
+    if not isinstance(e, readable):
+        traceback.print_exc()
+    return {"type": "error", "channel": channel, "job": job, "message": text,
+            "node": getattr(e, "node", None)}
+
+
+def rss_kib():
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return None
+
+
+def read_graph(m):
+    graph = sdf_nodes.Graph.loads(m["graph"])
+    graph.base_dir = m.get("base_dir")
+    return graph.check()
+
+
+def read_camera(d):
+    if d is None:
+        return None
+    return camera_mod.Camera(tuple(map(tuple, d["view"])), tuple(map(tuple, d["projection"])),
+                             tuple(d["location"]), bool(d.get("ortho", False)))
+
+
+def camera_dict(cam):
+    return {"view": [list(r) for r in cam.view], "projection": [list(r) for r in cam.projection],
+            "location": list(cam.location), "ortho": bool(cam.ortho)}
+
+
+# --- jobs ---------------------------------------------------------------------------------------
+
+def _compiling(server, channel, job):
+    def on_compile():
+        server.send({"type": "status", "channel": channel, "job": job, "text": "Compiling shader…"})
+    return on_compile
+
+
+def view_job(server, m):
+    """A progressive viewport frame."""
+    channel, job = m["channel"], m["job"]
+    t0 = time.perf_counter()
+    graph = read_graph(m)
+    r = server.renderer()
+    cost = server.costs.setdefault(channel, progressive.CostModel())
+    r.on_compile = _compiling(server, channel, job)
+    try:
+        pf = progressive.ProgressiveFrame(
+            r, graph, int(m["width"]), int(m["height"]), camera=read_camera(m.get("camera")),
+            settings=m.get("settings"), samples=int(m.get("samples", 1)),
+            budget=float(m.get("budget", 0.1)), lowest=int(m.get("lowest", 16)), cost=cost,
+            show_every=float(m.get("show_every", SHOW_EVERY)))
+    finally:
+        r.on_compile = None
+    prepare = time.perf_counter() - t0
+    yield None
+    seq = 0
+    for pic in pf.steps():
+        if pic is None:
+            yield None
+            continue
+        color_bytes = 4 * len(pic.color)
+        depth_bytes = 4 * len(pic.depth) if (pic.depth_changed or seq == 0) else 0
+        seg = yield from server.wait_segment(color_bytes + depth_bytes)
+        t1 = time.perf_counter()
+        seg.write(0, pic.color)
+        if depth_bytes:
+            seg.write(color_bytes, pic.depth)
+        copy = time.perf_counter() - t1
+        seq += 1
+        server.send({"type": "frame", "channel": channel, "job": job, "seq": seq, "seg": seg.id,
+                     "color": [0, color_bytes], "depth": [color_bytes, depth_bytes] if depth_bytes else None,
+                     "width": pic.width, "height": pic.height, "stride": pic.stride,
+                     "full": [pf.width, pf.height], "pass": pic.pass_index, "passes": pic.passes,
+                     "sample": pic.sample, "samples": pf.samples, "final": pic.final,
+                     "elapsed": pic.elapsed, "prepare": prepare, "copy": copy,
+                     "sent": time.time(), "stats": pic.stats,
+                     "pass_stats": pf.pass_stats if pic.final else None})
+        yield None
+
+
+def render_job(server, m):
+    """A final image in tiles (F12, `blender -b`): progress after each, then the image."""
+    channel, job = m["channel"], m["job"]
+    graph = read_graph(m)
+    r = server.renderer()
+    width, height = int(m["width"]), int(m["height"])
+    r.on_compile = _compiling(server, channel, job)
+    try:
+        frame = r.prepare(graph, width, height, camera=read_camera(m.get("camera")),
+                          settings=m.get("settings"), interactive=bool(m.get("interactive", False)))
+    finally:
+        r.on_compile = None
+    yield None
+    tile = max(16, int(m.get("tile", renderer_mod.DEFAULT_TILE)))
+    tw, th = min(tile, width), min(tile, height)
+    n = 4 * width * height
+    planes = [array("f", bytes(4 * n)) for _ in range(3)]
+    tiles = [(x, y) for y in range(0, height, th) for x in range(0, width, tw)]
+    t_render = t_read = 0.0
+    t0 = time.perf_counter()
+    for i, (x, y) in enumerate(tiles):
+        w, h = min(tw, width - x), min(th, height - y)
+        data = frame.draw(x, y, w, h, fbo_size=(tw, th))
+        for plane, part in zip(planes, data):
+            for row in range(h):
+                dst = 4 * ((y + row) * width + x)
+                plane[dst:dst + 4 * w] = part[4 * row * w:4 * (row + 1) * w]
+        t_render += frame.last_timings["render"]
+        t_read += frame.last_timings["readback"]
+        server.send({"type": "progress", "channel": channel, "job": job, "done": i + 1, "total": len(tiles)})
+        yield None
+    seg = yield from server.wait_segment(12 * n)
+    for k, plane in enumerate(planes):
+        seg.write(4 * n * k, plane)
+    server.send({"type": "image", "channel": channel, "job": job, "seg": seg.id,
+                 "width": width, "height": height, "planes": [[4 * n * k, 4 * n] for k in range(3)],
+                 "colorspace": "linear" if frame.settings["view"] == "beauty" else "display",
+                 "warnings": frame.warnings,
+                 "timings": {"render": t_render, "readback": t_read, "total": time.perf_counter() - t0}})
+
+
+def bake_job(server, m):
+    """The mesh bake: its own loop runs to the end, asking between slabs whether a newer
+    message cancels it."""
+    from ..mesh import bake as mesh_mod
+    channel, job = m["channel"], m["job"]
+    graph = read_graph(m)
+    bounds = m.get("bounds")
+    yield None
+
+    def progress(done, total):
+        server.send({"type": "progress", "channel": channel, "job": job, "done": done, "total": total})
+
+    mesh = mesh_mod.bake(graph, int(m["resolution"]), tuple(map(tuple, bounds)) if bounds else None,
+                         normals=m.get("normals", "smooth"), renderer=server.renderer(),
+                         progress=progress, cancel=lambda: server.pending_for(channel))
+    arrays = [mesh.vertices, mesh.triangles] + ([mesh.normals] if mesh.normals is not None else [])
+    total = sum(4 * len(a) for a in arrays)
+    seg = yield from server.wait_segment(max(total, 4))
+    offsets, off = [], 0
+    for a in arrays:
+        n = seg.write(off, a)
+        offsets.append([off, n])
+        off += n
+    g = mesh.grid
+    server.send({"type": "mesh", "channel": channel, "job": job, "seg": seg.id, "arrays": offsets,
+                 "cancelled": mesh.cancelled, "warnings": mesh.warnings, "timings": mesh.timings,
+                 "grid": {"origin": list(g.origin), "step": list(g.step), "cells": list(g.cells)}})
+
+
+def export_job(server, m):
+    from ..export import exporters as export_mod
+    channel, job = m["channel"], m["job"]
+    graph = read_graph(m)
+    yield None
+    try:
+        result = export_mod.export_files(graph, m["format"], name=m.get("name", "scene"), **(m.get("options") or {}))
+    except export_mod.ExportError as e:
+        server.send({"type": "error", "channel": channel, "job": job, "message": str(e),
+                     "kind": "ExportError"})
+        return
+    server.send({"type": "export", "channel": channel, "job": job, "text": result.text,
+                 "files": {k: base64.b64encode(v).decode("ascii") for k, v in result.files.items()}})
+
+
+TASKS = {"view": view_job, "render": render_job, "bake": bake_job, "export": export_job}
+
+
+def main(inp=None, out=None):
+    """The process's entry point. Messages go to the original stdout; fd 1 is pointed at
+    stderr first, so a stray print (ours, Mesa's) can never corrupt them."""
+    if out is None:
+        out = os.fdopen(os.dup(1), "wb")
+        os.dup2(2, 1)
+        sys.stdout = sys.stderr
+    if inp is None:
+        inp = sys.stdin.buffer
+    if hasattr(os, "nice"):
+        try:
+            # Below Blender: on a machine whose GPU is the CPU (llvmpipe) the render process
+            # and Blender's own drawing share the cores, and the interface must win.
+            os.nice(int(os.environ.get("SDF_RAYMARCH_SERVICE_NICE", "10")))
+        except OSError:
+            pass
+    Server(inp, out).run()

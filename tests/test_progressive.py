@@ -13,7 +13,7 @@ from sdf_nodes import demos
 
 @pytest.mark.parametrize("size", [(1, 1), (7, 5), (64, 36), (97, 61), (130, 17)])
 @pytest.mark.parametrize("first", [1, 2, 4, 8, 16])
-def test_the_lattice_passes_draw_every_pixel_exactly_once(size, first):
+def test_the_lattice_passes_draw_every_pixel_and_redraw_little(size, first):
     w, h = size
     seen = {}
     passes = pg.schedule(w, h, first, samples=3)
@@ -34,10 +34,14 @@ def test_the_lattice_passes_draw_every_pixel_exactly_once(size, first):
         # After each level, every pixel of that level's lattice has been drawn.
         s = p.stride
         assert all((x, y) in seen for y in range(0, h, s) for x in range(0, w, s))
-    assert len(seen) == w * h and set(seen.values()) == {1}
+    assert len(seen) == w * h
+    # Pixels drawn twice: only a sixteenth of a level redrawn whole, the rest exactly once.
+    assert sum(seen.values()) - w * h <= sum(pg.lattice_size(w, h, p.stride)[0] * pg.lattice_size(w, h, p.stride)[1]
+                                             for p in passes if p.kind == "lattice") / 16 + w + h
     kinds = [p.kind for p in passes]
     assert kinds.count("sample") == 2 and kinds[-1] == "sample"
-    assert [p.stride for p in passes if p.kind == "lattice"] == [first >> k for k in range(first.bit_length())]
+    assert [p.stride for p in passes if p.kind == "lattice"] == pg.levels(first)
+    assert pg.levels(16) == [16, 4, 1] and pg.levels(8) == [8, 2, 1] and pg.levels(1) == [1]
 
 
 def test_the_canvas_scatters_and_gathers_lattices():
@@ -47,7 +51,7 @@ def test_the_canvas_scatters_and_gathers_lattices():
     canvas = pg.Canvas(w, h)
     for p in pg.schedule(w, h, 8, 1):
         if p.stride < 8:
-            canvas.fill_level(p.stride)
+            canvas.fill_level(p.stride, p.fill_from)
         for stride, off in p.lattices:
             sx, sy = pg.pair(stride)
             lw, lh = pg.lattice_size(w, h, stride, off)
@@ -75,13 +79,20 @@ def test_a_level_under_way_shows_its_coarser_neighbours():
     canvas = pg.Canvas(w, h)
     color = array("f", [float(k) for k in range(4 * 4 * 4)])  # the 4x4 lattice of stride 2
     canvas.scatter(2, (0, 0), 0, 0, 4, 4, color, array("f", [5.0] * 64))
-    canvas.fill_level(1)
+    canvas.fill_level(1, 2)
     _, _, c, d = canvas.gather(1)
     for y in range(h):
         for x in range(w):
             src = 4 * ((y // 2) * 4 + x // 2)
             assert c[4 * (y * w + x)] == color[src]
             assert d[y * w + x] == 5.0
+    canvas = pg.Canvas(9, 9)                     # two octaves: blocks of four
+    color = array("f", [float(k) for k in range(4 * 9)])  # the 3x3 lattice of stride 4
+    canvas.scatter(4, (0, 0), 0, 0, 3, 3, color, array("f", [5.0] * 36))
+    canvas.fill_level(1, 4)
+    _, _, c, _ = canvas.gather(1)
+    assert [c[4 * (y * 9 + x)] for y in range(9) for x in range(9)] == \
+        [color[4 * ((y // 4) * 3 + x // 4)] for y in range(9) for x in range(9)]
 
 
 def test_the_cost_model_fits_the_first_pass_and_the_regions_to_the_budget():
@@ -97,12 +108,14 @@ def test_the_cost_model_fits_the_first_pass_and_the_regions_to_the_budget():
     fw, fh = pg.lattice_size(1000, 700, s // 2)
     assert fw * fh * 1e-6 > 0.08 and s == 4  # and no finer one fits
     tw, th = m.tile(1000, 700, 0.1)
-    assert tw * th * 1e-6 <= 0.05
-    m.observe(0.002 + 1e-4 * 1000, 1000)                     # dearer: believed at once
-    assert m.per_pixel == pytest.approx(1e-4)
+    assert tw * th * 1e-6 <= pg.TILE_FRACTION * 0.1 and th % pg.BLOCK == 0
+    m.observe(0.002 + 1e-4 * 1000, 1000)                     # dearer: half way at once
+    assert m.per_pixel == pytest.approx(0.5 * (1e-6 + 1e-4))
+    m.observe(0.002 + 1e-4 * 1000, 1000)
+    assert m.per_pixel > 0.7e-4
     assert m.first_stride(1000, 700, 0.1) == 16
     tw, th = m.tile(1000, 700, 0.1)
-    assert 1 <= th and tw * th * 1e-4 <= 0.05 + 64 * 1e-4
+    assert th == pg.BLOCK and tw % pg.BLOCK == 0 and tw * th * m.per_pixel <= pg.TILE_FRACTION * 0.1  # part of a strip
     for _ in range(20):                                      # cheaper: believed gradually
         m.observe(0.002 + 1e-6 * 10000, 10000)
     assert m.per_pixel < 2e-6

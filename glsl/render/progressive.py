@@ -1,16 +1,18 @@
 """Progressive frames: a picture at once, then refinement in bounded pieces to the final image.
 
-A frame of W x H pixels is drawn as a sequence of passes that never draw a pixel twice:
+A frame of W x H pixels is drawn as a sequence of passes:
 
 - the first pass draws the lattice of every S-th pixel (S = 1, 2, 4, 8 or 16: the largest
   resolution whose cost fits the time budget, CostModel.first_stride);
-- each later level halves the stride: the rows between the coarse rows (every s-th pixel of
-  every 2s-th row from row s) and then the columns between the coarse columns (every 2s-th
-  pixel from column s of every 2s-th row) complete the lattice of stride s, so after the level
-  of stride 1 every pixel was drawn exactly once, with the pixel-centre sample an F12 render
-  gives it. (Rows rather than three square lattices: neighbouring rays along a row keep the
-  GPU's pixel blocks coherent; the city's stride-2 square lattices cost about 15 % more per
-  pixel than whole rows on llvmpipe, stride 4 about 35 %);
+- then levels of finer lattices, each a quarter of the stride before (16, 4, 1; 8, 2, 1), down
+  to every pixel. A level one octave below the last (2 to 1) draws only the pixels that are
+  new: the rows between the coarse rows, then the columns between the coarse columns. A level
+  two octaves below draws its whole lattice again, the sixteenth it shares with the level
+  before included: rays s pixels apart share little work in a GPU's pixel block, so a coarse
+  lattice costs more per pixel than a fine one (the city on llvmpipe: stride 4 about 35 %
+  more than whole rows, stride 2 about 5 %), and redrawing a sixteenth costs less than
+  cutting the level into many sparse lattices. The last level draws every pixel's
+  pixel-centre sample as an F12 render does, so the colours agree exactly;
 - then anti-aliasing samples 1 .. N-1, one whole-image pass each, blended into the running
   mean on the GPU (main_renderer.glsl's uAccumWeight), so the converged colour is the mean of
   the same N samples, at the same offsets, as a render with `samples = N`.
@@ -32,9 +34,10 @@ from array import array
 from dataclasses import dataclass, field
 
 STRIDES = (1, 2, 4, 8, 16)
-TILE_FRACTION = 0.5      # one draw is estimated at this fraction of the budget
+TILE_FRACTION = 0.8      # one draw is estimated at this fraction of the budget
 DRAW_OVERHEAD = 0.002    # seconds a draw costs beyond its pixels (llvmpipe: about 1.8 ms)
 MAX_TILE = 1024
+BLOCK = 4                # region heights (and widths of part-strips) are multiples of this
 
 
 def pair(stride):
@@ -57,15 +60,27 @@ class Pass:
     lattices: list            # [((sx, sy), (ox, oy))]
     sample: int = 0           # the anti-aliasing sample this pass draws
     pixels: int = 0
+    fill_from: int = 0        # a level: the stride of the level before, whose values it starts from
+
+
+def levels(first_stride):
+    """The strides of the lattice passes: from the first, a quarter at a time, to 1."""
+    out = [first_stride]
+    while out[-1] > 1:
+        out.append(max(1, out[-1] // 4))
+    return out
 
 
 def schedule(width, height, first_stride, samples):
     """The passes of a frame, in order (see the module docstring)."""
+    strides = levels(first_stride)
     passes = [Pass("lattice", first_stride, [((first_stride, first_stride), (0, 0))])]
-    s = first_stride // 2
-    while s >= 1:
-        passes.append(Pass("lattice", s, [((s, 2 * s), (0, s)), ((2 * s, 2 * s), (s, 0))]))
-        s //= 2
+    for before, s in zip(strides, strides[1:]):
+        if before == 2 * s:  # only the new pixels: rows between, then columns between
+            lattices = [((s, 2 * s), (0, s)), ((2 * s, 2 * s), (s, 0))]
+        else:
+            lattices = [((s, s), (0, 0))]
+        passes.append(Pass("lattice", s, lattices, fill_from=before))
     for k in range(1, max(1, int(samples))):
         passes.append(Pass("sample", 1, [((1, 1), (0, 0))], sample=k))
     for p in passes:
@@ -74,8 +89,9 @@ def schedule(width, height, first_stride, samples):
 
 
 class CostModel:
-    """Seconds per pixel of a scene, from the draws it has seen: rises at once when a draw was
-    dearer than expected (so the next region is smaller), falls gradually."""
+    """Seconds per pixel of a scene, from the draws it has seen: rises quickly when a draw was
+    dearer than expected (so the next region is smaller), falls gradually. A shared machine's
+    noise (a draw twice as long now and then) moves it only part of the way."""
 
     def __init__(self, per_pixel=None):
         self.per_pixel = per_pixel
@@ -85,10 +101,12 @@ class CostModel:
             return
         # A draw of a few pixels is mostly overhead: never believe a scene is free.
         c = max(seconds - DRAW_OVERHEAD, 0.5 * seconds) / pixels
-        if self.per_pixel is None or c > self.per_pixel:
+        if self.per_pixel is None:
             self.per_pixel = c
+        elif c > self.per_pixel:  # half way up at once: the next region shrinks quickly
+            self.per_pixel = 0.5 * self.per_pixel + 0.5 * c
         else:
-            self.per_pixel = 0.6 * self.per_pixel + 0.4 * c
+            self.per_pixel = 0.8 * self.per_pixel + 0.2 * c
 
     def estimate(self, pixels):
         return None if self.per_pixel is None else DRAW_OVERHEAD + pixels * self.per_pixel
@@ -112,16 +130,22 @@ class CostModel:
 
     def tile(self, width, height, budget):
         """(w, h) of a region of a width x height lattice estimated to take TILE_FRACTION of
-        the budget: whole rows when they fit, full-width strips drawn bottom to top."""
+        the budget: full-width strips drawn bottom to top, or parts of a strip when a strip
+        is too dear. Heights are multiples of BLOCK: GPUs shade pixels in blocks (llvmpipe in
+        4 x 4), and a strip one pixel tall leaves three quarters of every block idle (the
+        city's pixels cost 2 to 4 times as much in such strips)."""
         target = max(budget * TILE_FRACTION - DRAW_OVERHEAD, 1e-4)
         if self.per_pixel is None:
             px = 1024  # the first draw of an unknown scene: small, so it teaches the cost
         else:
             px = MAX_TILE * MAX_TILE if self.per_pixel <= 0 else target / self.per_pixel
-        px = max(64, int(px))
-        tw = min(width, MAX_TILE, max(64, px))
-        th = max(1, min(height, MAX_TILE, px // max(tw, 1)))
-        return tw, th
+        px = max(BLOCK * BLOCK, int(px))
+        if px < BLOCK * width:  # not one strip: part of one
+            tw = max(BLOCK, px // BLOCK // BLOCK * BLOCK)
+            return min(tw, width), min(BLOCK, height)
+        tw = min(width, MAX_TILE)
+        th = max(BLOCK, px // tw // BLOCK * BLOCK)
+        return tw, min(th, height, MAX_TILE)
 
 
 class Canvas:
@@ -152,16 +176,16 @@ class Canvas:
             if normal_depth is not None:
                 self.depth[base:base + sx * (w - 1) + 1:sx] = normal_depth[src + 3:src + n:4]
 
-    def fill_level(self, stride):
+    def fill_level(self, stride, before):
         """Before the level of `stride` is drawn, give its pixels the value of the lattice of
-        2 * stride they refine (the nearest one below-left), so a picture taken mid-level
-        shows coarse blocks where the level has not been yet."""
-        H, s = self.height, stride
-        for Y in range(0, H, 2 * s):
-            # In the row of the coarse lattice: odd lattice columns from their left neighbour.
-            self._copy_row(Y, s, Y, 0, 2 * s)
-            if Y + s < H:  # the row between: the whole stride-s row from the row below
-                self._copy_row(Y + s, 0, Y, 0, s)
+        `before` they refine (the nearest one below-left), so a picture taken mid-level shows
+        coarse blocks where the level has not been yet."""
+        H, s, p = self.height, stride, before
+        for Y in range(0, H, s):
+            src = Y // p * p
+            for k in range(p // s):
+                if Y != src or k:
+                    self._copy_row(Y, k * s, src, 0, p)
 
     def _copy_row(self, dst_y, dst_x0, src_y, src_x0, step):
         W = self.width
@@ -261,7 +285,7 @@ class ProgressiveFrame:
                 stats = {"pass": index, "kind": p.kind, "stride": p.stride, "pixels": p.pixels,
                          "draws": 0, "render": 0.0, "readback": 0.0, "scatter": 0.0}
                 if p.kind == "lattice" and index > 0:
-                    canvas.fill_level(p.stride)
+                    canvas.fill_level(p.stride, p.fill_from)
                 accumulate = None
                 if p.kind == "sample":
                     accumulate = (self._accum_texture(), 1.0 / (p.sample + 1))

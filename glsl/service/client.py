@@ -20,13 +20,19 @@ import time
 
 from . import protocol
 
-# The render process imports its module by the package path this file has, so an add-on
-# installed as bl_ext.<repo>.<id> and a checkout (glsl.service) both work.
-_SUFFIX = "glsl.service.client"
-BOOT = ("import sys, json, importlib\n"
+# The render process loads the folder that holds glsl/ (the extension's root, or the
+# checkout) as a package of this name, whatever the folder is called and however Blender
+# imported it here (bl_ext.<repo>.<id>, whose parent packages exist only inside Blender).
+PACKAGE = "sdf_raymarch_service"
+BOOT = ("import sys, os, json, importlib, importlib.util\n"
         "a = json.loads(sys.argv[1])\n"
         "sys.path[:] = a['path']\n"
-        "importlib.import_module(a['module']).main()\n")
+        "spec = importlib.util.spec_from_file_location(a['package'], os.path.join(a['root'], '__init__.py'),\n"
+        "                                              submodule_search_locations=[a['root']])\n"
+        "m = importlib.util.module_from_spec(spec)\n"
+        "sys.modules[a['package']] = m\n"
+        "spec.loader.exec_module(m)\n"
+        "importlib.import_module(a['package'] + '.glsl.service.server').main()\n")
 RESTARTS = 3          # failed starts within RESTART_WINDOW seconds before giving up
 RESTART_WINDOW = 60.0
 
@@ -52,16 +58,9 @@ def python_executable():
     return None
 
 
-def server_module():
-    """(sys.path entry, module name) that import glsl.service.server as this package sees it."""
-    here = os.path.dirname(os.path.abspath(__file__))
-    root = os.path.dirname(os.path.dirname(here))          # the folder holding glsl/
-    prefix = __name__[:-len(_SUFFIX)] if __name__.endswith(_SUFFIX) else ""
-    if not prefix:
-        return root, "glsl.service.server"
-    # Inside Blender the package is bl_ext.<repo>.<id>, whose parents exist only in Blender:
-    # the render process imports the add-on's folder as a top-level package instead.
-    return os.path.dirname(root), f"{os.path.basename(root)}.glsl.service.server"
+def package_root():
+    """The folder holding glsl/ and sdf_nodes/ (and the extension's __init__.py)."""
+    return os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 class RenderService:
@@ -111,8 +110,7 @@ class RenderService:
             python = self._python or python_executable()
             if python is None:
                 raise ServiceError(f"no Python interpreter found to start the render process (sys.executable is {sys.executable!r})")
-            path_entry, module = server_module()
-            args = json.dumps({"path": [path_entry] + [p for p in sys.path if p != path_entry], "module": module})
+            args = json.dumps({"path": list(sys.path), "root": package_root(), "package": PACKAGE})
             self._reset_segments()
             self._outbox.clear()
             self.hello = None
@@ -248,6 +246,8 @@ class RenderService:
                 if self.started is not None:
                     self.started[1] = time.perf_counter()
             return
+        if kind == "frame":
+            m["received"] = time.time()  # the hand-over: the process stamps "sent"
         self._post(m.get("channel"), m)
 
     def _post(self, channel, m):

@@ -33,6 +33,7 @@ from ..render import renderer as renderer_mod
 from . import protocol
 
 MAX_SEGMENTS = 8
+LOG = bool(os.environ.get("SDF_RAYMARCH_LOG_TIMINGS"))
 SHOW_EVERY = 1.0   # seconds between pictures handed over while one pass is under way
 
 
@@ -143,6 +144,8 @@ class Server:
     def run(self):
         self._reader.start()
         self.send({"type": "hello", "pid": os.getpid(), "python": list(sys.version_info[:3])})
+        if LOG:
+            print(f"SDF render process {os.getpid()}: ready", file=sys.stderr, flush=True)
         waiting = set()   # channels whose job waits for Blender to give memory back
         try:
             while True:
@@ -277,6 +280,10 @@ def view_job(server, m):
     finally:
         r.on_compile = None
     prepare = time.perf_counter() - t0
+    if LOG:
+        print(f"SDF render process: view job {job} {pf.width}x{pf.height}: prepared in {prepare:.3f} s"
+              f"{' (compiled)' if pf.warmed else ''}, first stride {pf.first_stride}, "
+              f"{len(pf.passes)} passes", file=sys.stderr, flush=True)
     yield None
     seq = 0
     for pic in pf.steps():
@@ -404,7 +411,7 @@ def main(inp=None, out=None):
         try:
             # Below Blender: on a machine whose GPU is the CPU (llvmpipe) the render process
             # and Blender's own drawing share the cores, and the interface must win.
-            os.nice(int(os.environ.get("SDF_RAYMARCH_SERVICE_NICE", "10")))
+            os.nice(int(os.environ.get("SDF_RAYMARCH_SERVICE_NICE", "0")))
         except OSError:
             pass
     Server(inp, out).run()

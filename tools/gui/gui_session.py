@@ -35,6 +35,12 @@ _state = {"ok": None, "error": None, "data": {}, "screenshots": [], "started": t
 _ran = False
 
 
+class Quiet(float):
+    """`yield g.Quiet(seconds)`: wait like `yield seconds`, without tagging every area for
+    redraw first (a test that measures how long Blender's main thread is busy must not make
+    it redraw the whole window twice a second)."""
+
+
 def record(key, value):
     """Hand a JSON-serialisable value back to the test."""
     _state["data"][key] = value
@@ -120,7 +126,8 @@ def run(steps, first_delay=1.0):
             # the harness's timeout; report and quit instead.
             _finish(False, traceback.format_exc())
             return None
-        redraw_all()
+        if not isinstance(delay, Quiet):
+            redraw_all()
         return float(delay if delay is not None else 0.5)
 
     bpy.app.timers.register(tick, first_interval=first_delay, persistent=True)

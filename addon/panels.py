@@ -49,6 +49,27 @@ class SDF_PT_render_settings(bpy.types.Panel):
             layout.label(text=f"{name.title()}: {where}", icon="INFO")
 
 
+class SDF_PT_viewport_settings(bpy.types.Panel):
+    bl_idname = "SDF_PT_viewport_settings"
+    bl_label = "Viewport"
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "render"
+    bl_parent_id = "SDF_PT_render_settings"
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None and context.engine == ids.ENGINE
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        s = context.scene.sdf_raymarch
+        for name in scene_settings.VIEWPORT_SETTINGS:
+            layout.prop(s, name)
+
+
 class SDF_PT_tree(bpy.types.Panel):
     bl_idname = "SDF_PT_tree"
     bl_label = "SDF Scene"
@@ -86,5 +107,5 @@ class SDF_PT_tree(bpy.types.Panel):
                 box.label(text=line, icon="ERROR")
 
 
-CLASSES = (SDF_PT_render_settings, SDF_PT_tree)
+CLASSES = (SDF_PT_render_settings, SDF_PT_viewport_settings, SDF_PT_tree)
 register, unregister = bpy.utils.register_classes_factory(CLASSES)

@@ -42,9 +42,36 @@ def make_settings_class():
             continue
         assert p.name not in ann and p.name not in ("name", "rna_type"), p.name
         ann[p.name] = properties.make_property(p)
+    ann.update(viewport_properties())
     return type(SETTINGS_CLASS_NAME, (bpy.types.PropertyGroup,),
                 {"__annotations__": ann, "__module__": __name__,
                  "__doc__": "SDF Raymarch settings of a scene"})
+
+
+VIEWPORT_SETTINGS = ("viewport_budget", "viewport_samples", "viewport_lowest", "viewport_pause")
+
+
+def viewport_properties():
+    """How the live viewport renders (addon/render/viewport.py). Not part of the scene file's
+    render section: they say how fast to show the picture, not what the picture is."""
+    return {
+        "viewport_budget": bpy.props.IntProperty(
+            name="Time Budget (ms)", default=100, min=10, max=5000, soft_max=1000,
+            description="Milliseconds the first picture after a change may take: the viewport "
+                        "starts at the resolution that fits, then refines"),
+        "viewport_samples": bpy.props.IntProperty(
+            name="Viewport Samples", default=4, min=1, max=64,
+            description="Anti-aliasing samples the viewport refines to at rest (F12 uses Samples)"),
+        "viewport_lowest": bpy.props.EnumProperty(
+            name="Lowest Resolution", default="16",
+            items=[("1", "1/1", "Always full resolution"), ("2", "1/2", "Down to half resolution"),
+                   ("4", "1/4", "Down to a quarter"), ("8", "1/8", "Down to an eighth"),
+                   ("16", "1/16", "Down to a sixteenth")],
+            description="The coarsest picture the viewport shows first when a scene is slow"),
+        "viewport_pause": bpy.props.BoolProperty(
+            name="Pause", default=False,
+            description="Stop rendering in the viewport and keep the last picture"),
+    }
 
 
 def settings_params():

@@ -1,6 +1,7 @@
 """The "SDF Raymarch" render engine: F12, animations and `blender -b` batch renders through the
 project's renderer, and (viewport.py) the live 3D viewport."""
 import os
+import time
 from array import array
 
 import bpy
@@ -9,7 +10,7 @@ from ...glsl.render import camera as camera_mod
 from ...glsl.render import renderer as renderer_mod
 from ...sdf_nodes import SceneError
 from .. import api, ids
-from . import gl_context, viewport
+from . import gl_context, service, viewport
 
 
 def rows(matrix):
@@ -46,6 +47,7 @@ class SdfRenderEngine(bpy.types.RenderEngine):
         return state
 
     def view_update(self, context, depsgraph):
+        t0 = time.perf_counter()
         state = self._viewport_state()
         try:
             graph = frame_graph(depsgraph.scene, depsgraph, preview=True)
@@ -60,11 +62,18 @@ class SdfRenderEngine(bpy.types.RenderEngine):
             state.error = f"SDF Raymarch: {type(e).__name__}: {e}"
         if os.environ.get("SDF_RAYMARCH_DEBUG"):
             print(f"SDF Raymarch: view_update: {state.error or 'ok'}", flush=True)
+        state.update_max = max(state.update_max, time.perf_counter() - t0)
         self.tag_redraw()  # show the new frame or the message
 
     def view_draw(self, context, depsgraph):
+        t0 = time.perf_counter()
         try:
-            viewport.draw(self._viewport_state(), self, context, depsgraph)
+            state = self._viewport_state()
+            viewport.draw(state, self, context, depsgraph)
+            took = time.perf_counter() - t0
+            state.draw_max = max(state.draw_max, took)
+            if took > 0.05:
+                state.slow_draws.append((time.monotonic(), took))
         except Exception as e:
             state = self._viewport_state()
             message = f"SDF Raymarch: viewport drawing failed: {type(e).__name__}: {e}"
@@ -79,9 +88,9 @@ class SdfRenderEngine(bpy.types.RenderEngine):
             state = self.__dict__.get("_sdf_viewport")
         except BaseException:
             return
-        if state is not None and state.worker is not None:
+        if state is not None:
             try:
-                state.worker.close()
+                state.close()
             except BaseException:
                 pass
 
@@ -151,16 +160,66 @@ def compatible_panels():
     return [getattr(bpy.types, name) for name in keep if hasattr(bpy.types, name)]
 
 
+# --- compiling ahead ---------------------------------------------------------------------------
+
+PREWARM_DELAY = 0.5   # seconds after the last change of a tree
+_prewarm_due = [None]
+
+
+def _on_tree_changed(tree):
+    """A tree changed: soon, have the render process compile the viewport's program for it,
+    so switching to Rendered shows a picture at once instead of waiting for a compile (on
+    llvmpipe several seconds for the city). Debounced: a slider drag sends one request."""
+    _prewarm_due[0] = time.monotonic() + PREWARM_DELAY
+    if not bpy.app.timers.is_registered(_prewarm_timer):
+        bpy.app.timers.register(_prewarm_timer, first_interval=PREWARM_DELAY)
+
+
+def _prewarm_timer():
+    due = _prewarm_due[0]
+    if due is None:
+        return None
+    now = time.monotonic()
+    if now < due:
+        return due - now
+    _prewarm_due[0] = None
+    try:
+        prewarm(bpy.context.scene)
+    except Exception as e:  # a scene that cannot render says so when it is rendered
+        if os.environ.get("SDF_RAYMARCH_DEBUG"):
+            print(f"SDF Raymarch: prewarm: {type(e).__name__}: {e}", flush=True)
+    return None
+
+
+def prewarm(scene):
+    """Ask the render process to compile the viewport program of scene's tree (no picture)."""
+    if scene is None or scene.render.engine != ids.ENGINE or scene.sdf_raymarch.tree is None:
+        return
+    graph = frame_graph(scene, None, preview=True)
+    svc = service.get()
+    svc.events("prewarm")  # its answers say only that it is done: nobody waits for them
+    svc.send({"op": "prepare", "channel": "prewarm", "job": svc.new_job(), "graph": graph.dumps(),
+              "base_dir": graph.base_dir, "settings": dict(graph.sections["render"], samples=1)})
+
+
 def register():
+    service.register()
     bpy.utils.register_class(SdfRenderEngine)
     viewport.register()
+    if not bpy.app.background:
+        api.subscribe(_on_tree_changed)
     for panel in compatible_panels():
         panel.COMPAT_ENGINES.add(ids.ENGINE)
 
 
 def unregister():
+    api.unsubscribe(_on_tree_changed)
+    if bpy.app.timers.is_registered(_prewarm_timer):
+        bpy.app.timers.unregister(_prewarm_timer)
+    _prewarm_due[0] = None
     viewport.unregister()
     for panel in compatible_panels():
         panel.COMPAT_ENGINES.discard(ids.ENGINE)
     bpy.utils.unregister_class(SdfRenderEngine)
+    service.unregister()
     gl_context.release_all()

@@ -1,92 +1,41 @@
 """The live viewport: the SDF raymarched into Blender's 3D view in Rendered shading.
 
-Rendering happens on a worker thread that owns its own standalone EGL context, never on
-Blender's main thread: switching the current GL context under Blender breaks its drawing
-(docs/architecture.md, "Why the GL work runs off Blender's main thread"). view_draw hands the
-worker the latest view (newest request wins),
-draws the last finished frame with the gpu module and writes its depth for the overlays.
-While the view moves the worker renders at reduced resolution; once it rests for
-REST_SECONDS a full-resolution frame follows. Nothing renders while nothing changes.
+Nothing here renders. view_draw hands the render process (service.py, glsl/service/) the
+view as a job, newest wins, and draws the newest picture it has sent back: the process
+renders progressively (glsl/render/progressive.py), a first picture at the resolution that
+fits the time budget, then finer passes and anti-aliasing samples until it converges to the
+F12 image of the view, then nothing. Everything on Blender's main thread is bounded: reading
+a queue, uploading a finished picture as a GPUTexture, drawing it (nearest-filtered when it
+is coarser than the region) and its depth for the overlays.
+
+The settings (Render Properties > SDF Raymarch > Viewport): the time budget of the first
+picture after a change, the viewport samples, the lowest resolution, and a pause that keeps
+the last picture.
 """
+import collections
+import itertools
 import os
 import threading
 import time
+import weakref
 
 import bpy
 import gpu
 from gpu_extras.batch import batch_for_shader
 
 from ...glsl.render import camera as camera_mod
-from ...glsl.render import renderer as renderer_mod
-from . import gl_context
+from . import service
 
-REST_SECONDS = 0.25
-MOVING_SCALE = 0.5
 SHADER_DIR = os.path.dirname(os.path.abspath(__file__))  # depth_vert.glsl, depth_frag.glsl beside this file
+_channels = itertools.count(1)
+# Every viewport's state while its engine lives: what tests and the console can look at
+# (frames shown, the picture, the status) without reaching into Blender's engine instances.
+STATES = weakref.WeakSet()
+
+
 def log_timings():
-    """SDF_RAYMARCH_LOG_TIMINGS=1 prints each frame's render, readback and upload times."""
+    """SDF_RAYMARCH_LOG_TIMINGS=1 prints each picture's size, pass and hand-over times."""
     return bool(os.environ.get("SDF_RAYMARCH_LOG_TIMINGS"))
-
-
-class Job:
-    __slots__ = ("graph", "settings", "camera", "width", "height")
-
-    def __init__(self, graph, settings, camera, width, height):
-        self.graph, self.settings, self.camera = graph, settings, camera
-        self.width, self.height = width, height
-
-
-class Worker:
-    """One thread, one EGL context; the newest job replaces any job still waiting."""
-
-    def __init__(self, on_done):
-        self._cond = threading.Condition()
-        self._job = None
-        self._result = None
-        self._stop = False
-        self._on_done = on_done
-        self.renders = 0
-        self._thread = threading.Thread(target=self._run, name="sdf-viewport", daemon=True)
-        self._thread.start()
-
-    def submit(self, job):
-        with self._cond:
-            self._job = job
-            self._cond.notify()
-
-    def take(self):
-        with self._cond:
-            r, self._result = self._result, None
-            return r
-
-    def close(self):
-        with self._cond:
-            self._stop = True
-            self._cond.notify()
-        self._thread.join(timeout=5.0)
-
-    def _run(self):
-        try:
-            while True:
-                with self._cond:
-                    while self._job is None and not self._stop:
-                        self._cond.wait()
-                    if self._stop:
-                        return
-                    job, self._job = self._job, None
-                try:
-                    r = gl_context.get_renderer()
-                    image = r.render(job.graph, job.width, job.height, camera=job.camera,
-                                     settings=job.settings, interactive=True)
-                    result = (job, image, None)
-                    self.renders += 1
-                except Exception as e:  # shown in the viewport; the last good frame stays
-                    result = (job, None, str(e) if isinstance(e, renderer_mod.RenderError) else f"{type(e).__name__}: {e}")
-                with self._cond:
-                    self._result = result
-                self._on_done()
-        finally:
-            gl_context.release_current_thread()
 
 
 def _load_shader_source(name):
@@ -107,6 +56,7 @@ def depth_shader():
         info.vertex_out(iface)
         info.sampler(0, "FLOAT_2D", "depthTexture")
         info.push_constant("VEC4", "projection")
+        info.push_constant("VEC2", "uvScale")
         info.fragment_out(0, "VEC4", "fragColor")
         if hasattr(info, "depth_write"):
             info.depth_write("ANY")
@@ -117,40 +67,96 @@ def depth_shader():
 
 
 class Frame:
-    """A finished frame as GPU textures on Blender's side."""
+    """A picture from the render process as GPU textures on Blender's side: the lattice of
+    every stride-th pixel of a full x full_h view, packed (width x height)."""
 
-    def __init__(self, job, image):
+    def __init__(self, svc, msg, previous=None):
         t0 = time.perf_counter()
-        w, h = image.width, image.height
-        self.color = gpu.types.GPUTexture((w, h), format="RGBA16F",
-                                          data=gpu.types.Buffer("FLOAT", w * h * 4, image.color))
-        depth = image.normal_depth[3::4]
-        self.depth = gpu.types.GPUTexture((w, h), format="R32F",
-                                          data=gpu.types.Buffer("FLOAT", w * h, depth))
+        w, h = msg["width"], msg["height"]
+        self.msg = msg
+        self.job, self.seq = msg["job"], msg["seq"]
+        self.width, self.height, self.stride = w, h, msg["stride"]
+        self.full = tuple(msg["full"])
+        fmt = os.environ.get("SDF_RAYMARCH_VIEWPORT_FORMAT", "RGBA16F")
+        self.color = _texture(svc, msg["seg"], msg["color"], (w, h), fmt, 4 * w * h)
+        if msg["depth"] is not None:
+            self.depth = _texture(svc, msg["seg"], msg["depth"], (w, h), "R32F", w * h)
+        elif previous is not None and (previous.width, previous.height) == (w, h):
+            self.depth = previous.depth  # samples do not move the surface: the same depth
+        else:
+            self.depth = gpu.types.GPUTexture((w, h), format="R32F")
         self.upload = time.perf_counter() - t0
-        self.job = job
-        self.timings = dict(image.timings, upload=self.upload)
+        self.received = msg.get("received")
         if log_timings():
-            t = self.timings
-            print(f"SDF viewport frame {w}x{h}: render {1000 * t['render']:.1f} ms, "
-                  f"readback {1000 * t['readback']:.1f} ms, upload {1000 * t['upload']:.1f} ms", flush=True)
+            handover = (msg["received"] - msg["sent"]) if msg.get("received") else 0.0
+            print(f"SDF viewport picture t={time.monotonic():.3f} {w}x{h} of {self.full[0]}x{self.full[1]} (1/{self.stride}) "
+                  f"pass {msg['pass'] + 1}/{msg['passes']} sample {msg['sample']}/{msg['samples']}"
+                  f"{' final' if msg['final'] else ''}: elapsed {1000 * msg['elapsed']:.0f} ms, "
+                  f"copy {1000 * msg['copy']:.1f} ms, hand-over {1000 * handover:.1f} ms, "
+                  f"upload {1000 * self.upload:.1f} ms", flush=True)
+
+    @property
+    def uv_scale(self):
+        """The part of the packed texture that covers the view (its last column and row may
+        reach past the view's edge)."""
+        return (self.full[0] / (self.stride * self.width), self.full[1] / (self.stride * self.height))
+
+
+def _texture(svc, seg, where, size, fmt, floats):
+    offset, nbytes = where
+    view = svc.view(seg, offset, nbytes)
+    try:
+        buf = gpu.types.Buffer("FLOAT", floats, view)
+        tex = gpu.types.GPUTexture(size, format=fmt, data=buf)
+        del buf
+    finally:
+        view.release()
+    return tex
 
 
 class ViewportState:
     """Per-viewport state kept on the engine instance."""
 
     def __init__(self):
-        self.worker = None
+        self.channel = f"view-{next(_channels)}"
         self.frame = None
-        self.error = None
+        self.error = None            # a problem with the scene (view_update)
+        self.render_error = None     # a problem rendering it (the render process)
         self.graph = None
-        self.graph_key = None
+        self.graph_key = None        # the graph as JSON text: compared, and sent as it is
         self.settings = None
         self.submitted_key = None
-        self.last_view_change = 0.0
-        self.last_view_key = None
+        self.job = None              # the newest job sent
+        self.job_started = 0.0
+        self.status = None           # "Compiling shader…" from the process, for the newest job
+        self.paused = False
         self.draw_failure = None
-        self.render_error = None
+        self.frames_shown = 0
+        self.first_shown = None      # time.monotonic() of the first picture of the newest job
+        # For tests and the console: the longest view_draw (seconds of Blender's main thread
+        # spent here, uploads included) and the pictures shown, (job, seq) in order.
+        self.draw_max = 0.0
+        self.update_max = 0.0        # the longest view_update (the tree read into a Graph)
+        self.slow_draws = collections.deque(maxlen=100)  # (time.monotonic(), seconds) over 50 ms
+        self.shown = collections.deque(maxlen=2000)
+        STATES.add(self)
+
+    def close(self):
+        """The engine is going: the process drops this viewport's job and its pictures."""
+        if service.running():
+            try:
+                service.get().forget(self.channel)
+            except Exception:
+                pass
+        self.frame = None
+
+
+def viewport_settings(scene):
+    s = getattr(scene, "sdf_raymarch", None)
+    if s is None:
+        return {"budget": 0.1, "samples": 4, "lowest": 16, "pause": False}
+    return {"budget": max(1, s.viewport_budget) / 1000.0, "samples": s.viewport_samples,
+            "lowest": int(s.viewport_lowest), "pause": s.viewport_pause}
 
 
 def view_key(region, rv3d):
@@ -165,48 +171,116 @@ def viewport_camera(rv3d):
                              tuple(inv.translation), not rv3d.is_perspective)
 
 
-def request_frame(state, engine, context):
-    """Submit a render when the scene or view changed since the last one; reduced
-    resolution while the view moves, full resolution once it rests."""
+def camera_dict(cam):
+    return {"view": [list(r) for r in cam.view], "projection": [list(r) for r in cam.projection],
+            "location": list(cam.location), "ortho": bool(cam.ortho)}
+
+
+def request_frame(state, context, vs):
+    """Send a job when the scene, the view or the viewport settings changed since the last
+    one; the process takes it between two draws of the one before. Paused: nothing is sent,
+    the job under way is stopped and the last picture stays."""
     region, rv3d = context.region, context.region_data
     if state.graph is None or region is None or rv3d is None:
         return
-    now = time.monotonic()
-    vk = view_key(region, rv3d)
-    if vk != state.last_view_key:
-        state.last_view_key = vk
-        state.last_view_change = now
-    moving = now - state.last_view_change < REST_SECONDS
-    scale = MOVING_SCALE if moving else 1.0
-    width, height = max(1, int(region.width * scale)), max(1, int(region.height * scale))
-    key = (state.graph_key, vk, scale)
+    svc = service.get()
+    if vs["pause"]:
+        if not state.paused:
+            state.paused = True
+            if state.job is not None:
+                svc.send({"op": "cancel", "channel": state.channel})
+            state.submitted_key = None  # resumed: the view is sent again
+        return
+    state.paused = False
+    key = (state.graph_key, view_key(region, rv3d), vs["samples"], vs["lowest"])
     if key == state.submitted_key:
         return
-    if state.worker is None:
-        state.worker = Worker(_schedule_redraw)
     state.submitted_key = key
-    state.worker.submit(Job(state.graph, state.settings, viewport_camera(rv3d), width, height))
-    if moving:
-        _schedule_redraw(REST_SECONDS + 0.02)
+    state.job = svc.new_job()
+    state.job_started = time.monotonic()
+    state.first_shown = None
+    state.status = None
+    svc.send({"op": "view", "channel": state.channel, "job": state.job, "graph": state.graph_key,
+              "base_dir": state.graph.base_dir, "settings": state.settings,
+              "camera": camera_dict(viewport_camera(rv3d)),
+              "width": region.width, "height": region.height, "samples": vs["samples"],
+              "budget": vs["budget"], "lowest": vs["lowest"]})
+
+
+def take_events(state):
+    """Read what the process sent for this viewport: upload the newest picture (if it is
+    newer than the one shown), give every other back, note statuses and errors."""
+    svc = service.get()
+    newest = None
+    for e in svc.events(state.channel):
+        kind = e.get("type")
+        if kind == "frame":
+            if newest is not None:
+                svc.release(newest["seg"])
+            newest = e
+        elif kind == "status" and e.get("job") == state.job:
+            state.status = e.get("text")
+        elif kind == "error" and e.get("job") == state.job:
+            state.render_error = f"SDF Raymarch: {e['message']}"
+            state.status = None
+        elif kind == "exit":
+            state.render_error = f"SDF Raymarch: {e['message']}"
+            state.submitted_key = None  # the next draw sends the view to a new process
+    if newest is None:
+        return
+    shown = state.frame
+    if shown is not None and (newest["job"], newest["seq"]) <= (shown.job, shown.seq):
+        svc.release(newest["seg"])  # never an older picture after a newer one
+        return
+    try:
+        state.frame = Frame(svc, newest, shown)
+        state.frames_shown += 1
+        state.shown.append((newest["job"], newest["seq"]))
+        if newest["job"] == state.job and state.first_shown is None:
+            state.first_shown = time.monotonic()
+    finally:
+        svc.release(newest["seg"])
+    if state.render_error and newest["job"] == state.job:
+        state.render_error = None  # the newest job renders: whatever failed before is fixed
+    state.status = None
+
+
+def status_text(state):
+    """What the viewport is doing, in Cycles' manner."""
+    if state.paused:
+        return "SDF: paused"
+    if state.status and (state.frame is None or state.frame.job != state.job):
+        return f"SDF: {state.status}"
+    f = state.frame
+    if f is None:
+        return "SDF: starting…"
+    m = f.msg
+    elapsed = m["elapsed"]
+    if m["final"]:
+        return f"SDF: {m['samples']} sample{'s' if m['samples'] != 1 else ''} · {elapsed:.1f} s"
+    res = "full" if f.stride == 1 else f"1/{f.stride}"
+    what = f"sample {m['sample']}/{m['samples']}" if m["pass"] >= m["passes"] - m["samples"] + 1 \
+        else f"refining {m['pass'] + 1}/{m['passes']}"
+    return f"SDF: {res} · {what} · {elapsed:.1f} s"
 
 
 def draw(state, engine, context, depsgraph):
     scene = depsgraph.scene
-    if state.worker is not None:
-        result = state.worker.take()
-        if result is not None:
-            job, image, error = result
-            if image is not None:
-                state.frame = Frame(job, image)
-                state.render_error = None
-            else:
-                state.render_error = error
-    request_frame(state, engine, context)
+    vs = viewport_settings(scene)
+    try:
+        take_events(state)
+        request_frame(state, context, vs)
+    except service.ServiceError as e:
+        state.render_error = f"SDF Raymarch: {e}"
     region = context.region
     if state.frame is not None:
+        t0 = time.perf_counter()
         draw_frame(engine, scene, state.frame, region, context.region_data)
-    # A problem with the scene (view_update) outranks one with rendering it (the worker); a
-    # frame that finishes later says nothing about either, so neither is cleared by it.
+        if log_timings() and state.frames_shown <= 2:
+            print(f"SDF viewport draw_frame {1000 * (time.perf_counter() - t0):.1f} ms", flush=True)
+    engine.update_stats("", status_text(state))
+    # A problem with the scene (view_update) outranks one with rendering it (the process); a
+    # picture that arrives later says nothing about either, so neither is cleared by it.
     message = state.error or state.render_error
     if message:
         draw_message(region, message)
@@ -216,11 +290,15 @@ def draw(state, engine, context, depsgraph):
 
 def draw_frame(engine, scene, frame, region, rv3d):
     w, h = region.width, region.height
+    su, sv = frame.uv_scale
+    t0 = time.perf_counter()
     gpu.state.blend_set("ALPHA_PREMULT")
     engine.bind_display_space_shader(scene)
+    if log_timings() and frame.seq <= 2:
+        print(f"SDF viewport bind_display_space_shader {1000 * (time.perf_counter() - t0):.1f} ms", flush=True)
     shader = gpu.shader.from_builtin("IMAGE")
     batch = batch_for_shader(shader, "TRI_FAN", {"pos": ((0, 0), (w, 0), (w, h), (0, h)),
-                                                 "texCoord": ((0, 0), (1, 0), (1, 1), (0, 1))})
+                                                 "texCoord": ((0, 0), (su, 0), (su, sv), (0, sv))})
     shader.bind()
     shader.uniform_sampler("image", frame.color)
     batch.draw(shader)
@@ -229,7 +307,10 @@ def draw_frame(engine, scene, frame, region, rv3d):
 
     # Depth for the overlays, from the same view the frame was rendered with.
     win = rv3d.window_matrix
+    t0 = time.perf_counter()
     shader = depth_shader()
+    if log_timings() and frame.seq <= 2:
+        print(f"SDF viewport depth_shader {1000 * (time.perf_counter() - t0):.1f} ms", flush=True)
     batch = batch_for_shader(shader, "TRIS", {"pos": ((-1, -1), (3, -1), (-1, 3))})
     gpu.state.color_mask_set(False, False, False, False)
     gpu.state.depth_test_set("ALWAYS")
@@ -237,6 +318,7 @@ def draw_frame(engine, scene, frame, region, rv3d):
     shader.bind()
     shader.uniform_sampler("depthTexture", frame.depth)
     shader.uniform_float("projection", (win[2][2], win[2][3], win[3][2], win[3][3]))
+    shader.uniform_float("uvScale", (su, sv))
     batch.draw(shader)
     gpu.state.depth_mask_set(False)
     gpu.state.depth_test_set("NONE")
@@ -270,7 +352,7 @@ _redraw_lock = threading.Lock()
 _redraw_at = [None]
 
 
-def _schedule_redraw(delay=0.0):
+def _schedule_redraw(_channel=None, delay=0.0):
     """Ask the main thread to redraw viewports soon; callable from any thread."""
     with _redraw_lock:
         when = time.monotonic() + delay
@@ -294,10 +376,12 @@ def _redraw_timer():
 def register():
     if bpy.app.background:
         return  # no viewport to redraw
+    service.add_listener(_schedule_redraw)
     if not bpy.app.timers.is_registered(_redraw_timer):
         bpy.app.timers.register(_redraw_timer, first_interval=0.1, persistent=True)
 
 
 def unregister():
+    service.remove_listener(_schedule_redraw)
     if bpy.app.timers.is_registered(_redraw_timer):
         bpy.app.timers.unregister(_redraw_timer)

@@ -304,10 +304,27 @@ def view_job(server, m):
                      "width": pic.width, "height": pic.height, "stride": pic.stride,
                      "full": [pf.width, pf.height], "pass": pic.pass_index, "passes": pic.passes,
                      "sample": pic.sample, "samples": pf.samples, "final": pic.final,
-                     "elapsed": pic.elapsed, "prepare": prepare, "copy": copy,
+                     "elapsed": pic.elapsed, "prepare": prepare, "compiled": pf.warmed, "copy": copy,
                      "sent": time.time(), "stats": pic.stats,
                      "pass_stats": pf.pass_stats if pic.final else None})
         yield None
+
+
+def prepare_job(server, m):
+    """Compile a scene's viewport program ahead of its first view (no picture): the shader
+    compile and llvmpipe's compile at the first draw happen now, not after the user switched
+    to Rendered."""
+    channel, job = m["channel"], m["job"]
+    graph = read_graph(m)
+    yield None
+    r = server.renderer()
+    t0 = time.perf_counter()
+    pf = progressive.ProgressiveFrame(r, graph, 1, 1, settings=m.get("settings"), samples=2)
+    pf.release()
+    if LOG:
+        print(f"SDF render process: prepared job {job} in {time.perf_counter() - t0:.3f} s"
+              f"{' (compiled)' if pf.warmed else ''}", file=sys.stderr, flush=True)
+    server.send({"type": "prepared", "channel": channel, "job": job, "compiled": pf.warmed})
 
 
 def render_job(server, m):
@@ -395,7 +412,8 @@ def export_job(server, m):
                  "files": {k: base64.b64encode(v).decode("ascii") for k, v in result.files.items()}})
 
 
-TASKS = {"view": view_job, "render": render_job, "bake": bake_job, "export": export_job}
+TASKS = {"view": view_job, "prepare": prepare_job, "render": render_job, "bake": bake_job,
+         "export": export_job}
 
 
 def main(inp=None, out=None):

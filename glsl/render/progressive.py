@@ -34,10 +34,11 @@ from array import array
 from dataclasses import dataclass, field
 
 STRIDES = (1, 2, 4, 8, 16)
-TILE_FRACTION = 0.8      # one draw is estimated at this fraction of the budget
+TILE_FRACTION = 0.9      # one draw is estimated at this fraction of the budget
 DRAW_OVERHEAD = 0.002    # seconds a draw costs beyond its pixels (llvmpipe: about 1.8 ms)
-MAX_TILE = 1024
+MAX_TILE = 1024          # the tallest region
 BLOCK = 4                # region heights (and widths of part-strips) are multiples of this
+BIN = 64                 # llvmpipe's bin width: parts of a strip are whole bins where possible
 
 
 def pair(stride):
@@ -103,8 +104,8 @@ class CostModel:
         c = max(seconds - DRAW_OVERHEAD, 0.5 * seconds) / pixels
         if self.per_pixel is None:
             self.per_pixel = c
-        elif c > self.per_pixel:  # half way up at once: the next region shrinks quickly
-            self.per_pixel = 0.5 * self.per_pixel + 0.5 * c
+        elif c > self.per_pixel:  # up faster than down: a region too dear is fixed soon
+            self.per_pixel = 0.6 * self.per_pixel + 0.4 * c
         else:
             self.per_pixel = 0.8 * self.per_pixel + 0.2 * c
 
@@ -130,22 +131,29 @@ class CostModel:
 
     def tile(self, width, height, budget):
         """(w, h) of a region of a width x height lattice estimated to take TILE_FRACTION of
-        the budget: full-width strips drawn bottom to top, or parts of a strip when a strip
-        is too dear. Heights are multiples of BLOCK: GPUs shade pixels in blocks (llvmpipe in
-        4 x 4), and a strip one pixel tall leaves three quarters of every block idle (the
-        city's pixels cost 2 to 4 times as much in such strips)."""
+        the budget: strips of the whole width drawn bottom to top, as tall as the budget
+        allows, or, when one strip is too dear, the strip cut into equal parts.
+
+        Why wide strips: llvmpipe shades a draw in 64 x 64 bins, one thread per bin, and a
+        draw ends when its last bin does, so every draw leaves a thread idle for part of a bin;
+        a strip of many bins a few rows tall keeps that tail short. Heights are multiples of
+        BLOCK: pixels are shaded in 4 x 4 blocks, and a strip one pixel tall leaves three
+        quarters of every block idle. (The city at 1057 x 692 on llvmpipe: 600 x 4 regions
+        cost 1.7 times a single draw, whole-width ones about 1.1.)"""
         target = max(budget * TILE_FRACTION - DRAW_OVERHEAD, 1e-4)
         if self.per_pixel is None:
             px = 1024  # the first draw of an unknown scene: small, so it teaches the cost
         else:
             px = MAX_TILE * MAX_TILE if self.per_pixel <= 0 else target / self.per_pixel
         px = max(BLOCK * BLOCK, int(px))
-        if px < BLOCK * width:  # not one strip: part of one
-            tw = max(BLOCK, px // BLOCK // BLOCK * BLOCK)
+        strip = BLOCK * width
+        if px < strip:  # one strip is too dear: equal parts of it, whole bins where possible
+            parts = -(-strip // px)
+            tw = -(-width // parts)
+            tw = min(width, -(-tw // BIN) * BIN) if tw > BIN else max(BLOCK, -(-tw // BLOCK) * BLOCK)
             return min(tw, width), min(BLOCK, height)
-        tw = min(width, MAX_TILE)
-        th = max(BLOCK, px // tw // BLOCK * BLOCK)
-        return tw, min(th, height, MAX_TILE)
+        th = max(BLOCK, px // width // BLOCK * BLOCK)
+        return width, min(th, height, MAX_TILE)
 
 
 class Canvas:

@@ -95,6 +95,20 @@ def test_a_level_under_way_shows_its_coarser_neighbours():
         [color[4 * ((y // 4) * 3 + x // 4)] for y in range(9) for x in range(9)]
 
 
+def test_upscale_repeats_every_pixel_in_a_block():
+    w, h = 3, 2
+    color = array("f", [float(k) for k in range(4 * w * h)])
+    depth = array("f", [10.0 + k for k in range(w * h)])
+    w2, h2, c2, d2 = pg.upscale(w, h, color, depth, 4)
+    assert (w2, h2) == (12, 8)
+    for y in range(h2):
+        for x in range(w2):
+            src = (y // 4) * w + x // 4
+            assert tuple(c2[4 * (y * w2 + x):4 * (y * w2 + x) + 4]) == tuple(color[4 * src:4 * src + 4])
+            assert d2[y * w2 + x] == depth[src]
+    assert pg.upscale(w, h, color, depth, 1) == (w, h, color, depth)
+
+
 def test_the_cost_model_fits_the_first_pass_and_the_regions_to_the_budget():
     m = pg.CostModel()
     assert m.first_stride(1000, 700, 0.1, lowest=16) == 16   # nothing measured yet

@@ -22,7 +22,7 @@ pass keeps the GPU's pixel blocks full; each pass is cut into regions whose esti
 a fraction of the budget, and each region is one draw finished before the next
 (Frame.draw), so a newer job waits at most about one budget. The passes' pixels land in a
 Canvas (the full-resolution colour and depth, CPU side); what is shown after level s is the
-Canvas's lattice of stride s (a picture W/s x H/s, drawn upscaled with nearest filtering),
+Canvas's lattice of stride s (a picture W/s x H/s, drawn upscaled in blocks, see upscale()),
 and while a level is under way the pixels it has not reached yet show their coarser
 neighbour's value, so the picture sharpens strip by strip.
 
@@ -358,6 +358,34 @@ class ProgressiveFrame:
             self._accum.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self._accum.write(self.canvas.color)
         return self._accum
+
+
+def upscale(width, height, color, depth, factor):
+    """A packed picture with every pixel repeated factor x factor times: (w, h, colour,
+    depth). Blender's side draws pictures with a linear filter (the Python API of 4.x cannot
+    choose nearest), so a coarse picture goes over enlarged: the blend between two of its
+    pixels is then one texel of the enlarged picture wide, a pixel or two on screen, and the
+    blocks stay sharp. Strided slice copies, no per-pixel Python."""
+    if factor <= 1:
+        return width, height, color, depth
+    f = factor
+    w2, h2 = width * f, height * f
+    out_c = array("f", bytes(16 * w2 * h2))
+    out_d = array("f", bytes(4 * w2 * h2))
+    row_c = array("f", bytes(16 * w2))
+    row_d = array("f", bytes(4 * w2))
+    for j in range(height):
+        src_c = color[4 * j * width:4 * (j + 1) * width]
+        src_d = depth[j * width:(j + 1) * width]
+        for k in range(f):
+            row_d[k::f] = src_d
+            for c in range(4):
+                row_c[4 * k + c::4 * f] = src_c[c::4]
+        for k in range(f):
+            y = j * f + k
+            out_c[4 * y * w2:4 * (y + 1) * w2] = row_c
+            out_d[y * w2:(y + 1) * w2] = row_d
+    return w2, h2, out_c, out_d
 
 
 def _round_up(n, m):

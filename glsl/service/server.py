@@ -290,18 +290,22 @@ def view_job(server, m):
         if pic is None:
             yield None
             continue
-        color_bytes = 4 * len(pic.color)
-        depth_bytes = 4 * len(pic.depth) if (pic.depth_changed or seq == 0) else 0
-        seg = yield from server.wait_segment(color_bytes + depth_bytes)
         t1 = time.perf_counter()
-        seg.write(0, pic.color)
+        # Coarse pictures go over enlarged to about half the view's resolution, so Blender's
+        # linear filter blurs only the edges of their blocks (progressive.upscale).
+        factor = pic.stride // 2 if pic.stride >= 4 else 1
+        w, h, color, depth = progressive.upscale(pic.width, pic.height, pic.color, pic.depth, factor)
+        color_bytes = 4 * len(color)
+        depth_bytes = 4 * len(depth) if (pic.depth_changed or seq == 0) else 0
+        seg = yield from server.wait_segment(color_bytes + depth_bytes)
+        seg.write(0, color)
         if depth_bytes:
-            seg.write(color_bytes, pic.depth)
+            seg.write(color_bytes, depth)
         copy = time.perf_counter() - t1
         seq += 1
         server.send({"type": "frame", "channel": channel, "job": job, "seq": seq, "seg": seg.id,
                      "color": [0, color_bytes], "depth": [color_bytes, depth_bytes] if depth_bytes else None,
-                     "width": pic.width, "height": pic.height, "stride": pic.stride,
+                     "width": w, "height": h, "stride": pic.stride, "texel": pic.stride // factor,
                      "full": [pf.width, pf.height], "pass": pic.pass_index, "passes": pic.passes,
                      "sample": pic.sample, "samples": pf.samples, "final": pic.final,
                      "elapsed": pic.elapsed, "prepare": prepare, "compiled": pf.warmed, "copy": copy,
@@ -433,3 +437,12 @@ def main(inp=None, out=None):
         except OSError:
             pass
     Server(inp, out).run()
+    # Straight out: the reader thread may sit in a read of stdin, and finalising the
+    # interpreter under it aborts ("could not acquire lock for stdin at interpreter
+    # shutdown"). Everything that needed closing was closed by Server.shutdown().
+    try:
+        out.flush()
+    except OSError:
+        pass
+    sys.stderr.flush()
+    os._exit(0)

@@ -5,8 +5,9 @@ view as a job, newest wins, and draws the newest picture it has sent back: the p
 renders progressively (glsl/render/progressive.py), a first picture at the resolution that
 fits the time budget, then finer passes and anti-aliasing samples until it converges to the
 F12 image of the view, then nothing. Everything on Blender's main thread is bounded: reading
-a queue, uploading a finished picture as a GPUTexture, drawing it (nearest-filtered when it
-is coarser than the region) and its depth for the overlays.
+a queue, uploading a finished picture as a GPUTexture, drawing it (a coarse one arrives
+enlarged, so the linear filter Blender's Python API imposes blurs only the edges of its
+blocks) and its depth for the overlays.
 
 The settings (Render Properties > SDF Raymarch > Viewport): the time budget of the first
 picture after a change, the viewport samples, the lowest resolution, and a pause that keeps
@@ -76,6 +77,7 @@ class Frame:
         self.msg = msg
         self.job, self.seq = msg["job"], msg["seq"]
         self.width, self.height, self.stride = w, h, msg["stride"]
+        self.texel = msg.get("texel", self.stride)  # view pixels per texture pixel
         self.full = tuple(msg["full"])
         fmt = os.environ.get("SDF_RAYMARCH_VIEWPORT_FORMAT", "RGBA16F")
         self.color = _texture(svc, msg["seg"], msg["color"], (w, h), fmt, 4 * w * h)
@@ -89,7 +91,7 @@ class Frame:
         self.received = msg.get("received")
         if log_timings():
             handover = (msg["received"] - msg["sent"]) if msg.get("received") else 0.0
-            print(f"SDF viewport picture t={time.monotonic():.3f} {w}x{h} of {self.full[0]}x{self.full[1]} (1/{self.stride}) "
+            print(f"SDF viewport picture t={time.monotonic():.3f} {w // (self.stride // self.texel)}x{h // (self.stride // self.texel)} of {self.full[0]}x{self.full[1]} (1/{self.stride}) "
                   f"pass {msg['pass'] + 1}/{msg['passes']} sample {msg['sample']}/{msg['samples']}"
                   f"{' final' if msg['final'] else ''}: elapsed {1000 * msg['elapsed']:.0f} ms, "
                   f"copy {1000 * msg['copy']:.1f} ms, hand-over {1000 * handover:.1f} ms, "
@@ -99,7 +101,7 @@ class Frame:
     def uv_scale(self):
         """The part of the packed texture that covers the view (its last column and row may
         reach past the view's edge)."""
-        return (self.full[0] / (self.stride * self.width), self.full[1] / (self.stride * self.height))
+        return (self.full[0] / (self.texel * self.width), self.full[1] / (self.texel * self.height))
 
 
 def _texture(svc, seg, where, size, fmt, floats):
@@ -207,9 +209,10 @@ def request_frame(state, context, vs):
               "budget": vs["budget"], "lowest": vs["lowest"]})
 
 
-def take_events(state):
+def take_events(state, accept=True):
     """Read what the process sent for this viewport: upload the newest picture (if it is
-    newer than the one shown), give every other back, note statuses and errors."""
+    newer than the one shown; none while paused), give every other back, note statuses and
+    errors."""
     svc = service.get()
     newest = None
     for e in svc.events(state.channel):
@@ -227,6 +230,9 @@ def take_events(state):
             state.render_error = f"SDF Raymarch: {e['message']}"
             state.submitted_key = None  # the next draw sends the view to a new process
     if newest is None:
+        return
+    if not accept:  # paused: the last picture stays, whatever was still on its way
+        svc.release(newest["seg"])
         return
     shown = state.frame
     if shown is not None and (newest["job"], newest["seq"]) <= (shown.job, shown.seq):
@@ -268,7 +274,7 @@ def draw(state, engine, context, depsgraph):
     scene = depsgraph.scene
     vs = viewport_settings(scene)
     try:
-        take_events(state)
+        take_events(state, accept=not vs["pause"])
         request_frame(state, context, vs)
     except service.ServiceError as e:
         state.render_error = f"SDF Raymarch: {e}"

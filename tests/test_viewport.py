@@ -108,8 +108,7 @@ def wait_prewarmed(timeout=240):
 
 
 def gl_stats():
-    """The render process's GL objects and memory, and the GPU textures Blender's side holds."""
-    import gpu
+    """The render process's GL objects and memory, and the pictures Blender's side holds."""
     svc = service()
     svc.send({"op": "stats", "channel": "stats"})
     found = []
@@ -118,7 +117,9 @@ def gl_stats():
         return bool(found)
     yield from wait_for(done, 30, 0.1)
     gc.collect()
-    textures = sum(1 for o in gc.get_objects() if isinstance(o, gpu.types.GPUTexture))
+    # GPUTexture objects are not tracked by the collector; the viewport's Frames hold them.
+    frame_type = module("addon.render.viewport").Frame
+    textures = sum(1 for o in gc.get_objects() if isinstance(o, frame_type))
     s = found[-1]
     return {"gl_objects": s["gl_objects"], "rss_kib": s["rss_kib"], "segments": s["segments"],
             "textures": textures, "python_objects": len(gc.get_objects())}
@@ -436,3 +437,188 @@ def test_city_the_main_thread_never_stalls_and_the_picture_converges_to_the_rend
         ref, hit = reference(graph, view, samples=1, renderer=renderer)
     mean, bad = compare(shot, ref)
     assert mean < 3.0 and bad < 0.05, (mean, bad)
+
+
+ROTATE = HELPERS + r'''
+
+def steps():
+    import bpy
+    from mathutils import Quaternion
+    window = bpy.context.window_manager.windows[0]
+    scene = window.scene
+    area, space = setup_view(scene, "building")
+    for obj in scene.objects:
+        obj.hide_set(True)
+    r3d = space.region_3d
+    r3d.view_perspective = "PERSP"
+    space.shading.type = "RENDERED"
+    g.record("window_size", [window.width, window.height])
+    g.record("samples", scene.sdf_raymarch.viewport_samples)
+    g.record("converged_first", (yield from wait_for(converged, 240)))
+    before = yield from gl_stats()
+    first_job = state().job
+    base = r3d.view_rotation.copy()
+    # 200 changes of the view while it refines: a step every 20 ms, a longer rest now and
+    # then so some pictures (coarse ones) arrive in between.
+    for k in range(200):
+        r3d.view_rotation = base @ Quaternion((0.0, 0.0, 1.0), 0.003 * k)
+        area.tag_redraw()
+        yield g.Quiet(0.25 if k % 25 == 24 else 0.02)
+    g.record("jobs", state().job - first_job)
+    g.record("converged_last", (yield from wait_for(converged, 240)))
+    s = state()
+    g.record("final_job_is_newest", s.frame.job == s.job)
+    g.record("shown", list(s.shown))
+    g.screenshot("final")
+    g.record("view", view_state(area))
+    after = yield from gl_stats()
+    g.record("before", before)
+    g.record("after", after)
+    # A coarse picture, kept by Pause: drawn upscaled without blur.
+    scene.sdf_raymarch.viewport_budget = 10
+    old_job = state().job
+    r3d.view_rotation = base
+    area.tag_redraw()
+    def coarse():
+        st = state()
+        return st.job > old_job and st.frame is not None and st.frame.job == st.job
+    yield from wait_for(coarse, 60, 0.02)
+    scene.sdf_raymarch.viewport_pause = True
+    stride = state().frame.stride
+    yield g.Quiet(1.5)
+    g.record("coarse_stride", stride)
+    g.record("paused_stride", state().frame.stride)
+    g.record("paused_status", module("addon.render.viewport").status_text(state()))
+    g.screenshot("coarse")
+    g.record("view_coarse", view_state(area))
+
+g.run(steps)
+'''
+
+
+def test_moving_the_view_while_it_refines_shows_the_newest_view_and_grows_nothing():
+    r = run_blender_session(ROTATE, timeout=900)
+    assert r.ok, r.summary()
+    d = r.data
+    assert d["converged_first"] and d["converged_last"], d
+    shown = [tuple(s) for s in d["shown"]]
+    assert shown == sorted(shown) and len(set(shown)) == len(shown)  # no stale picture after a newer one
+    assert d["final_job_is_newest"]                                 # the newest view won
+    assert d["jobs"] >= 100, d["jobs"]                               # the changes reached the process
+    # Superseded views were dropped unfinished: converged pictures only for the view before
+    # the changes and the last one.
+    assert sum(p["final"] for p in pictures(r.log)) == 2, [p for p in pictures(r.log) if p["final"]]
+    before, after = d["before"], d["after"]
+    print(f"200 view changes: GL objects {before['gl_objects']} -> {after['gl_objects']}, "
+          f"render process {before['rss_kib']} -> {after['rss_kib']} KiB, GPU textures "
+          f"{before['textures']} -> {after['textures']} pictures, Python objects "
+          f"{before['python_objects']} -> {after['python_objects']}")
+    assert after["gl_objects"] <= before["gl_objects"]
+    assert 1 <= after["textures"] <= before["textures"]  # one picture (its textures) on screen
+    assert after["rss_kib"] - before["rss_kib"] < 30 * 1024
+    assert after["python_objects"] - before["python_objects"] < 5000
+
+    from sdf_nodes import demos
+    graph = demos.load("building")
+    view, size = d["view"], d["window_size"]
+    shot = crop_region(read_png(r.screenshots["final"]), view, size)
+    ref, _ = reference(graph, view, samples=d["samples"])
+    mean, bad = compare(shot, ref)
+    assert mean < 3.0 and bad < 0.03, (mean, bad)
+
+    # Paused on a coarse picture: it stays, and it is drawn in sharp blocks of the picture's
+    # stride from the region's lower-left corner (Blender's linear filter may blend the two
+    # pixels at a block's edge: the picture arrives enlarged, progressive.upscale).
+    s = d["coarse_stride"]
+    assert d["paused_stride"] == s and d["paused_status"] == "SDF: paused"
+    assert s >= 4, s
+    v = d["view_coarse"]
+    img = crop_region(read_png(r.screenshots["coarse"]), v, size)
+    h = len(img)
+    inside = across = inside_diff = across_diff = 0
+    for y in range(h // 10, h - h // 10):
+        row = img[h - 1 - y]          # rows from the bottom, as the blocks are
+        for x in range(v["width"] // 10, v["width"] - v["width"] // 10):
+            # (Blender dithers its display output: a grey level or two between neighbours.)
+            differs = max(abs(a - b) for a, b in zip(row[x], row[x + 1])) > 3
+            edge = min((x + 1) % s, s - (x + 1) % s)
+            if edge >= 2 and min(y % s, s - 1 - y % s) >= 2:
+                inside += 1
+                inside_diff += differs
+            elif edge == 0:
+                across += 1
+                across_diff += differs
+    assert inside_diff < 0.01 * inside, (inside_diff, inside)   # flat inside a block
+    assert across_diff > 0.1 * across, (across_diff, across)     # and a picture, not a flat colour
+
+
+QUIT = HELPERS + r'''
+
+def alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def sdf_threads():
+    import threading
+    return sorted(t.name for t in threading.enumerate() if t.name.startswith("sdf"))
+
+
+def steps():
+    import bpy
+    window = bpy.context.window_manager.windows[0]
+    scene = window.scene
+    area, space = setup_view(scene, "city")
+    space.shading.type = "RENDERED"
+    def shown():
+        st = state()
+        return st is not None and st.frame is not None
+    g.record("first", (yield from wait_for(shown, 240)))
+    pid = service().pid
+    g.record("pid", pid)
+    g.record("threads_during", sdf_threads())
+    g.record("refining", not state().frame.msg["final"])
+    if UNREGISTER:
+        # Unregister during a frame: the process and the client's threads go. (Enabling it
+        # again in the same session is left out: Blender 4.3 crashes when this add-on
+        # registers again in a window, as it did before the render process.)
+        bpy.ops.preferences.addon_disable(module=PKG)
+        yield 1.0
+        g.record("alive_after_disable", alive(pid))
+        g.record("threads_after_disable", sdf_threads())
+    # Otherwise the session ends here: Blender quits during this frame.
+
+g.run(steps)
+'''
+
+
+def test_unregistering_or_quitting_during_a_frame_leaves_no_process_or_thread():
+
+    def gone(pid):
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                return f.read().split()[2] == "Z"
+        except FileNotFoundError:
+            return True
+
+    r = run_blender_session("UNREGISTER = True\n" + QUIT, timeout=600, name="unregister_during_a_frame")
+    # Blender 4.3 segfaults when it quits after this add-on was disabled in a window whose
+    # view was in Rendered shading; it did so before the render process too (checked with
+    # the add-on as of 8a7ec99). What is tested was recorded before the quit.
+    assert r.ok or r.returncode == 139, r.summary()
+    assert r.python_errors == [], r.summary()
+    d = r.data
+    assert d["first"] and d["refining"], d
+    assert d["threads_during"], d          # the client's reader and writer threads
+    assert not d["alive_after_disable"] and d["threads_after_disable"] == [], d
+
+    r = run_blender_session("UNREGISTER = False\n" + QUIT, timeout=600, name="quit_during_a_frame")
+    assert r.ok, r.summary()
+    d = r.data
+    assert d["first"] and d["refining"], d
+    # Blender has quit during the frame: its render process is gone too (the chroot shares
+    # this machine's process ids).
+    assert gone(d["pid"]), d["pid"]

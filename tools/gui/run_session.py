@@ -171,9 +171,9 @@ def run_session(script_text, blend=None, timeout=90, name="session", zip_path=No
             shutil.rmtree(art)
         os.makedirs(art)
         for f in ("blender.log", "install.log", "xvfb.log", "status.json", "timings.txt",
-                  "script.py"):
+                  "script.py", "tmp/blender.crash.txt"):
             if os.path.exists(os.path.join(sess, f)):
-                shutil.copy(os.path.join(sess, f), art)
+                shutil.copy(os.path.join(sess, f), art)  # a crash's backtrace, when there was one
         with open(os.path.join(art, "session.log"), "w") as f:
             f.write(outer_log)
         shots = {}

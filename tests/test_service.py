@@ -60,9 +60,11 @@ def collect(service, channel, until, timeout=120.0, keep_last=True):
 
 def pixels(service, e, key="color"):
     off, n = e[key]
-    view = service.view(e["seg"], off, n)
+    view = service.view(e["seg"], off, n, "B")
     try:
-        return array("f", view)
+        out = array("f")
+        out.frombytes(view)
+        return out
     finally:
         view.release()
 
@@ -149,14 +151,11 @@ def test_a_render_job_returns_the_image_and_cancel_stops_one(service, renderer):
                   "width": 64, "height": 40, "tile": 32, "settings": graph.sections.get("render", {})})
     events = collect(service, "r", lambda e: e["type"] == "image")
     assert [e["done"] for e in events if e["type"] == "progress"] == [1, 2, 3, 4]
-    image = events[-1]
-    off, n = image["planes"][0]
-    view = service.view(image["seg"], off, n)
-    color = array("f", view)
-    view.release()
-    service.release(image["seg"])
+    image = client_mod.image_from(service, events[-1])
     ref = renderer.render(graph, 64, 40)
-    assert max(abs(a - b) for a, b in zip(color, ref.color)) < 1e-4
+    assert max(abs(a - b) for a, b in zip(image.color, ref.color)) < 1e-4
+    assert max(abs(a - b) for a, b in zip(image.normal_depth, ref.normal_depth)) < 1e-3
+    assert (image.width, image.height, image.colorspace) == (64, 40, "linear")
 
     city = demos.load("city")
     service.send({"op": "render", "channel": "r", "job": service.new_job(), "graph": city.dumps(),
@@ -165,6 +164,32 @@ def test_a_render_job_returns_the_image_and_cancel_stops_one(service, renderer):
     service.send({"op": "cancel", "channel": "r"})
     events = collect(service, "r", lambda e: e["type"] == "cancelled", timeout=30)
     assert not any(e["type"] == "image" for e in events)
+
+
+def test_a_bake_job_gives_the_bakes_mesh(service, renderer):
+    from glsl.mesh import bake as mesh_mod
+    graph = demos.load("seed_subtraction")
+    job = client_mod.Job(service, "bake", graph=graph.dumps(), resolution=24, normals="smooth")
+    events = collect(service, job.channel, lambda e: e["type"] == "mesh")
+    assert [e for e in events if e["type"] == "progress"]
+    mesh = client_mod.mesh_from(service, events[-1])
+    ref = mesh_mod.bake(graph, 24, renderer=renderer)
+    assert (mesh.vertex_count, mesh.triangle_count) == (ref.vertex_count, ref.triangle_count) > (0, 0)
+    assert list(mesh.triangles) == list(ref.triangles)
+    assert max(abs(a - b) for a, b in zip(mesh.vertices, ref.vertices)) < 1e-6
+    assert mesh.normals is not None and mesh.grid == ref.grid and not mesh.cancelled
+    job.close()
+
+
+def test_an_export_job_gives_the_export(service):
+    from glsl.export import exporters
+    graph = demos.load("terrain")
+    job = client_mod.Job(service, "export", graph=graph.dumps(), base_dir=graph.base_dir,
+                         format="shadertoy", name="t")
+    events = collect(service, job.channel, lambda e: e["type"] == "export")
+    ref = exporters.export_files(graph, "shadertoy", name="t")
+    assert events[-1]["text"] == ref.text and sorted(events[-1]["files"]) == sorted(ref.files)
+    job.close()
 
 
 def test_gl_objects_and_memory_stay_flat_over_many_changes(service):

@@ -17,6 +17,7 @@ import subprocess
 import sys
 import threading
 import time
+from array import array
 
 from . import protocol
 
@@ -352,3 +353,65 @@ def _try_close(seg):
         return True
     except BufferError:
         return False
+
+
+# --- results out of shared memory ---------------------------------------------------------------
+
+def _copy(svc, seg, offset, nbytes, typecode):
+    out = array(typecode)
+    view = svc.view(seg, offset, nbytes, "B")
+    try:
+        out.frombytes(view)  # one copy, no per-element Python
+    finally:
+        view.release()
+    return out
+
+
+def image_from(svc, msg):
+    """A renderer.Image from an "image" message; its segment is given back."""
+    from ..render.renderer import Image
+    try:
+        planes = [_copy(svc, msg["seg"], off, n, "f") for off, n in msg["planes"]]
+    finally:
+        svc.release(msg["seg"])
+    return Image(msg["width"], msg["height"], *planes, colorspace=msg["colorspace"],
+                 warnings=list(msg["warnings"]), timings=dict(msg["timings"]))
+
+
+def mesh_from(svc, msg):
+    """A glsl.mesh.bake.Mesh from a "mesh" message; its segment is given back."""
+    from ..mesh.bake import Grid, Mesh
+    try:
+        arrays = [_copy(svc, msg["seg"], off, n, code)
+                  for (off, n), code in zip(msg["arrays"], ("f", "i", "f"))]
+    finally:
+        svc.release(msg["seg"])
+    g = msg["grid"]
+    return Mesh(arrays[0], arrays[1], arrays[2] if len(arrays) > 2 else None,
+                Grid(tuple(g["origin"]), tuple(g["step"]), tuple(g["cells"])),
+                cancelled=msg["cancelled"], warnings=list(msg["warnings"]), timings=dict(msg["timings"]))
+
+
+class Job:
+    """One job on a channel of its own (an F12 frame, a bake, an export): send, read its
+    events without blocking or wait for them, cancel, close."""
+
+    _channels = itertools.count(1)
+
+    def __init__(self, svc, op, **fields):
+        self.svc = svc
+        self.channel = f"{op}-{next(self._channels)}"
+        self.job = svc.new_job()
+        svc.send({"op": op, "channel": self.channel, "job": self.job, **fields})
+
+    def events(self):
+        return self.svc.events(self.channel)
+
+    def wait(self, timeout):
+        return self.svc.wait(self.channel, timeout)
+
+    def cancel(self):
+        self.svc.send({"op": "cancel", "channel": self.channel})
+
+    def close(self):
+        self.svc.forget(self.channel)

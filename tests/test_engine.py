@@ -2,6 +2,7 @@
 F12-style renders match the CLI render of the same scene, passes are written, keyframed node
 parameters and moving objects change the frames, and errors are reported, not raised."""
 
+import os
 import pytest
 
 bpy = pytest.importorskip("bpy")
@@ -217,17 +218,22 @@ def test_animation_render_gives_every_frame_its_values(scene, tmp_path):
     assert frames[0] != frames[1] != frames[2]
 
 
-def test_unregister_releases_the_render_contexts(scene, tmp_path):
-    from sdf_raymarch.addon.render import gl_context
+def test_renders_run_in_the_render_process_and_unregister_stops_it(scene, tmp_path):
+    """F12 and `-b` frames render in the add-on's render process (glsl/service): Blender's
+    process opens no GL context of its own, and unregistering stops the process and the
+    client's threads."""
+    import threading
+    from sdf_raymarch.addon.render import gl_context, service
     demo(scene)
     render_to(scene, tmp_path / "a.png")
-    renderers = list(gl_context._all)
-    assert renderers and all(r.ctx is not None for r in renderers)
-    assert all(r.live_objects() > 0 for r in renderers)
+    assert gl_context._all == []
+    assert service.running()
+    pid = service.get().pid
     import sdf_raymarch
     sdf_raymarch.unregister()
     try:
-        assert gl_context._all == []
-        assert all(r.ctx is None and r.live_objects() == 0 for r in renderers)
+        assert not service.running()
+        assert not os.path.exists(f"/proc/{pid}") or open(f"/proc/{pid}/stat").read().split()[2] == "Z"
+        assert [t.name for t in threading.enumerate() if t.name.startswith("sdf")] == []
     finally:
         sdf_raymarch.register()

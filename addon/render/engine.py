@@ -8,6 +8,7 @@ import bpy
 
 from ...glsl.render import camera as camera_mod
 from ...glsl.render import renderer as renderer_mod
+from ...glsl.service import client as client_mod
 from ...sdf_nodes import SceneError
 from .. import api, ids
 from . import gl_context, service, viewport
@@ -124,17 +125,51 @@ class SdfRenderEngine(bpy.types.RenderEngine):
             if scene.camera is None:
                 raise SceneError("the scene has no camera")
             cam = blender_camera(depsgraph, scene.camera, width, height)
-            r = gl_context.get_renderer()
-            self.update_stats("", f"SDF Raymarch: rendering {width}x{height} on {r.device}")
-            image = r.render(graph, width, height, camera=cam, settings=graph.sections["render"],
-                             progress=lambda done, total: self.update_progress(done / total),
-                             cancel=self.test_break)
+            self.update_stats("", f"SDF Raymarch: rendering {width}x{height}")
+            try:
+                image = self._render_in_process(graph, cam, width, height)
+            except service.ServiceError as e:
+                # No render process (no interpreter to start it with): render here, as the
+                # add-on did before it had one; Blender's interface waits meanwhile.
+                self.report({"WARNING"}, f"SDF Raymarch: {e}; rendering in Blender's process")
+                image = gl_context.get_renderer().render(
+                    graph, width, height, camera=cam, settings=graph.sections["render"],
+                    progress=lambda done, total: self.update_progress(done / total),
+                    cancel=self.test_break)
         except (SceneError, renderer_mod.RenderError) as e:
             self.report({"ERROR"}, f"SDF Raymarch: {e}")
+            return None
+        if image is None or image.cancelled:
             return None
         for w in image.warnings:
             self.report({"WARNING"}, f"SDF Raymarch: {w}")
         return image
+
+    def _render_in_process(self, graph, cam, width, height):
+        """The frame rendered by the render process, tile by tile with progress; Esc (or a
+        cancelled `-b` job) cancels between tiles. The wait releases the interpreter lock, so
+        Blender's interface runs meanwhile. None when cancelled."""
+        svc = service.get()
+        job = client_mod.Job(svc, "render", graph=graph.dumps(), base_dir=graph.base_dir,
+                             settings=graph.sections["render"], camera=viewport.camera_dict(cam),
+                             width=width, height=height)
+        try:
+            while True:
+                for e in job.wait(0.1):
+                    kind = e.get("type")
+                    if kind == "progress":
+                        self.update_progress(e["done"] / e["total"])
+                    elif kind == "status":
+                        self.update_stats("", f"SDF Raymarch: {e['text']}")
+                    elif kind == "image":
+                        return client_mod.image_from(svc, e)
+                    elif kind in ("error", "exit"):
+                        raise renderer_mod.RenderError(e["message"])
+                if self.test_break():
+                    job.cancel()
+                    return None
+        finally:
+            job.close()
 
 
 def write_passes(passes, image):

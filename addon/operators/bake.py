@@ -1,11 +1,11 @@
 """Bake SDF to Mesh: the operator that turns the scene's SDF tree into a mesh object.
 
-The bake itself is glsl.mesh.bake.bake(); this module only finds the Graph, runs the bake off
-Blender's main thread and builds the object. The bake runs on a worker thread that owns its own
-standalone EGL context: making our context current on Blender's main thread breaks Blender's
-own drawing (docs/architecture.md, "Why the GL work runs off Blender's main thread"). In the
-UI the operator is modal: it shows progress, keeps the interface alive and stops between slabs
-on Esc. In background mode (`blender -b`, tests) it waits for the thread.
+The bake itself is glsl.mesh.bake.bake(); this module only finds the Graph, has the add-on's
+render process run the bake (addon/render/service.py: its GPU passes and marching cubes then
+never hold Blender's interpreter) and builds the object. In the UI the operator is modal: it
+shows progress, keeps the interface alive and stops between slabs on Esc. In background mode
+(`blender -b`, tests) it waits. Where no render process can start, the bake runs on a worker
+thread with its own EGL context, as before (docs/architecture.md).
 """
 import threading
 import time
@@ -16,8 +16,10 @@ from bpy.props import BoolProperty, EnumProperty, FloatVectorProperty, IntProper
 
 from ...glsl.mesh import bake as mesh_mod
 from ...glsl.render.renderer import Renderer, RenderError
+from ...glsl.service import client as client_mod
 from ...sdf_nodes import SceneError
 from .. import api
+from ..render import service
 
 READABLE = (SceneError, mesh_mod.MeshError, RenderError)  # errors whose str() is one line for the user
 
@@ -34,9 +36,56 @@ def scene_graph(context):
 graph_source = scene_graph
 
 
+class ServiceBakeJob:
+    """One bake in the render process. progress is 0..1; once done, mesh or error is set.
+    cancel() stops it between slabs. poll() reads what arrived (never blocks); wait(t)
+    waits up to t seconds for it, releasing the interpreter lock."""
+
+    def __init__(self, graph, resolution, bounds, normals):
+        self.progress = 0.0
+        self.mesh = None
+        self.error = None
+        self.done = False
+        self._svc = service.get()
+        self._job = client_mod.Job(self._svc, "bake", graph=graph.dumps(), base_dir=graph.base_dir,
+                                   resolution=resolution, bounds=[list(b) for b in bounds] if bounds else None,
+                                   normals=normals)
+
+    def _take(self, events):
+        for e in events:
+            kind = e.get("type")
+            if kind == "progress":
+                self.progress = e["done"] / e["total"]
+            elif kind == "mesh":
+                self.mesh = client_mod.mesh_from(self._svc, e)
+                self._finish()
+            elif kind in ("error", "exit"):
+                self.error = RenderError(e["message"])
+                self._finish()
+            elif kind == "cancelled":
+                self.mesh = mesh_mod.Mesh(array("f"), array("i"), None, None, cancelled=True)
+                self._finish()
+
+    def _finish(self):
+        self.done = True
+        self._job.close()
+
+    def poll(self):
+        if not self.done:
+            self._take(self._job.events())
+
+    def wait(self, timeout):
+        if not self.done:
+            self._take(self._job.wait(timeout))
+
+    def cancel(self):
+        if not self.done:
+            self._job.cancel()
+
+
 class BakeJob:
-    """One bake on its own thread with its own GL context. progress is 0..1; when done, mesh
-    or error is set. cancel() stops it between slabs."""
+    """One bake on its own thread with its own GL context (when no render process can run).
+    progress is 0..1; when done, mesh or error is set. cancel() stops it between slabs."""
 
     def __init__(self, graph, resolution, bounds, normals):
         self.progress = 0.0
@@ -65,6 +114,21 @@ class BakeJob:
     @property
     def done(self):
         return not self.thread.is_alive()
+
+    def poll(self):
+        pass
+
+    def wait(self, timeout):
+        self.thread.join(timeout)
+
+
+def start_bake(graph, resolution, bounds, normals):
+    """The bake as a job of the render process, or on a thread when there is none."""
+    try:
+        return ServiceBakeJob(graph, resolution, bounds, normals)
+    except service.ServiceError as e:
+        print(f"SDF Raymarch: {e}; baking in Blender's process", flush=True)
+        return BakeJob(graph, resolution, bounds, normals)
 
 
 def mesh_object(context, mesh, name="SDF Bake", smooth=True):
@@ -146,7 +210,7 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
         except Exception as e:  # a converter bug: say what, without a traceback dialog
             self.report({"ERROR"}, f"could not read the SDF tree: {type(e).__name__}: {e}")
             return False
-        self._job = BakeJob(graph, self.resolution, bounds, "smooth" if self.shading == "SMOOTH" else "flat")
+        self._job = start_bake(graph, self.resolution, bounds, "smooth" if self.shading == "SMOOTH" else "flat")
         context.window_manager.progress_begin(0.0, 1.0)
         return True
 
@@ -181,7 +245,7 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
             wm.modal_handler_add(self)
             return {"RUNNING_MODAL"}
         while not self._job.done:  # background: nothing to keep alive, wait
-            self._job.thread.join(0.1)
+            self._job.wait(0.1)
             wm.progress_update(self._job.progress)
         return self._finish(context)
 
@@ -192,6 +256,7 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
         if event.type == "ESC" and self._job is not None:
             self._job.cancel()  # the thread stops after its current slab; finish below
         if event.type == "TIMER" and self._job is not None:
+            self._job.poll()
             context.window_manager.progress_update(self._job.progress)
             if self._job.done:
                 context.window_manager.event_timer_remove(self._timer)

@@ -1,5 +1,6 @@
 """Export GLSL: the scene's tree as a library snippet, a Shadertoy shader, a WebGL 2 shader or
 a self-contained HTML viewer (glsl/export/exporters.py), to a file or to the clipboard."""
+import base64
 import os
 import threading
 
@@ -7,8 +8,10 @@ import bpy
 from bpy_extras.io_utils import ExportHelper
 
 from ...glsl.export import exporters as export_mod
+from ...glsl.service import client as client_mod
 from ...sdf_nodes import SceneError
 from .. import api
+from ..render import service
 from ..console import one_line
 
 FORMATS = (
@@ -31,7 +34,35 @@ def export_result(context, fmt, params=None, name="scene"):
         options["params"] = params
     if fmt == "html":
         options["title"] = scene.sdf_raymarch.tree.name
-    return _on_worker_thread(lambda: export_mod.export_files(graph, fmt, name=name, **options))
+    try:
+        return _in_render_process(graph, fmt, name, options)
+    except service.ServiceError as e:
+        print(f"SDF Raymarch: {e}; exporting in Blender's process", flush=True)
+        return _on_worker_thread(lambda: export_mod.export_files(graph, fmt, name=name, **options))
+
+
+def _in_render_process(graph, fmt, name, options):
+    """The export made by the add-on's render process (addon/render/service.py): a
+    heightfield's cone and reach maps are GPU passes, which there never hold Blender's
+    interpreter. The operator waits for it (the wait releases the lock)."""
+    graph.check()  # here: problems found reading the tree do not travel with its JSON
+    svc = service.get()
+    options = dict(options)
+    base_dir = options.pop("base_dir", None) or graph.base_dir
+    job = client_mod.Job(svc, "export", graph=graph.dumps(), base_dir=base_dir, format=fmt,
+                         name=name, options=options)
+    try:
+        while True:
+            for e in job.wait(1.0):
+                kind = e.get("type")
+                if kind == "export":
+                    return export_mod.Export(e["text"], {k: base64.b64decode(v) for k, v in e["files"].items()})
+                if kind == "error" and e.get("kind") == "ExportError":
+                    raise export_mod.ExportError(e["message"])
+                if kind in ("error", "exit"):
+                    raise SceneError(e["message"])
+    finally:
+        job.close()
 
 
 def _on_worker_thread(fn):

@@ -124,8 +124,8 @@ def test_the_cost_model_fits_the_first_pass_and_the_regions_to_the_budget():
     tw, th = m.tile(1000, 700, 0.1)
     assert tw * th * 1e-6 <= pg.TILE_FRACTION * 0.1 and th % pg.BLOCK == 0
     assert tw == 1000  # whole-width strips while they fit
-    m.observe(0.002 + 1e-4 * 1000, 1000)                     # dearer: 40 % of the way at once
-    assert m.per_pixel == pytest.approx(0.6e-6 + 0.4e-4)
+    m.observe(0.002 + 1e-4 * 1000, 1000)                     # dearer: half way at once
+    assert m.per_pixel == pytest.approx(0.5e-6 + 0.5e-4)
     for _ in range(3):
         m.observe(0.002 + 1e-4 * 1000, 1000)
     assert m.per_pixel > 0.75e-4
@@ -133,11 +133,14 @@ def test_the_cost_model_fits_the_first_pass_and_the_regions_to_the_budget():
     tw, th = m.tile(1000, 700, 0.1)
     # Too dear for a strip: equal parts of one, whole llvmpipe bins wide.
     assert th == pg.BLOCK and tw % pg.BIN == 0 and tw * th * m.per_pixel <= pg.TILE_FRACTION * 0.1 + pg.BIN * 4 * m.per_pixel
-    for _ in range(20):                                      # cheaper: believed gradually
+    for _ in range(30):                                      # cheaper: believed gradually
         m.observe(0.002 + 1e-6 * 10000, 10000)
     assert m.per_pixel < 2e-6
     m.observe(0.0005, 64)                                    # all overhead: still not free
     assert m.per_pixel > 0
+    # Coarse lattices keep their own cost; one not seen yet gets the dearest there is.
+    m.observe(0.002 + 5e-6 * 1000, 1000, stride=16)
+    assert m.cost(16) == pytest.approx(5e-6) and m.cost((4, 4)) == m.cost(16) > m.per_pixel
 
 
 # --- on the GPU ---------------------------------------------------------------------------------

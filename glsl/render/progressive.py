@@ -34,7 +34,7 @@ from array import array
 from dataclasses import dataclass, field
 
 STRIDES = (1, 2, 4, 8, 16)
-TILE_FRACTION = 0.9      # one draw is estimated at this fraction of the budget
+TILE_FRACTION = 0.7      # one draw is estimated at this fraction of the budget
 DRAW_OVERHEAD = 0.002    # seconds a draw costs beyond its pixels (llvmpipe: about 1.8 ms)
 MAX_TILE = 1024          # the tallest region
 BLOCK = 4                # region heights (and widths of part-strips) are multiples of this
@@ -90,46 +90,59 @@ def schedule(width, height, first_stride, samples):
 
 
 class CostModel:
-    """Seconds per pixel of a scene, from the draws it has seen: rises quickly when a draw was
-    dearer than expected (so the next region is smaller), falls gradually. A shared machine's
-    noise (a draw twice as long now and then) moves it only part of the way."""
+    """Seconds per pixel of a scene, per lattice stride, from the draws it has seen: rays s
+    pixels apart share less of a pixel block's work, so a coarse lattice's pixel costs more
+    (the city's stride-16 pixels about twice its stride-1 ones). Each estimate rises quickly
+    when a draw was dearer than expected (so the next region is smaller) and falls gradually,
+    so a shared machine's noise (a draw twice as long now and then) moves it part of the way.
+    A stride not seen yet is given the dearest estimate there is."""
 
     def __init__(self, per_pixel=None):
-        self.per_pixel = per_pixel
+        self.costs = {} if per_pixel is None else {1: per_pixel}
 
-    def observe(self, seconds, pixels):
+    @property
+    def per_pixel(self):
+        return self.cost(1)
+
+    def cost(self, stride=1):
+        key = max(pair(stride))
+        if key in self.costs:
+            return self.costs[key]
+        return max(self.costs.values()) if self.costs else None
+
+    def observe(self, seconds, pixels, stride=1):
         if pixels <= 0:
             return
         # A draw of a few pixels is mostly overhead: never believe a scene is free.
         c = max(seconds - DRAW_OVERHEAD, 0.5 * seconds) / pixels
-        if self.per_pixel is None:
-            self.per_pixel = c
-        elif c > self.per_pixel:  # up faster than down: a region too dear is fixed soon
-            self.per_pixel = 0.6 * self.per_pixel + 0.4 * c
+        key = max(pair(stride))
+        old = self.costs.get(key)
+        if old is None:
+            self.costs[key] = c
+        elif c > old:  # up faster than down: a region too dear is fixed soon
+            self.costs[key] = 0.5 * old + 0.5 * c
         else:
-            self.per_pixel = 0.8 * self.per_pixel + 0.2 * c
-
-    def estimate(self, pixels):
-        return None if self.per_pixel is None else DRAW_OVERHEAD + pixels * self.per_pixel
+            self.costs[key] = 0.8 * old + 0.2 * c
 
     def first_stride(self, width, height, budget, lowest=16):
         """The smallest stride (highest resolution) whose first pass fits the budget; the
         lowest resolution when the scene's cost is not known yet."""
         lowest = max(s for s in STRIDES if s <= max(1, lowest))
-        if self.per_pixel is None:
+        if not self.costs:
             return lowest
         for s in STRIDES:
             if s > lowest:
                 break
+            c = self.cost(s)
             w, h = lattice_size(width, height, s)
-            draws = 1 + int(w * h * self.per_pixel / max(budget * TILE_FRACTION, 1e-6))
+            draws = 1 + int(w * h * c / max(budget * TILE_FRACTION, 1e-6))
             # Room for the hand-over and Blender's upload: the picture must be on screen
             # within the budget, not just drawn.
-            if w * h * self.per_pixel + draws * DRAW_OVERHEAD <= 0.8 * budget:
+            if w * h * c + draws * DRAW_OVERHEAD <= 0.8 * budget:
                 return s
         return lowest
 
-    def tile(self, width, height, budget):
+    def tile(self, width, height, budget, stride=1):
         """(w, h) of a region of a width x height lattice estimated to take TILE_FRACTION of
         the budget: strips of the whole width drawn bottom to top, as tall as the budget
         allows, or, when one strip is too dear, the strip cut into equal parts.
@@ -141,10 +154,11 @@ class CostModel:
         quarters of every block idle. (The city at 1057 x 692 on llvmpipe: 600 x 4 regions
         cost 1.7 times a single draw, whole-width ones about 1.1.)"""
         target = max(budget * TILE_FRACTION - DRAW_OVERHEAD, 1e-4)
-        if self.per_pixel is None:
+        c = self.cost(stride)
+        if c is None:
             px = 1024  # the first draw of an unknown scene: small, so it teaches the cost
         else:
-            px = MAX_TILE * MAX_TILE if self.per_pixel <= 0 else target / self.per_pixel
+            px = MAX_TILE * MAX_TILE if c <= 0 else target / c
         px = max(BLOCK * BLOCK, int(px))
         strip = BLOCK * width
         if px < strip:  # one strip is too dear: equal parts of it, whole bins where possible
@@ -244,7 +258,8 @@ class Picture:
 class ProgressiveFrame:
     """Drives a renderer through a frame's passes. steps() is a generator: it yields after
     every draw (None) or with a Picture when there is something new to show; a caller that
-    stops iterating has stopped the frame, at a draw boundary."""
+    stops iterating has stopped the frame, at a draw boundary. cost: a CostModel, or a dict
+    of them by program (Frame.program_key), so another scene never inherits this one's."""
 
     def __init__(self, renderer, graph, width, height, camera=None, settings=None, root=None,
                  samples=1, budget=0.1, lowest=16, cost=None, show_every=1.0):
@@ -252,12 +267,14 @@ class ProgressiveFrame:
         self.width, self.height = width, height
         self.samples = max(1, int(samples))
         self.budget = budget
-        self.cost = cost if cost is not None else CostModel()
         self.show_every = show_every
         compiles = renderer.compiles
         self.frame = renderer.prepare(graph, width, height, camera=camera,
                                       settings=dict(settings or graph.sections.get("render") or {}, samples=1),
                                       root=root, interactive=True)
+        if isinstance(cost, dict):  # cost models by program: the scene's, found or begun
+            cost = cost.setdefault(self.frame.program_key, CostModel())
+        self.cost = cost if cost is not None else CostModel()
         self._accum = None
         self.canvas = Canvas(width, height)
         self.warmed = renderer.compiles != compiles
@@ -301,7 +318,7 @@ class ProgressiveFrame:
                     lw, lh = lattice_size(self.width, self.height, stride, offset)
                     y = 0
                     while y < lh:
-                        tw, th = self.cost.tile(lw, lh - y, self.budget)
+                        tw, th = self.cost.tile(lw, lh - y, self.budget, stride)
                         x = 0
                         while x < lw:
                             w = min(tw, lw - x)
@@ -312,7 +329,7 @@ class ProgressiveFrame:
                                                      planes=2 if p.kind == "lattice" else 1,
                                                      fbo_size=(_round_up(tw, 64), _pow2(th)))
                             t = self.frame.last_timings
-                            self.cost.observe(t["render"], w * h)
+                            self.cost.observe(t["render"], w * h, stride)
                             t0 = time.perf_counter()
                             canvas.scatter(stride, offset, x, y, w, h, planes[0],
                                            planes[1] if p.kind == "lattice" else None)

@@ -519,6 +519,7 @@ class Frame:
         self.settings, self.camera = settings, camera
         self.width, self.height, self.warnings = width, height, warnings
         self.prog, self.vao = renderer._program(source, compiled)
+        self.program_key = codegen.hashlib.sha1(source.encode()).hexdigest()  # the scene's code, not its numbers
         self.last_timings = {}
         self._activate()
 

@@ -54,7 +54,7 @@ class Server:
         self.segments = {}
         self._next_segment = 1
         self._renderer = None
-        self.costs = {}                          # channel -> progressive.CostModel
+        self.costs = {}                          # program key -> progressive.CostModel
         self._reader = threading.Thread(target=self._read, name="sdf-service-reader", daemon=True)
 
     # --- messages -------------------------------------------------------------------------------
@@ -195,6 +195,7 @@ class Server:
             old = self.tasks.pop(channel, None)
             if old is not None:
                 old[1].close()
+            m["accepted"] = time.time()  # between two draws of whatever ran: the interruption
             self.tasks[channel] = (job, TASKS[op](self, m))
         elif op == "cancel":
             old = self.tasks.pop(channel, None)
@@ -269,13 +270,12 @@ def view_job(server, m):
     t0 = time.perf_counter()
     graph = read_graph(m)
     r = server.renderer()
-    cost = server.costs.setdefault(channel, progressive.CostModel())
     r.on_compile = _compiling(server, channel, job)
     try:
         pf = progressive.ProgressiveFrame(
             r, graph, int(m["width"]), int(m["height"]), camera=read_camera(m.get("camera")),
             settings=m.get("settings"), samples=int(m.get("samples", 1)),
-            budget=float(m.get("budget", 0.1)), lowest=int(m.get("lowest", 16)), cost=cost,
+            budget=float(m.get("budget", 0.1)), lowest=int(m.get("lowest", 16)), cost=server.costs,
             show_every=float(m.get("show_every", SHOW_EVERY)))
     finally:
         r.on_compile = None
@@ -309,6 +309,7 @@ def view_job(server, m):
                      "full": [pf.width, pf.height], "pass": pic.pass_index, "passes": pic.passes,
                      "sample": pic.sample, "samples": pf.samples, "final": pic.final,
                      "elapsed": pic.elapsed, "prepare": prepare, "compiled": pf.warmed, "copy": copy,
+                     "queued": m.get("queued"), "accepted": m.get("accepted"),
                      "sent": time.time(), "stats": pic.stats,
                      "pass_stats": pf.pass_stats if pic.final else None})
         yield None

@@ -279,6 +279,7 @@ class RenderService:
         """Queue a message for the process (starting it if needed). A job replaces a job of
         the same channel still waiting to be written: the newest wins already here."""
         self.start()
+        message.setdefault("queued", time.time())  # the process answers when it took the job up
         with self._lock:
             channel = message.get("channel")
             if message.get("op") in ("view", "cancel") and channel is not None:

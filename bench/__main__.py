@@ -12,7 +12,7 @@ import sys
 import time
 
 from . import (compile_bench, editing, handwritten, heightfield_methods, mesh_bake, relax, scale,
-               viewport_frame)
+               viewport_frame, viewport_progressive)
 from .scenes import demo_graphs
 
 
@@ -48,6 +48,7 @@ BENCHES = {
     "generated_vs_handwritten": lambda env: handwritten.run(env.renderer, progress=env.progress),
     "scale": lambda env: scale.run(env.renderer, progress=env.progress),
     "viewport_frame": lambda env: viewport_frame.run(env.renderer, env.demos, progress=env.progress),
+    "viewport_progressive": lambda env: viewport_progressive.run(env.demos, progress=env.progress),
     "heightfield": lambda env: heightfield_methods.run(env.renderer, progress=env.progress),
     "mesh_bake": lambda env: mesh_bake.run(env.renderer, progress=env.progress),
 }

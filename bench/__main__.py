@@ -12,7 +12,7 @@ import sys
 import time
 
 from . import (compile_bench, editing, handwritten, heightfield_methods, mesh_bake, relax, repetition,
-               scale, viewport_frame)
+               scale, viewport_frame, viewport_progressive)
 from .scenes import demo_graphs
 
 
@@ -49,6 +49,7 @@ BENCHES = {
     "repetition": lambda env: repetition.run(env.renderer, progress=env.progress),
     "scale": lambda env: scale.run(env.renderer, progress=env.progress),
     "viewport_frame": lambda env: viewport_frame.run(env.renderer, env.demos, progress=env.progress),
+    "viewport_progressive": lambda env: viewport_progressive.run(env.demos, progress=env.progress),
     "heightfield": lambda env: heightfield_methods.run(env.renderer, progress=env.progress),
     "mesh_bake": lambda env: mesh_bake.run(env.renderer, progress=env.progress),
 }

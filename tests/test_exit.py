@@ -72,27 +72,36 @@ JOBS = {
         bpy.ops.render.render()
         pkg.unregister()
     """,
-    # Disabling the add-on (Blender does it as it quits) stops its threads, and each releases
-    # its GL context: a viewport worker that rendered a frame, a bake still running.
+    # Disabling the add-on (Blender does it as it quits) stops the render process and its
+    # client's threads, and a bake running on a thread of its own releases its GL context.
     "threads stopped": """
-        import threading, time
+        import os, threading, time
         from sdf_raymarch.addon.operators import bake
-        from sdf_raymarch.addon.render import gl_context, viewport
+        from sdf_raymarch.addon.render import engine, gl_context, service
         from sdf_raymarch.glsl.render import camera
         from sdf_raymarch.sdf_nodes import Graph
         g = Graph()
         g.output = g.add("ball", "sphere")
-        done = threading.Event()
-        worker = viewport.Worker(done.set)
-        worker.submit(viewport.Job(g, {}, camera.framing(g.focus_bounds(), 32, 18), 32, 18))
-        assert done.wait(120) and worker.take()[1] is not None
-        job = bake.BakeJob(g, 400, None, "smooth")  # long enough to be running at unregister
+        image = engine.SdfRenderEngine._render_in_process(
+            type("E", (), {"update_progress": lambda s, x: None, "update_stats": lambda s, a, b: None,
+                           "test_break": lambda s: False})(),
+            Graph(g.nodes, g.output, {"render": {}}).check(), camera.framing(g.focus_bounds(), 32, 18), 32, 18)
+        assert image is not None and service.running()
+        pid = service.get().pid
+        job = bake.BakeJob(g, 400, None, "smooth")  # the threaded fallback: running at unregister
         time.sleep(0.5)
-        assert not job.done and len(gl_context._all) == 1
+        assert not job.done
         pkg.unregister()
         alive = [t.name for t in threading.enumerate() if t.name.startswith("sdf-")]
         assert alive == [] and gl_context._all == [], (alive, gl_context._all)
         assert job.done and job.mesh.cancelled  # stopped between slabs, not finished
+        assert not service.running()
+        try:
+            os.kill(pid, 0)
+            gone = False
+        except ProcessLookupError:
+            gone = True
+        assert gone, "the render process outlived unregister"
     """,
     # Blender 4.2 crashed here every time: its depsgraph kept the evaluated tree with the node
     # types unregistered, and loading a file frees that depsgraph (addon/compat.py).

@@ -1,16 +1,18 @@
 """The "SDF Raymarch" render engine: F12, animations and `blender -b` batch renders through the
 project's renderer, and (viewport.py) the live 3D viewport."""
 import os
+import time
 from array import array
 
 import bpy
 
 from ...glsl.render import camera as camera_mod
 from ...glsl.render import renderer as renderer_mod
+from ...glsl.service import client as client_mod
 from ...sdf_nodes import SceneError
 from .. import api, ids
 from ..scene_settings import focus_distance
-from . import gl_context, viewport
+from . import gl_context, service, viewport
 
 
 def rows(matrix):
@@ -84,6 +86,7 @@ class SdfRenderEngine(bpy.types.RenderEngine):
         return state
 
     def view_update(self, context, depsgraph):
+        t0 = time.perf_counter()
         state = self._viewport_state()
         try:
             graph = frame_graph(depsgraph.scene, depsgraph, preview=True)
@@ -98,11 +101,18 @@ class SdfRenderEngine(bpy.types.RenderEngine):
             state.error = f"SDF Raymarch: {type(e).__name__}: {e}"
         if os.environ.get("SDF_RAYMARCH_DEBUG"):
             print(f"SDF Raymarch: view_update: {state.error or 'ok'}", flush=True)
+        state.update_max = max(state.update_max, time.perf_counter() - t0)
         self.tag_redraw()  # show the new frame or the message
 
     def view_draw(self, context, depsgraph):
+        t0 = time.perf_counter()
         try:
-            viewport.draw(self._viewport_state(), self, context, depsgraph)
+            state = self._viewport_state()
+            viewport.draw(state, self, context, depsgraph)
+            took = time.perf_counter() - t0
+            state.draw_max = max(state.draw_max, took)
+            if took > 0.05:
+                state.slow_draws.append((time.monotonic(), took))
         except Exception as e:
             state = self._viewport_state()
             message = f"SDF Raymarch: viewport drawing failed: {type(e).__name__}: {e}"
@@ -117,9 +127,9 @@ class SdfRenderEngine(bpy.types.RenderEngine):
             state = self.__dict__.get("_sdf_viewport")
         except BaseException:
             return
-        if state is not None and state.worker is not None:
+        if state is not None:
             try:
-                state.worker.close()
+                state.close()
             except BaseException:
                 pass
 
@@ -156,17 +166,51 @@ class SdfRenderEngine(bpy.types.RenderEngine):
             cam = blender_camera(depsgraph, scene.camera, width, height, aspect)
             for note in camera_notes(scene, scene.camera, graph.sections["render"]):
                 self.report({"WARNING"}, f"SDF Raymarch: {note}")
-            r = gl_context.get_renderer()
-            self.update_stats("", f"SDF Raymarch: rendering {width}x{height} on {r.device}")
-            image = r.render(graph, width, height, camera=cam, settings=graph.sections["render"],
-                             progress=lambda done, total: self.update_progress(done / total),
-                             cancel=self.test_break)
+            self.update_stats("", f"SDF Raymarch: rendering {width}x{height}")
+            try:
+                image = self._render_in_process(graph, cam, width, height)
+            except service.ServiceError as e:
+                # No render process (no interpreter to start it with): render here, as the
+                # add-on did before it had one; Blender's interface waits meanwhile.
+                self.report({"WARNING"}, f"SDF Raymarch: {e}; rendering in Blender's process")
+                image = gl_context.get_renderer().render(
+                    graph, width, height, camera=cam, settings=graph.sections["render"],
+                    progress=lambda done, total: self.update_progress(done / total),
+                    cancel=self.test_break)
         except (SceneError, renderer_mod.RenderError) as e:
             self.report({"ERROR"}, f"SDF Raymarch: {e}")
+            return None
+        if image is None or image.cancelled:
             return None
         for w in image.warnings:
             self.report({"WARNING"}, f"SDF Raymarch: {w}")
         return image
+
+    def _render_in_process(self, graph, cam, width, height):
+        """The frame rendered by the render process, tile by tile with progress; Esc (or a
+        cancelled `-b` job) cancels between tiles. The wait releases the interpreter lock, so
+        Blender's interface runs meanwhile. None when cancelled."""
+        svc = service.get()
+        job = client_mod.Job(svc, "render", graph=graph.dumps(), base_dir=graph.base_dir,
+                             settings=graph.sections["render"], camera=camera_mod.to_dict(cam),
+                             width=width, height=height)
+        try:
+            while True:
+                for e in job.wait(0.1):
+                    kind = e.get("type")
+                    if kind == "progress":
+                        self.update_progress(e["done"] / e["total"])
+                    elif kind == "status":
+                        self.update_stats("", f"SDF Raymarch: {e['text']}")
+                    elif kind == "image":
+                        return client_mod.image_from(svc, e)
+                    elif kind in ("error", "exit"):
+                        raise renderer_mod.RenderError(e["message"])
+                if self.test_break():
+                    job.cancel()
+                    return None
+        finally:
+            job.close()
 
 
 def write_passes(passes, image):
@@ -192,16 +236,66 @@ def compatible_panels():
     return [getattr(bpy.types, name) for name in keep if hasattr(bpy.types, name)]
 
 
+# --- compiling ahead ---------------------------------------------------------------------------
+
+PREWARM_DELAY = 0.5   # seconds after the last change of a tree
+_prewarm_due = [None]
+
+
+def _on_tree_changed(tree):
+    """A tree changed: soon, have the render process compile the viewport's program for it,
+    so switching to Rendered shows a picture at once instead of waiting for a compile (on
+    llvmpipe several seconds for the city). Debounced: a slider drag sends one request."""
+    _prewarm_due[0] = time.monotonic() + PREWARM_DELAY
+    if not bpy.app.timers.is_registered(_prewarm_timer):
+        bpy.app.timers.register(_prewarm_timer, first_interval=PREWARM_DELAY)
+
+
+def _prewarm_timer():
+    due = _prewarm_due[0]
+    if due is None:
+        return None
+    now = time.monotonic()
+    if now < due:
+        return due - now
+    _prewarm_due[0] = None
+    try:
+        prewarm(bpy.context.scene)
+    except Exception as e:  # a scene that cannot render says so when it is rendered
+        if os.environ.get("SDF_RAYMARCH_DEBUG"):
+            print(f"SDF Raymarch: prewarm: {type(e).__name__}: {e}", flush=True)
+    return None
+
+
+def prewarm(scene):
+    """Ask the render process to compile the viewport program of scene's tree (no picture)."""
+    if scene is None or scene.render.engine != ids.ENGINE or scene.sdf_raymarch.tree is None:
+        return
+    graph = frame_graph(scene, None, preview=True)
+    svc = service.get()
+    svc.events("prewarm")  # its answers say only that it is done: nobody waits for them
+    svc.send({"op": "prepare", "channel": "prewarm", "job": svc.new_job(), "graph": graph.dumps(),
+              "base_dir": graph.base_dir, "settings": dict(graph.sections["render"], samples=1)})
+
+
 def register():
+    service.register()
     bpy.utils.register_class(SdfRenderEngine)
     viewport.register()
+    if not bpy.app.background:
+        api.subscribe(_on_tree_changed)
     for panel in compatible_panels():
         panel.COMPAT_ENGINES.add(ids.ENGINE)
 
 
 def unregister():
+    api.unsubscribe(_on_tree_changed)
+    if bpy.app.timers.is_registered(_prewarm_timer):
+        bpy.app.timers.unregister(_prewarm_timer)
+    _prewarm_due[0] = None
     viewport.unregister()
     for panel in compatible_panels():
         panel.COMPAT_ENGINES.discard(ids.ENGINE)
     bpy.utils.unregister_class(SdfRenderEngine)
+    service.unregister()
     gl_context.release_all()

@@ -7,6 +7,7 @@ equidistant and equisolid) and depth of field (a thin lens with aperture blades)
 Matrices are row-major 4x4 tuples of tuples here; `flat_column_major` gives what GLSL takes.
 """
 import math
+import dataclasses
 from dataclasses import dataclass
 
 from .._siblings import sdf_nodes
@@ -308,3 +309,21 @@ def _framing_camera(bounds, width, height, lens=50.0):
     cam["clip_start"] = max(dist - radius * 2.0, dist * 1e-3)
     cam["clip_end"] = dist + radius * 4.0
     return cam, location, look_at_rotation(location, center), center
+
+
+def to_dict(cam):
+    """The Camera as JSON (what the render process receives): its matrices, and the panorama
+    and lens that final renders draw."""
+    return {"view": [list(r) for r in cam.view], "projection": [list(r) for r in cam.projection],
+            "location": list(cam.location), "ortho": bool(cam.ortho),
+            "panorama": dataclasses.asdict(cam.panorama) if cam.panorama is not None else None,
+            "aperture": dataclasses.asdict(cam.aperture) if cam.aperture is not None else None}
+
+
+def from_dict(d):
+    pano, lens = d.get("panorama"), d.get("aperture")
+    return Camera(tuple(map(tuple, d["view"])), tuple(map(tuple, d["projection"])), tuple(d["location"]),
+                  bool(d.get("ortho", False)),
+                  Panorama(pano["kind"], tuple(pano["params"]), tuple(pano["shift"]), tuple(pano["clip"]))
+                  if pano else None,
+                  Aperture(**lens) if lens else None)

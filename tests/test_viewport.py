@@ -58,7 +58,7 @@ class Probe:
     def __init__(self):
         self.calls = []
         import bpy
-        bpy.app.timers.register(self.tick, first_interval=0.05)
+        bpy.app.timers.register(self.tick, first_interval=0.05, persistent=True)  # past reloads
 
     def tick(self):
         self.calls.append(time.monotonic())
@@ -121,7 +121,7 @@ def gl_stats():
     frame_type = module("addon.render.viewport").Frame
     textures = sum(1 for o in gc.get_objects() if isinstance(o, frame_type))
     s = found[-1]
-    return {"gl_objects": s["gl_objects"], "rss_kib": s["rss_kib"], "segments": s["segments"],
+    return {"gl_objects": s["gl_objects"], "programs": s["programs"], "rss_kib": s["rss_kib"], "segments": s["segments"],
             "textures": textures, "python_objects": len(gc.get_objects())}
 
 
@@ -622,3 +622,170 @@ def test_unregistering_or_quitting_during_a_frame_leaves_no_process_or_thread():
     # Blender has quit during the frame: its render process is gone too (the chroot shares
     # this machine's process ids).
     assert gone(d["pid"]), d["pid"]
+
+
+
+RANDOM = HELPERS + r"""
+import random
+
+
+def float_props(node):
+    out = []
+    for p in node.bl_rna.properties:
+        if p.identifier.startswith("sdf_") and p.type == "FLOAT" and not p.is_readonly:
+            out.append(p)
+    return out
+
+
+def steps():
+    import bpy
+    from mathutils import Quaternion
+    rng = random.Random(SEED)
+    window = bpy.context.window_manager.windows[0]
+    scene = window.scene
+    area, space = setup_view(scene, "seed_more_booleans")
+    for obj in scene.objects:
+        obj.hide_set(True)
+    path = os.path.join(g.SESSION_DIR, "random.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.revert_mainfile()  # undo starts here: never back to before the demo was added
+    probe = Probe()
+    area = g.area("VIEW_3D")
+    space = area.spaces.active
+    space.shading.type = "RENDERED"
+    g.record("converged_first", (yield from wait_for(converged, 240)))
+    before = yield from gl_stats()
+    quiet = []          # (start, end): waits after an action, where only rendering happens
+    actions = []
+    added = []          # names of the nodes this session inserted: (union, sphere)
+    t_end = time.monotonic() + DURATION
+    while time.monotonic() < t_end:
+        window = bpy.context.window_manager.windows[0]  # a reload gives new ones
+        scene = window.scene
+        area = g.area("VIEW_3D")
+        space = area.spaces.active
+        tree = scene.sdf_raymarch.tree
+        kind = rng.choice(["edit"] * 5 + ["view"] * 4 + ["undo", "redo", "shading", "add", "delete", "reload"])
+        heavy = False
+        if kind == "edit":
+            nodes = [n for n in tree.nodes if float_props(n)]
+            node = rng.choice(nodes)
+            p = rng.choice(float_props(node))
+            if p.array_length:
+                v = list(getattr(node, p.identifier))
+                i = rng.randrange(len(v))
+                v[i] = v[i] * rng.uniform(0.9, 1.1)
+                setattr(node, p.identifier, v)
+            else:
+                v = getattr(node, p.identifier) * rng.uniform(0.85, 1.15)
+                setattr(node, p.identifier, min(max(v, p.soft_min), p.soft_max))
+            bpy.ops.ed.undo_push(message="random edit")
+        elif kind == "view":
+            r3d = space.region_3d
+            r3d.view_rotation = r3d.view_rotation @ Quaternion((0.0, 0.0, 1.0), rng.uniform(-0.2, 0.2))
+        elif kind in ("undo", "redo"):
+            with bpy.context.temp_override(window=window, area=area):
+                try:
+                    (bpy.ops.ed.undo if kind == "undo" else bpy.ops.ed.redo)()
+                except RuntimeError:
+                    pass  # nothing to undo or redo
+            heavy = True
+        elif kind == "shading":
+            space.shading.type = rng.choice(["SOLID", "WIREFRAME", "RENDERED", "RENDERED"])
+            heavy = True
+        elif kind == "add" and not added:
+            out = next(n for n in tree.nodes if n.bl_idname == "SdfOutputNode")
+            src = out.inputs[0].links[0].from_node
+            u = tree.nodes.new("SdfUnionNode")
+            ball = tree.nodes.new("SdfSphereNode")
+            ball.sdf_center = (rng.uniform(-3, 3), -4.0, rng.uniform(1, 8))
+            ball.sdf_radius = rng.uniform(0.5, 1.5)
+            tree.links.new(src.outputs[0], u.inputs[0])
+            tree.links.new(ball.outputs[0], u.inputs[1])
+            tree.links.new(u.outputs[0], out.inputs[0])
+            added[:] = [u.name, ball.name]
+            bpy.ops.ed.undo_push(message="random add")
+        elif kind == "delete" and added:
+            u, ball = (tree.nodes.get(n) for n in added)
+            out = next(n for n in tree.nodes if n.bl_idname == "SdfOutputNode")
+            if u is not None and u.inputs[0].links:
+                tree.links.new(u.inputs[0].links[0].from_node.outputs[0], out.inputs[0])
+            for n in (u, ball):
+                if n is not None:
+                    tree.nodes.remove(n)
+            added[:] = []
+            bpy.ops.ed.undo_push(message="random delete")
+        elif kind == "reload":
+            bpy.ops.wm.revert_mainfile()
+            added[:] = []
+            heavy = True
+        else:
+            continue
+        actions.append(kind)
+        area = g.area("VIEW_3D")
+        area.tag_redraw()
+        t0 = time.monotonic()
+        yield g.Quiet(rng.uniform(0.05, 0.6))
+        quiet.append((t0 + (1.0 if heavy else 0.0), time.monotonic()))
+    # The end: Rendered, converged, the picture and the scene as it is now.
+    space = g.area("VIEW_3D").spaces.active
+    area = g.area("VIEW_3D")
+    space.shading.type = "RENDERED"
+    yield 0.5
+    g.record("converged_last", (yield from wait_for(converged, 240)))
+    after = yield from gl_stats()
+    s = state()
+    g.record("actions", actions)
+    gaps = [probe.longest(a, b) for a, b in quiet if b > a]
+    g.record("longest_quiet_gap", max(x for x in gaps if x is not None))
+    g.record("baseline_gap", (yield from baseline_redraw_gap(probe, area)))
+    g.record("draw_failure", s.draw_failure)
+    g.record("error", s.error or s.render_error)
+    g.record("before", before)
+    g.record("after", after)
+    g.record("samples", bpy.context.scene.sdf_raymarch.viewport_samples)
+    api = module("addon.api")
+    graph, _ = api.render_graph(bpy.context.scene)
+    g.record("graph", graph.dumps())
+    g.screenshot("final")
+    g.record("view", view_state(area))
+    g.record("window_size", [window.width, window.height])
+
+g.run(steps)
+"""
+
+
+def test_a_random_session_leaves_no_error_no_stall_no_growth_and_the_right_picture():
+    """About two minutes of parameter edits, undo and redo, view changes, shading switches,
+    file reloads and nodes added and deleted, in a seeded random order."""
+    import random
+    seed = random.randrange(1 << 30)
+    r = run_blender_session(f"SEED = {seed}\nDURATION = 120.0\n" + RANDOM, timeout=900)
+    assert r.ok, (seed, r.summary())
+    assert r.python_errors == [], (seed, r.summary())
+    d = r.data
+    assert d["converged_first"] and d["converged_last"], (seed, d)
+    assert d["draw_failure"] is None and d["error"] is None, (seed, d)
+    assert len(d["actions"]) > 50 and {"edit", "view", "reload"} <= set(d["actions"]), (seed, d["actions"])
+    bound = max(0.25, 2.0 * d["baseline_gap"] + 0.1)
+    print(f"random session (seed {seed}): {len(d['actions'])} actions, longest gap while rendering "
+          f"{d['longest_quiet_gap']:.3f} s (bound {bound:.3f} s), GL objects {d['before']['gl_objects']} -> "
+          f"{d['after']['gl_objects']} ({d['before']['programs']} -> {d['after']['programs']} programs), "
+          f"render process {d['before']['rss_kib']} -> {d['after']['rss_kib']} KiB, Python objects "
+          f"{d['before']['python_objects']} -> {d['after']['python_objects']}")
+    assert d["longest_quiet_gap"] < bound, (seed, d["longest_quiet_gap"], bound)
+    # Programs are cached by the scene's code (added and deleted nodes make a second one, an
+    # edit never does); everything else the process holds stays as it was.
+    b, a = d["before"], d["after"]
+    assert a["gl_objects"] - 2 * a["programs"] <= b["gl_objects"] - 2 * b["programs"], (seed, b, a)
+    assert a["programs"] <= b["programs"] + 2, (seed, b, a)
+    assert a["rss_kib"] - b["rss_kib"] < 60 * 1024, (seed, b, a)
+    assert a["python_objects"] - b["python_objects"] < 20000, (seed, b, a)
+
+    from sdf_nodes import Graph
+    graph = Graph.loads(d["graph"])
+    view, size = d["view"], d["window_size"]
+    shot = crop_region(read_png(r.screenshots["final"]), view, size)
+    ref, _ = reference(graph, view, samples=d["samples"])
+    mean, bad = compare(shot, ref)
+    assert mean < 3.0 and bad < 0.03, (seed, mean, bad)

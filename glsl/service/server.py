@@ -213,7 +213,8 @@ class Server:
             self.send({"type": "stats", "channel": channel,
                        "gl_objects": r.live_objects() if r is not None and r.ctx is not None else 0,
                        "segments": len(self.segments), "rss_kib": rss_kib(),
-                       "tasks": len(self.tasks), "compiles": r.compiles if r is not None else 0})
+                       "tasks": len(self.tasks), "compiles": r.compiles if r is not None else 0,
+                       "programs": len(r._programs) if r is not None and r.ctx is not None else 0})
         elif op == "quit":
             raise Stop()
 

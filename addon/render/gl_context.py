@@ -1,10 +1,10 @@
-"""The add-on's moderngl renderers: one standalone EGL context per thread that renders.
+"""The add-on's in-process moderngl renderers: one standalone EGL context per thread that renders.
 
-Blender calls RenderEngine.render() on a render thread (F12) or the main thread (`blender -b`),
-and the viewport renders on its own worker thread (see viewport.py): an OpenGL context is
-current on one thread at a time, and making our context current on Blender's main thread
-would break Blender's own drawing. So each thread that renders gets its own Renderer, kept
-for the next frame so compiled programs are reused across an animation.
+Used only where the render process (service.py) cannot start: then F12 renders in Blender's
+process, on the render thread Blender gives it (or the main thread under `blender -b`). An
+OpenGL context is current on one thread at a time, and making our context current on
+Blender's main thread would break Blender's own drawing, so each thread that renders gets its
+own Renderer, kept for the next frame so compiled programs are reused across an animation.
 """
 import threading
 

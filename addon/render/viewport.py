@@ -280,10 +280,7 @@ def draw(state, engine, context, depsgraph):
         state.render_error = f"SDF Raymarch: {e}"
     region = context.region
     if state.frame is not None:
-        t0 = time.perf_counter()
         draw_frame(engine, scene, state.frame, region, context.region_data)
-        if log_timings() and state.frames_shown <= 2:
-            print(f"SDF viewport draw_frame {1000 * (time.perf_counter() - t0):.1f} ms", flush=True)
     engine.update_stats("", status_text(state))
     # A problem with the scene (view_update) outranks one with rendering it (the process); a
     # picture that arrives later says nothing about either, so neither is cleared by it.
@@ -297,11 +294,8 @@ def draw(state, engine, context, depsgraph):
 def draw_frame(engine, scene, frame, region, rv3d):
     w, h = region.width, region.height
     su, sv = frame.uv_scale
-    t0 = time.perf_counter()
     gpu.state.blend_set("ALPHA_PREMULT")
     engine.bind_display_space_shader(scene)
-    if log_timings() and frame.seq <= 2:
-        print(f"SDF viewport bind_display_space_shader {1000 * (time.perf_counter() - t0):.1f} ms", flush=True)
     shader = gpu.shader.from_builtin("IMAGE")
     batch = batch_for_shader(shader, "TRI_FAN", {"pos": ((0, 0), (w, 0), (w, h), (0, h)),
                                                  "texCoord": ((0, 0), (su, 0), (su, sv), (0, sv))})
@@ -313,10 +307,7 @@ def draw_frame(engine, scene, frame, region, rv3d):
 
     # Depth for the overlays, from the same view the frame was rendered with.
     win = rv3d.window_matrix
-    t0 = time.perf_counter()
     shader = depth_shader()
-    if log_timings() and frame.seq <= 2:
-        print(f"SDF viewport depth_shader {1000 * (time.perf_counter() - t0):.1f} ms", flush=True)
     batch = batch_for_shader(shader, "TRIS", {"pos": ((-1, -1), (3, -1), (-1, 3))})
     gpu.state.color_mask_set(False, False, False, False)
     gpu.state.depth_test_set("ALWAYS")

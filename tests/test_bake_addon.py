@@ -295,7 +295,8 @@ def test_cycles_render_of_the_bake_matches_the_sdf_engine(tmp_path):
         world.use_nodes = True
         world.node_tree.nodes["Background"].inputs["Color"].default_value = (1, 1, 1, 1)
         world.node_tree.nodes["Background"].inputs["Strength"].default_value = 1.0
-        sc.render.image_settings.media_type = "MULTI_LAYER_IMAGE"
+        if hasattr(sc.render.image_settings, "media_type"):  # Blender 5.0+ asks for it first
+            sc.render.image_settings.media_type = "MULTI_LAYER_IMAGE"
         sc.render.image_settings.file_format = "OPEN_EXR_MULTILAYER"  # linear, as the SDF image
         sc.render.filepath = os.path.join(tmp, "cycles.exr")
         bpy.ops.render.render(write_still=True)

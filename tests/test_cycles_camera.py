@@ -83,7 +83,8 @@ def build_scene():
     mod = bite_mesh.modifiers.new("Bite", "BOOLEAN")
     mod.operation = "DIFFERENCE"
     mod.object = cutter
-    mod.solver = "MANIFOLD"  # both operands are closed manifolds; seconds faster than EXACT
+    # both operands are closed manifolds; MANIFOLD (Blender 4.5+) is seconds faster than EXACT
+    mod.solver = "MANIFOLD" if "MANIFOLD" in {i.identifier for i in mod.bl_rna.properties["solver"].enum_items} else "EXACT"
 
     data = bpy.data.cameras.new("Cam")
     cam = bpy.data.objects.new("Cam", data)
@@ -144,7 +145,8 @@ def render_depth(scene, engine, path):
     s.color_depth = "32"
     # One part for all passes: Blender 5.0 cannot write the multi-part file when the pixel
     # aspect is not 1 ("Conflicting attributes ... pixelAspectRatio").
-    s.use_exr_interleave = True
+    if hasattr(s, "use_exr_interleave"):  # Blender 5.0+: one part, as 4.x writes it anyway
+        s.use_exr_interleave = True
     bpy.ops.render.render(write_still=True)
     return read_exr(path)["Depth.Z"]
 
@@ -361,7 +363,9 @@ def render_color(scene, engine, path):
     s = r.image_settings
     if hasattr(s, "media_type"):
         s.media_type = "MULTI_LAYER_IMAGE"
-    s.file_format, s.color_depth, s.use_exr_interleave = "OPEN_EXR_MULTILAYER", "32", True
+    s.file_format, s.color_depth = "OPEN_EXR_MULTILAYER", "32"
+    if hasattr(s, "use_exr_interleave"):  # Blender 5.0+
+        s.use_exr_interleave = True
     bpy.ops.render.render(write_still=True)
     return read_exr(path)["Combined.R"][::-1]
 
@@ -412,6 +416,8 @@ def test_unsupported_panoramas_are_reported_not_drawn(scene, tmp_path, kind):
     from sdf_raymarch.addon import ids
     d = cam_data(scene)
     d.type = "PANO"
+    if kind not in {i.identifier for i in d.bl_rna.properties["panorama_type"].enum_items}:
+        pytest.skip(f"Blender {bpy.app.version_string} has no {kind} panorama")
     d.panorama_type = kind
     with pytest.raises(RuntimeError, match=f"panoramic camera type {kind} is not supported"):
         render_depth(scene, ids.ENGINE, tmp_path / "unsupported.exr")

@@ -155,3 +155,45 @@ def test_depth_of_field_keeps_the_plane_of_focus_sharp(renderer):
     assert diff < 0.05
     diff = max(abs(a - b) for a, b in zip(ball_at(8.0, {}).color, ball_at(8.0, lens).color))
     assert diff > 0.1
+
+
+def around_the_camera():
+    """Shapes all around a camera at the origin, so that every part of a panorama shows
+    something different."""
+    g = Graph()
+    names = [g.add(f"s{i}", "sphere", center=[3.0 * math.cos(a), 3.0 * math.sin(a), 0.6 * (i % 3 - 1)],
+                   radius=0.4 + 0.15 * i)
+             for i, a in enumerate(k * math.pi / 3 for k in range(6))]
+    out = g.add("floor", "box", center=[0.0, 0.0, -1.5], half_size=[6.0, 6.0, 0.1])
+    for i, name in enumerate(names):
+        out = g.add(f"u{i}", "union", a=out, b=name)
+    g.output = out
+    return g
+
+
+@pytest.mark.parametrize("kind", ["EQUIRECTANGULAR", "FISHEYE_EQUISOLID"])
+def test_a_panorama_in_a_camera_frame_is_the_camera_image(renderer, kind):
+    """A viewport in camera view draws the camera's image inside the camera frame (Panorama.frame):
+    the frame's pixels equal a render of the camera at the frame's size, and the projection
+    carries on outside the frame."""
+    section = {"type": "panoramic", "panorama_type": kind, "location": [0.0, 0.0, 0.0],
+               "rotation": [math.pi / 2, 0.0, 0.3], "sensor_width": 36.0, "fisheye_lens": 8.0}
+    g = around_the_camera()
+    g.sections["camera"] = section
+    fw, fh, x0, y0, vw, vh = 32, 20, 9, 7, 52, 36
+    alone = renderer.render(g, fw, fh, camera=camera_mod.from_section(section, fw, fh), **QUIET)
+    framed_cam = camera_mod.from_section(section, fw, fh)
+    framed_cam.panorama.frame = (float(x0), float(y0), float(fw), float(fh))
+    framed_cam = camera_mod.from_dict(camera_mod.to_dict(framed_cam))  # as the render process gets it
+    framed = renderer.render(g, vw, vh, camera=framed_cam, **QUIET)
+    worst = max(abs(a - b) for y in range(fh) for x in range(fw)
+                for a, b in zip(alone.pixel(x, y), framed.pixel(x + x0, y + y0)))
+    assert worst < 1e-4, worst
+    outside = [framed.pixel(x, y) for y in range(vh) for x in range(vw)
+               if not (x0 <= x < x0 + fw and y0 <= y < y0 + fh)]
+    if kind == "EQUIRECTANGULAR":
+        # not a copy of the frame's edge: the view goes on past it
+        assert len(set(outside)) > 20
+    else:
+        # past the fisheye's circle, which fits the frame's width, nothing but background
+        assert len(set(outside)) == 1

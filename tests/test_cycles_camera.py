@@ -494,3 +494,71 @@ def test_stereoscopy_is_reported(scene, tmp_path, capfd):
     scene.render.engine = ids.ENGINE
     bpy.ops.render.render()
     assert "stereoscopy is not supported" in capfd.readouterr().out
+
+
+def camera_view(scene, region_size, frame):
+    """A stand-in for a 3D viewport in camera view (Blender's RegionView3D needs a window): its
+    view is the camera's, and its window matrix puts the camera's image at `frame` (x, y, width,
+    height in region pixels), as the camera view's zoom and pan do."""
+    from types import SimpleNamespace
+    from mathutils import Matrix
+    W, H = region_size
+    x0, y0, fw, fh = frame
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    cam = scene.camera
+    proj = cam.calc_matrix_camera(depsgraph, x=int(fw), y=int(fh))
+    to_region = Matrix(((fw / W, 0, 0, (x0 + fw / 2) / (W / 2) - 1), (0, fh / H, 0, (y0 + fh / 2) / (H / 2) - 1),
+                        (0, 0, 1, 0), (0, 0, 0, 1)))
+    view = cam.matrix_world.normalized().inverted()
+    window = to_region @ proj
+    rv3d = SimpleNamespace(view_matrix=view, window_matrix=window, perspective_matrix=window @ view,
+                           is_perspective=cam.data.type != "ORTHO", view_perspective="CAMERA")
+    return depsgraph, SimpleNamespace(width=W, height=H), rv3d
+
+
+@pytest.mark.parametrize("kind", ["PERSP", "PANO"])
+def test_camera_view_finds_the_camera_frame(scene, kind):
+    from sdf_raymarch.addon.render import scene_camera
+    scene.render.resolution_x, scene.render.resolution_y = 160, 100
+    cam_data(scene).type = kind
+    if kind == "PANO":
+        cam_data(scene).panorama_type = "FISHEYE_EQUISOLID"
+    bpy.context.view_layer.update()
+    frame = (10.0, 25.0, 64.0, 40.0)
+    depsgraph, region, rv3d = camera_view(scene, (100, 80), frame)
+    assert scene_camera.camera_frame(scene, scene.camera, region, rv3d) == pytest.approx(frame, abs=1e-3)
+
+
+def test_camera_view_draws_a_panoramic_camera_inside_its_frame(scene):
+    """In camera view a panoramic camera is drawn as F12 draws it, fitted to the camera frame
+    (a view matrix would draw it as a perspective camera)."""
+    from sdf_raymarch.addon.render import scene_camera
+    scene.render.resolution_x, scene.render.resolution_y = 160, 100
+    cam_data(scene).type = "PANO"
+    cam_data(scene).panorama_type = "FISHEYE_EQUISOLID"
+    cam_data(scene).fisheye_lens = 7.0
+    bpy.context.view_layer.update()
+    frame = (10.0, 25.0, 64.0, 40.0)
+    depsgraph, region, rv3d = camera_view(scene, (100, 80), frame)
+    got = scene_camera.view_camera(depsgraph, region, rv3d)
+    f12 = scene_camera.blender_camera(depsgraph, scene.camera, 64, 40)
+    assert got.panorama is not None and got.panorama.frame == pytest.approx(frame, abs=1e-3)
+    assert got.panorama.kind == f12.panorama.kind
+    assert got.panorama.params == pytest.approx(f12.panorama.params, rel=1e-4)
+    assert [v for r in got.view for v in r] == pytest.approx([v for r in f12.view for v in r], abs=1e-6)
+
+
+def test_camera_view_keeps_the_view_and_adds_the_cameras_depth_of_field(scene):
+    from sdf_raymarch.addon.render import scene_camera
+    d = cam_data(scene)
+    d.type = "PERSP"
+    d.dof.use_dof, d.dof.focus_distance, d.dof.aperture_fstop = True, 6.0, 0.8
+    bpy.context.view_layer.update()
+    depsgraph, region, rv3d = camera_view(scene, (100, 80), (10.0, 25.0, 64.0, 40.0))
+    got = scene_camera.view_camera(depsgraph, region, rv3d)
+    assert got.panorama is None
+    assert [v for r in got.projection for v in r] == pytest.approx([v for r in rv3d.window_matrix for v in r])
+    assert got.aperture is not None and got.aperture.focus == pytest.approx(6.0)
+    assert got.aperture.radius == pytest.approx(d.lens * 1e-3 / (2 * 0.8))
+    rv3d.view_perspective = "PERSP"  # the free view: no lens of any camera
+    assert scene_camera.view_camera(depsgraph, region, rv3d).aperture is None

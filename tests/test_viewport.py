@@ -384,7 +384,8 @@ def steps():
     t0 = time.monotonic()
     svc.send({"op": "render", "channel": "bare", "job": svc.new_job(), "graph": s.graph_key,
               "settings": dict(s.settings, samples=1), "interactive": True, "tile": 512,
-              "camera": vp.camera_mod.to_dict(vp.viewport_camera(space.region_3d)),
+              "camera": vp.camera_mod.to_dict(module("addon.render.scene_camera").view_camera(
+                  bpy.context.evaluated_depsgraph_get(), region, space.region_3d)),
               "width": region.width, "height": region.height})
     got = []
     def image():

@@ -11,12 +11,8 @@ from ...glsl.render import renderer as renderer_mod
 from ...glsl.service import client as client_mod
 from ...sdf_nodes import SceneError
 from .. import api, ids
-from ..scene_settings import focus_distance
 from . import gl_context, service, viewport
-
-
-def rows(matrix):
-    return tuple(tuple(float(matrix[r][c]) for c in range(4)) for r in range(4))
+from .scene_camera import blender_camera, camera_notes
 
 
 def frame_graph(scene, depsgraph=None, preview=False):
@@ -24,51 +20,6 @@ def frame_graph(scene, depsgraph=None, preview=False):
     message."""
     graph, _ = api.render_graph(scene, depsgraph, preview)
     return graph.check()
-
-
-def blender_camera(depsgraph, camera_obj, width, height, pixel_aspect=(1.0, 1.0)):
-    """The scene camera exactly as Blender projects it (sensor fit, shift, clipping, ortho,
-    the render's pixel aspect, which frames the image as Blender's calc_matrix_camera does),
-    its depth of field and panoramic projections as Cycles renders them. Raises SceneError for
-    a camera the renderer cannot draw, rather than drawing another one."""
-    data = camera_obj.data
-    # The object's scale is not the camera's: Blender's renderers normalise the matrix
-    # (BKE_camera_multiview_model_matrix, Cycles' transform_clear_scale), so a camera scaled 2x
-    # frames and measures depth as an unscaled one.
-    world = camera_obj.matrix_world.normalized()
-    view, location = rows(world.inverted()), tuple(world.translation)
-    lens = None
-    if data.dof.use_dof:
-        d = data.dof
-        lens = camera_mod.aperture(data.type == "ORTHO", data.lens, d.aperture_fstop, focus_distance(camera_obj),
-                                   d.aperture_blades, d.aperture_rotation, d.aperture_ratio)
-    if data.type == "PANO":
-        try:
-            pano = camera_mod.panorama(
-                data.panorama_type, width, height, (data.clip_start, data.clip_end), data.fisheye_fov, data.fisheye_lens,
-                (data.latitude_min, data.latitude_max), (data.longitude_min, data.longitude_max),
-                (data.sensor_width, data.sensor_height), data.sensor_fit, (data.shift_x, data.shift_y), pixel_aspect)
-        except ValueError as e:
-            raise SceneError(f"camera '{camera_obj.name}': {e}") from None
-        return camera_mod.Camera(view, camera_mod.IDENTITY, location, False, pano, lens)
-    if data.type not in ("PERSP", "ORTHO"):
-        raise SceneError(f"camera '{camera_obj.name}': camera type {data.type} is not supported "
-                         "(perspective, orthographic and panoramic cameras are)")
-    proj = camera_obj.calc_matrix_camera(depsgraph, x=width, y=height,
-                                         scale_x=float(pixel_aspect[0]), scale_y=float(pixel_aspect[1]))
-    return camera_mod.Camera(view, rows(proj), location, data.type == "ORTHO", None, lens)
-
-
-def camera_notes(scene, camera_obj, settings):
-    """What the render's report should say about the camera: settings drawn differently from
-    Blender's own renderers, each one line."""
-    notes = []
-    if camera_obj.data.dof.use_dof and int(settings.get("samples", 1)) < 2:
-        notes.append("depth of field takes one lens sample per pixel at 1 sample: the blur is noise; "
-                     "raise Samples in the SDF Raymarch panel")
-    if scene.render.use_multiview:
-        notes.append("stereoscopy is not supported: every view is rendered from the camera itself")
-    return notes
 
 
 class SdfRenderEngine(bpy.types.RenderEngine):

@@ -25,7 +25,8 @@ import gpu
 from gpu_extras.batch import batch_for_shader
 
 from ...glsl.render import camera as camera_mod
-from . import service
+from ...sdf_nodes import SceneError
+from . import scene_camera, service
 
 SHADER_DIR = os.path.dirname(os.path.abspath(__file__))  # depth_vert.glsl, depth_frag.glsl beside this file
 _channels = itertools.count(1)
@@ -124,6 +125,7 @@ class ViewportState:
         self.frame = None
         self.error = None            # a problem with the scene (view_update)
         self.render_error = None     # a problem rendering it (the render process)
+        self.camera_error = None     # a scene camera the renderer cannot draw (camera view)
         self.graph = None
         self.graph_key = None        # the graph as JSON text: compared, and sent as it is
         self.settings = None
@@ -165,15 +167,7 @@ def view_key(region, rv3d):
     return (region.width, region.height, tuple(tuple(r) for r in rv3d.perspective_matrix))
 
 
-def viewport_camera(rv3d):
-    view = rv3d.view_matrix
-    inv = view.inverted()
-    return camera_mod.Camera(tuple(tuple(float(v) for v in row) for row in view),
-                             tuple(tuple(float(v) for v in row) for row in rv3d.window_matrix),
-                             tuple(inv.translation), not rv3d.is_perspective)
-
-
-def request_frame(state, context, vs):
+def request_frame(state, context, depsgraph, vs):
     """Send a job when the scene, the view or the viewport settings changed since the last
     one; the process takes it between two draws of the one before. Paused: nothing is sent,
     the job under way is stopped and the last picture stays."""
@@ -189,7 +183,10 @@ def request_frame(state, context, vs):
             state.submitted_key = None  # resumed: the view is sent again
         return
     state.paused = False
-    key = (state.graph_key, view_key(region, rv3d), vs["samples"], vs["lowest"])
+    camera = camera_mod.to_dict(scene_camera.view_camera(depsgraph, region, rv3d))
+    # The camera is in the key as well as the view: in camera view, editing the camera's
+    # lens, panorama or focus changes the picture without moving the view.
+    key = (state.graph_key, view_key(region, rv3d), repr(camera), vs["samples"], vs["lowest"])
     if key == state.submitted_key:
         return
     state.submitted_key = key
@@ -199,7 +196,7 @@ def request_frame(state, context, vs):
     state.status = None
     svc.send({"op": "view", "channel": state.channel, "job": state.job, "graph": state.graph_key,
               "base_dir": state.graph.base_dir, "settings": state.settings,
-              "camera": camera_mod.to_dict(viewport_camera(rv3d)),
+              "camera": camera,
               "width": region.width, "height": region.height, "samples": vs["samples"],
               "budget": vs["budget"], "lowest": vs["lowest"]})
 
@@ -270,16 +267,19 @@ def draw(state, engine, context, depsgraph):
     vs = viewport_settings(scene)
     try:
         take_events(state, accept=not vs["pause"])
-        request_frame(state, context, vs)
+        request_frame(state, context, depsgraph, vs)
+        state.camera_error = None
     except service.ServiceError as e:
         state.render_error = f"SDF Raymarch: {e}"
+    except SceneError as e:  # a camera the renderer cannot draw: the last picture stays
+        state.camera_error = f"SDF Raymarch: {e}"
     region = context.region
     if state.frame is not None:
         draw_frame(engine, scene, state.frame, region, context.region_data)
     engine.update_stats("", status_text(state))
     # A problem with the scene (view_update) outranks one with rendering it (the process); a
     # picture that arrives later says nothing about either, so neither is cleared by it.
-    message = state.error or state.render_error
+    message = state.error or state.camera_error or state.render_error
     if message:
         draw_message(region, message)
     elif state.frame is None:

@@ -28,11 +28,16 @@ class Panorama:
     FISHEYE_EQUIDISTANT  params = (fov, 0, 0, 0)
     FISHEYE_EQUISOLID    params = (lens mm, fov, sensor width mm, sensor height mm), the sensor
                          fitted to the image as Cycles fits it
-    shift moves the image over the projection, in units of the image's width and height."""
+    shift moves the image over the projection, in units of the image's width and height.
+    frame: where the camera's image lies in the drawn one, (x, y, width, height) in pixels from
+    the lower left, for a viewport in camera view whose camera frame is a rectangle inside the
+    view (outside it the projection carries on, as Cycles' viewport draws it); None: the whole
+    image is the camera's."""
     kind: str
     params: tuple
     shift: tuple = (0.0, 0.0)
     clip: tuple = (0.01, 1000.0)  # spherical: distances from the camera along each ray
+    frame: tuple = None
 
 
 @dataclass
@@ -324,6 +329,7 @@ def from_dict(d):
     pano, lens = d.get("panorama"), d.get("aperture")
     return Camera(tuple(map(tuple, d["view"])), tuple(map(tuple, d["projection"])), tuple(d["location"]),
                   bool(d.get("ortho", False)),
-                  Panorama(pano["kind"], tuple(pano["params"]), tuple(pano["shift"]), tuple(pano["clip"]))
+                  Panorama(pano["kind"], tuple(pano["params"]), tuple(pano["shift"]), tuple(pano["clip"]),
+                           tuple(pano["frame"]) if pano.get("frame") else None)
                   if pano else None,
                   Aperture(**lens) if lens else None)

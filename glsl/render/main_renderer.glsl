@@ -13,6 +13,7 @@ uniform int uCamType;          // CAMERA_TYPE_PANORAMIC, or another type: the pr
 uniform int uPanoType;         // CAMERA_PANORAMA_TYPE_*: which panorama
 uniform vec4 uPano;            // the panorama's parameters (glsl/render/camera.py Panorama)
 uniform vec2 uPanoShift;       // shift_x, shift_y of a panorama, in image widths and heights
+uniform vec4 uPanoFrame;       // the camera's image in this one (x, y, width, height px); width 0: all of it
 uniform vec4 uDof;             // aperture radius (m; 0: a pinhole), focus distance (m), blades, rotation
 uniform float uDofInvRatio;    // 1 / aperture ratio: the bokeh's horizontal squeeze
 uniform vec2 uResolution;      // the whole image, in pixels
@@ -73,7 +74,8 @@ Ray cameraRay(vec2 pixel) {
             tMax = (uClip.y - uClip.x) * zInv;
         }
     } else {
-        D = panoramaDirection(uPanoType, uPano, pixel / uResolution + uPanoShift);
+        vec4 frame = uPanoFrame.z > 0.0 ? uPanoFrame : vec4(0.0, 0.0, uResolution);
+        D = panoramaDirection(uPanoType, uPano, (pixel - frame.xy) / frame.zw + uPanoShift);
         if (D == vec3(0.0)) {
             // outside the fisheye's circle: a ray that ends before it starts, a miss
             Ray none;

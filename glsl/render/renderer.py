@@ -221,6 +221,7 @@ def camera_uniforms(cam):
         "uPanoType": settings_mod.enum_code("camera", "panorama_type", pano.kind) if pano is not None else 0,
         "uPano": tuple(pano.params) if pano is not None else (0.0, 0.0, 0.0, 0.0),
         "uPanoShift": tuple(pano.shift) if pano is not None else (0.0, 0.0),
+        "uPanoFrame": tuple(float(x) for x in pano.frame) if pano is not None and pano.frame else (0.0, 0.0, 0.0, 0.0),
         "uDof": (lens.radius, lens.focus, float(lens.blades), lens.rotation) if lens is not None and lens.radius > 0
                 else (0.0, 0.0, 0.0, 0.0),
         "uDofInvRatio": 1.0 / lens.ratio if lens is not None else 1.0,

@@ -74,8 +74,12 @@ def test_a_view_job_refines_to_the_renderers_image(service, renderer):
     view_job(service, graph, 120, 68, samples=2)
     events = collect(service, "v", lambda e: e["type"] == "frame" and e["final"])
     frames = [e for e in events if e["type"] == "frame"]
-    assert [f["seq"] for f in frames] == list(range(1, len(frames) + 1))
-    assert frames[0]["stride"] > 1 and frames[-1]["stride"] == 1 and frames[-1]["sample"] == 2
+    # Pictures in the order drawn; one the client had not taken when a newer one came is given
+    # back unseen (only the newest matters), so under load a number may be missing.
+    seqs = [f["seq"] for f in frames]
+    assert seqs == sorted(set(seqs))
+    assert frames[-1]["stride"] == 1 and frames[-1]["sample"] == 2 and frames[-1]["passes"] > 2
+    assert frames[0]["stride"] > 1 or frames[0]["seq"] > 1  # coarse first, unless it went unseen
     assert frames[0]["depth"] is not None
     last = frames[-1]
     color = pixels(service, last)
@@ -83,6 +87,32 @@ def test_a_view_job_refines_to_the_renderers_image(service, renderer):
     assert max(abs(a - b) for a, b in zip(color, ref.color)) < 1e-5
     service.release(last["seg"])
     assert service.hello["python"][:2] == list(sys.version_info[:2])
+
+
+def test_a_picture_that_brings_no_depth_keeps_the_one_that_has_it(service):
+    """Pictures nobody took are given back when a newer one comes, except the last one with a
+    depth when the newer one has none (sample passes do not send the depth again): a viewport
+    that reads seldom still gets the full-resolution depth for Blender's overlays."""
+    graph = demos.load("seed_subtraction")
+    job = view_job(service, graph, 64, 36, samples=4)
+    full_depth_seen = False
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        time.sleep(1.0)  # a slow reader: several pictures arrive between two reads
+        batch = [e for e in service.events("v") if e["type"] == "frame"]
+        final = [e for e in batch if e["final"]]
+        if final:
+            assert batch[-1] is final[0] and final[0]["depth"] is None
+            assert len(batch) <= 2
+            with_depth = [e for e in batch[:-1] if e["depth"] is not None and e["stride"] == 1 and e["job"] == job]
+            assert full_depth_seen or with_depth, [(e["seq"], e["stride"], e["depth"]) for e in batch]
+            for e in batch:
+                service.release(e["seg"])
+            return
+        full_depth_seen |= any(e["depth"] is not None and e["stride"] == 1 for e in batch)
+        for e in batch:
+            service.release(e["seg"])
+    raise AssertionError("no final picture")
 
 
 def test_the_newest_view_wins_and_no_older_picture_follows_a_newer_one(service):

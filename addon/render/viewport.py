@@ -72,7 +72,7 @@ class Frame:
     """A picture from the render process as GPU textures on Blender's side: the lattice of
     every stride-th pixel of a full x full_h view, packed (width x height)."""
 
-    def __init__(self, svc, msg, previous=None):
+    def __init__(self, svc, msg, previous=None, depth_msg=None):
         t0 = time.perf_counter()
         w, h = msg["width"], msg["height"]
         self.msg = msg
@@ -82,10 +82,14 @@ class Frame:
         self.full = tuple(msg["full"])
         fmt = os.environ.get("SDF_RAYMARCH_VIEWPORT_FORMAT", "RGBA16F")
         self.color = _texture(svc, msg["seg"], msg["color"], (w, h), fmt, 4 * w * h)
+        # Samples do not move the surface: a sample pass brings no depth, its job's last
+        # lattice picture has it (depth_msg, when that one was never shown) or the one shown.
         if msg["depth"] is not None:
             self.depth = _texture(svc, msg["seg"], msg["depth"], (w, h), "R32F", w * h)
-        elif previous is not None and (previous.width, previous.height) == (w, h):
-            self.depth = previous.depth  # samples do not move the surface: the same depth
+        elif depth_msg is not None:
+            self.depth = _texture(svc, depth_msg["seg"], depth_msg["depth"], (w, h), "R32F", w * h)
+        elif previous is not None and (previous.job, previous.width, previous.height) == (self.job, w, h):
+            self.depth = previous.depth
         else:
             self.depth = gpu.types.GPUTexture((w, h), format="R32F")
         self.upload = time.perf_counter() - t0
@@ -206,13 +210,11 @@ def take_events(state, accept=True):
     newer than the one shown; none while paused), give every other back, note statuses and
     errors."""
     svc = service.get()
-    newest = None
+    frames = []
     for e in svc.events(state.channel):
         kind = e.get("type")
         if kind == "frame":
-            if newest is not None:
-                svc.release(newest["seg"])
-            newest = e
+            frames.append(e)
         elif kind == "status" and e.get("job") == state.job:
             state.status = e.get("text")
         elif kind == "error" and e.get("job") == state.job:
@@ -221,23 +223,38 @@ def take_events(state, accept=True):
         elif kind == "exit":
             state.render_error = f"SDF Raymarch: {e['message']}"
             state.submitted_key = None  # the next draw sends the view to a new process
-    if newest is None:
+    if not frames:
         return
-    if not accept:  # paused: the last picture stays, whatever was still on its way
+    newest = frames[-1]
+    # A sample pass brings no depth: the last lattice picture of its job has it.
+    depth_msg = None
+    if newest.get("depth") is None:
+        depth_msg = next((e for e in reversed(frames[:-1]) if e.get("depth") is not None
+                          and (e["job"], e["width"], e["height"]) == (newest["job"], newest["width"], newest["height"])),
+                         None)
+    for e in frames[:-1]:
+        if e is not depth_msg:
+            svc.release(e["seg"])
+    try:
+        take_frame(state, svc, newest, depth_msg, accept)
+    finally:
         svc.release(newest["seg"])
+        if depth_msg is not None:
+            svc.release(depth_msg["seg"])
+
+
+def take_frame(state, svc, newest, depth_msg, accept):
+    """Upload the newest picture unless paused or older than the one shown."""
+    if not accept:  # paused: the last picture stays, whatever was still on its way
         return
     shown = state.frame
     if shown is not None and (newest["job"], newest["seq"]) <= (shown.job, shown.seq):
-        svc.release(newest["seg"])  # never an older picture after a newer one
-        return
-    try:
-        state.frame = Frame(svc, newest, shown)
-        state.frames_shown += 1
-        state.shown.append((newest["job"], newest["seq"]))
-        if newest["job"] == state.job and state.first_shown is None:
-            state.first_shown = time.monotonic()
-    finally:
-        svc.release(newest["seg"])
+        return  # never an older picture after a newer one
+    state.frame = Frame(svc, newest, shown, depth_msg)
+    state.frames_shown += 1
+    state.shown.append((newest["job"], newest["seq"]))
+    if newest["job"] == state.job and state.first_shown is None:
+        state.first_shown = time.monotonic()
     if state.render_error and newest["job"] == state.job:
         state.render_error = None  # the newest job renders: whatever failed before is fixed
     state.status = None

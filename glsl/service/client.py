@@ -259,7 +259,15 @@ class RenderService:
                 # gives its memory back now, so a viewport that is not drawn never holds more
                 # than one segment.
                 stale = [e for e in q if e.get("type") == "frame"]
+                # A sample pass sends no depth (samples do not move the surface): the newest
+                # older picture of its job that has one stays, for its depth.
+                depth = None
+                if m.get("depth") is None:
+                    depth = next((e for e in reversed(stale)
+                                  if e.get("depth") is not None and e.get("job") == m.get("job")), None)
                 for e in stale:
+                    if e is depth:
+                        continue
                     q.remove(e)
                     self._release_locked(e.get("seg"))
             q.append(m)

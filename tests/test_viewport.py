@@ -169,7 +169,7 @@ def steps():
     tree = scene.sdf_raymarch.tree
     ball = next(n for n in tree.nodes if getattr(n, "sdf_type", "") == "sphere")
     g.record("radius_before", ball.sdf_radius)
-    ball.sdf_radius = ball.sdf_radius * 0.6
+    ball.sdf_radius = r_after = ball.sdf_radius * 0.6
     g.record("radius_after", ball.sdf_radius)
     yield 0.5
     g.record("converged_2", (yield from wait_for(converged, 90)))
@@ -196,6 +196,23 @@ def steps():
     ball.sdf_radius = -1.0            # a bad value: a message, and the last good frame stays
     yield 3.0
     g.screenshot("error")
+    # A panoramic camera in camera view: its own projection inside the camera frame.
+    ball.sdf_radius = r_after
+    cam = scene.camera.data
+    cam.type = "PANO"
+    cam.panorama_type = "EQUIRECTANGULAR"
+    cam.latitude_min, cam.latitude_max = -1.0, 0.6
+    cam.longitude_min, cam.longitude_max = -1.6, 1.6
+    yield 0.5
+    g.record("converged_5", (yield from wait_for(converged, 120)))
+    g.screenshot("panorama")
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    sc = module("addon.render.scene_camera")
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    g.record("view_panorama", view_state(area))
+    g.record("panorama_frame", sc.camera_frame(scene, scene.camera, region, r3d))
+    g.record("panorama_camera", module("addon.render.viewport").camera_mod.to_dict(
+        sc.view_camera(depsgraph, region, r3d)))
 
 g.run(steps)
 '''
@@ -210,13 +227,16 @@ def crop_region(img, view, window_size):
     return [[img.pixel(x0 + x, top + y)[:3] for x in range(w)] for y in range(h)]
 
 
-def reference(graph, view, radius=None, samples=1, renderer=None):
-    """The project's renderer drawing the same view: sRGB bytes, top row first."""
+def reference(graph, view, radius=None, samples=1, renderer=None, camera=None):
+    """The project's renderer drawing the same view (or `camera`, as camera.to_dict gives it):
+    sRGB bytes, top row first."""
     from glsl.render import camera as camera_mod
     from glsl.render.renderer import Renderer
     w, h = view["width"], view["height"]
     cam = camera_mod.Camera(tuple(map(tuple, view["view"])), tuple(map(tuple, view["window"])),
                             (0.0, 0.0, 0.0))
+    if camera is not None:
+        cam = camera_mod.from_dict(camera)
     if radius is not None:
         ball = next(n for n in graph.nodes.values() if n.type == "sphere")
         ball.params["radius"] = radius
@@ -322,6 +342,30 @@ def test_viewport_draws_the_sdf_live_and_matches_the_renderer():
     reddish = sum(1 for row in top for p in row if p[0] > 180 and p[1] < 130 and p[2] < 130)
     assert reddish > 50, reddish
     assert compare(err, cam)[0] < 1.0  # below the message, the same picture
+
+    # A panoramic camera in camera view: the picture inside the camera frame is the
+    # renderer's image of that camera fitted to the frame, and the frame is where Blender
+    # draws it (Blender darkens what lies outside it: just outside, the screenshot is darker
+    # than the renderer's picture; just inside, it is the same).
+    assert r.data["converged_5"]
+    v = r.data["view_panorama"]
+    x0, y0, fw, fh = r.data["panorama_frame"]
+    pano = crop_region(read_png(r.screenshots["panorama"]), v, size)
+    ref_p, _ = reference(graph, v, radius=r.data["radius_after"], samples=samples,
+                         camera=r.data["panorama_camera"])
+    top = v["height"] - (y0 + fh)  # the frame's top row, counted from the top
+    inside = [(x, y) for y in range(round(top) + 3, round(top + fh) - 3, 3)
+              for x in range(round(x0) + 3, round(x0 + fw) - 3, 3)]
+    d_in = [max(abs(a - b) for a, b in zip(pano[y][x], ref_p[y][x])) for x, y in inside]
+    assert sum(d_in) / len(d_in) < 3.0 and sum(d > 12 for d in d_in) < 0.05 * len(d_in)
+    rim = [(round(x0) - 3, y) for y in range(round(top) + 3, round(top + fh) - 3, 3) if round(x0) - 3 >= 0]
+    rim += [(round(x0 + fw) + 2, y) for y in range(round(top) + 3, round(top + fh) - 3, 3)
+            if round(x0 + fw) + 2 < v["width"]]
+    assert rim
+    darker = sum(sum(pano[y][x]) < 0.8 * sum(ref_p[y][x]) for x, y in rim)
+    assert darker > 0.9 * len(rim), (darker, len(rim))
+    # and it is not the perspective picture of the same camera
+    assert compare(pano, crop_region(read_png(r.screenshots["camera"]), r.data["view_camera"], size))[0] > 3.0
 
     # Nothing renders while nothing changes.
     log = r.log

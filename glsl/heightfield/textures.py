@@ -266,7 +266,8 @@ class Textures:
         """The fragment programs of the map passes: "cones", "corners", "reach"."""
         if name not in self._programs:
             if name == "cones":
-                parts = [library.functions()["hfValue"], library.read("heightfield/cones.glsl")]
+                parts = [library.functions()[n] for n in library.closure(["hfValue"])]
+                parts.append(library.read("heightfield/cones.glsl"))
             else:
                 parts = [f"#define HF_{name.upper()} 1", library.read("heightfield/reach.glsl")]
             prog = self.ctx.program(vertex_shader=VERTEX_SHADER, fragment_shader="\n".join([GLSL_VERSION] + parts))

@@ -11,6 +11,15 @@
 // hooks) and return a t before which the ray does not touch the heightfield: the hit, found
 // from above, or 1e20 when the ray misses it.
 
+// The grid cell of texel coordinates uv, clamped to an n-texel grid: its lower and upper
+// corners (the same texel where the grid is one texel wide) and the fraction across it.
+vec2 hfBilinearCell(ivec2 n, vec2 uv, out ivec2 i0, out ivec2 i1) {
+    vec2 c = clamp(uv, vec2(0.0), vec2(n - 1));
+    i0 = clamp(ivec2(floor(c)), ivec2(0), max(n - 2, ivec2(0)));
+    i1 = min(i0 + 1, n - 1);
+    return c - vec2(i0);
+}
+
 // Bilinear value at texel coordinates uv, clamped to the grid: four texelFetch and the same
 // arithmetic as HeightGrid.sample in Python, so the CPU oracle and the GPU agree. Hardware
 // filtering would do it in one fetch, but with the weights quantised (8 bits on most GPUs),
@@ -27,11 +36,8 @@ float hfValue(sampler2D tex, vec2 uv) {
 #ifdef SDF_COUNT_FETCHES
     sdfFetches += 1;
 #endif
-    ivec2 n = textureSize(tex, 0);
-    vec2 c = clamp(uv, vec2(0.0), vec2(n - 1));
-    ivec2 i0 = clamp(ivec2(floor(c)), ivec2(0), max(n - 2, ivec2(0)));
-    ivec2 i1 = min(i0 + 1, n - 1);
-    vec2 f = c - vec2(i0);
+    ivec2 i0, i1;
+    vec2 f = hfBilinearCell(textureSize(tex, 0), uv, i0, i1);
     float a = HF_TEXEL(texelFetch(tex, i0, 0));
     float b = HF_TEXEL(texelFetch(tex, ivec2(i1.x, i0.y), 0));
     float d = HF_TEXEL(texelFetch(tex, ivec2(i0.x, i1.y), 0));
@@ -222,11 +228,8 @@ vec2 hfConeValue(sampler2D cones, vec2 uv, float scale) {
 #ifdef SDF_RAY_LOOKUPS
     sdfRayLookups += 1;
 #endif
-    ivec2 n = textureSize(cones, 0);
-    vec2 c = clamp(uv, vec2(0.0), vec2(n - 1));
-    ivec2 i0 = clamp(ivec2(floor(c)), ivec2(0), max(n - 2, ivec2(0)));
-    ivec2 i1 = min(i0 + 1, n - 1);
-    vec2 f = c - vec2(i0);
+    ivec2 i0, i1;
+    vec2 f = hfBilinearCell(textureSize(cones, 0), uv, i0, i1);
     vec2 a = texelFetch(cones, i0, 0).rg;
     vec2 b = texelFetch(cones, ivec2(i1.x, i0.y), 0).rg;
     vec2 d = texelFetch(cones, ivec2(i0.x, i1.y), 0).rg;

@@ -228,6 +228,32 @@ def camera_uniforms(cam):
     }
 
 
+def draw_tiles(frame, tile=DEFAULT_TILE):
+    """Draw a prepared Frame in tiles of at most tile x tile pixels into one Image. A generator:
+    it yields (image, tiles done, tiles in all) before the first tile and after each, so that
+    the caller reports progress, cancels (by stopping) or hands control back between two tiles;
+    image.timings sums the tiles' GPU and readback time."""
+    width, height = frame.width, frame.height
+    tile = max(16, int(tile))
+    tw, th = min(tile, width), min(tile, height)
+    planes = [array("f", bytes(16 * width * height)) for _ in range(3)]
+    tiles = [(x, y) for y in range(0, height, th) for x in range(0, width, tw)]
+    image = Image(width, height, planes[0], planes[1], planes[2],
+                  "linear" if frame.settings["view"] == "beauty" else "display", frame.warnings)
+    image.timings = {"render": 0.0, "readback": 0.0}
+    yield image, 0, len(tiles)
+    for n, (x, y) in enumerate(tiles):
+        w, h = min(tw, width - x), min(th, height - y)
+        data = frame.draw(x, y, w, h, fbo_size=(tw, th))
+        for plane, tile_plane in zip(planes, data):
+            for row in range(h):
+                dst = 4 * ((y + row) * width + x)
+                plane[dst:dst + 4 * w] = tile_plane[4 * row * w:4 * (row + 1) * w]
+        image.timings["render"] += frame.last_timings["render"]
+        image.timings["readback"] += frame.last_timings["readback"]
+        yield image, n + 1, len(tiles)
+
+
 class Renderer:
     def __init__(self, ctx=None, backend="egl", bounds="auto", fold="auto", copies="lazy"):
         """bounds: bounding-volume tests in the generated code (sdf_nodes.program); "auto" uses
@@ -434,28 +460,13 @@ class Renderer:
         edit), which must never wait for a compile: parameters stay in the uniform block."""
         frame = self.prepare(graph, width, height, camera=camera, settings=settings, root=root,
                              scene_source=scene_source, interactive=interactive, **overrides)
-        tile = max(16, int(tile))
-        tw, th = min(tile, width), min(tile, height)
-        planes = [array("f", bytes(16 * width * height)) for _ in range(3)]
-        tiles = [(x, y) for y in range(0, height, th) for x in range(0, width, tw)]
-        image = Image(width, height, planes[0], planes[1], planes[2],
-                      "linear" if frame.settings["view"] == "beauty" else "display", frame.warnings)
-        t_render = t_read = 0.0
-        for n, (x, y) in enumerate(tiles):
-            if cancel is not None and cancel():
+        image = None
+        for image, done, total in draw_tiles(frame, tile):
+            if progress is not None and done:
+                progress(done, total)
+            if cancel is not None and done < total and cancel():
                 image.cancelled = True
                 break
-            w, h = min(tw, width - x), min(th, height - y)
-            data = frame.draw(x, y, w, h, fbo_size=(tw, th))
-            for plane, tile_plane in zip(planes, data):
-                for row in range(h):
-                    dst = 4 * ((y + row) * width + x)
-                    plane[dst:dst + 4 * w] = tile_plane[4 * row * w:4 * (row + 1) * w]
-            t_render += frame.last_timings["render"]
-            t_read += frame.last_timings["readback"]
-            if progress is not None:
-                progress(n + 1, len(tiles))
-        image.timings = {"render": t_render, "readback": t_read}
         return image
 
     def _set_uniforms(self, prog, s, cam, width, height, graph):

@@ -24,7 +24,6 @@ import sys
 import threading
 import time
 import traceback
-from array import array
 
 from .._siblings import sdf_nodes
 from ..render import camera as camera_mod
@@ -338,32 +337,19 @@ def render_job(server, m):
     finally:
         r.on_compile = None
     yield None
-    tile = max(16, int(m.get("tile", renderer_mod.DEFAULT_TILE)))
-    tw, th = min(tile, width), min(tile, height)
-    n = 4 * width * height
-    planes = [array("f", bytes(4 * n)) for _ in range(3)]
-    tiles = [(x, y) for y in range(0, height, th) for x in range(0, width, tw)]
-    t_render = t_read = 0.0
     t0 = time.perf_counter()
-    for i, (x, y) in enumerate(tiles):
-        w, h = min(tw, width - x), min(th, height - y)
-        data = frame.draw(x, y, w, h, fbo_size=(tw, th))
-        for plane, part in zip(planes, data):
-            for row in range(h):
-                dst = 4 * ((y + row) * width + x)
-                plane[dst:dst + 4 * w] = part[4 * row * w:4 * (row + 1) * w]
-        t_render += frame.last_timings["render"]
-        t_read += frame.last_timings["readback"]
-        server.send({"type": "progress", "channel": channel, "job": job, "done": i + 1, "total": len(tiles)})
-        yield None
+    for image, done, total in renderer_mod.draw_tiles(frame, int(m.get("tile", renderer_mod.DEFAULT_TILE))):
+        if done:
+            server.send({"type": "progress", "channel": channel, "job": job, "done": done, "total": total})
+            yield None
+    n = 4 * width * height
     seg = yield from server.wait_segment(12 * n)
-    for k, plane in enumerate(planes):
+    for k, plane in enumerate((image.color, image.normal_depth, image.stats)):
         seg.write(4 * n * k, plane)
     server.send({"type": "image", "channel": channel, "job": job, "seg": seg.id,
                  "width": width, "height": height, "planes": [[4 * n * k, 4 * n] for k in range(3)],
-                 "colorspace": "linear" if frame.settings["view"] == "beauty" else "display",
-                 "warnings": frame.warnings,
-                 "timings": {"render": t_render, "readback": t_read, "total": time.perf_counter() - t0}})
+                 "colorspace": image.colorspace, "warnings": frame.warnings,
+                 "timings": dict(image.timings, total=time.perf_counter() - t0)})
 
 
 def bake_job(server, m):

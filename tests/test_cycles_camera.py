@@ -133,8 +133,9 @@ def read_exr(path):
     return out
 
 
-def render_depth(scene, engine, path):
-    """The Depth pass of a render through `engine`, top row first (as the EXR stores it)."""
+def render_passes(scene, engine, path):
+    """Every pass of a render through `engine`, as the multilayer EXR stores them (top row
+    first)."""
     r = scene.render
     r.engine = engine
     r.filepath = str(path)
@@ -148,7 +149,12 @@ def render_depth(scene, engine, path):
     if hasattr(s, "use_exr_interleave"):  # Blender 5.0+: one part, as 4.x writes it anyway
         s.use_exr_interleave = True
     bpy.ops.render.render(write_still=True)
-    return read_exr(path)["Depth.Z"]
+    return read_exr(path)
+
+
+def render_depth(scene, engine, path):
+    """The Depth pass of a render through `engine`, top row first."""
+    return render_passes(scene, engine, path)["Depth.Z"]
 
 
 def both(scene, tmp_path, name="case"):
@@ -357,17 +363,7 @@ def dof_scene(cam_type="PERSP", blades=0, rotation=0.0, ratio=1.0):
 
 def render_color(scene, engine, path):
     """The Combined pass's red channel, bottom row first."""
-    r = scene.render
-    r.engine = engine
-    r.filepath = str(path)
-    s = r.image_settings
-    if hasattr(s, "media_type"):
-        s.media_type = "MULTI_LAYER_IMAGE"
-    s.file_format, s.color_depth = "OPEN_EXR_MULTILAYER", "32"
-    if hasattr(s, "use_exr_interleave"):  # Blender 5.0+
-        s.use_exr_interleave = True
-    bpy.ops.render.render(write_still=True)
-    return read_exr(path)["Combined.R"][::-1]
+    return render_passes(scene, engine, path)["Combined.R"][::-1]
 
 
 def blur_radius(profile):

@@ -3,7 +3,8 @@
 - load_post: a file opened; refresh every SDF tree (sockets, dependency lists, problems).
 - frame_change_post: animated or driven parameters and animated objects have new values.
 - depsgraph_update_post: an object moved (gizmo, Python); trees with Object Transform nodes
-  following it are refreshed.
+  following it are refreshed; a curve or text object was reshaped (edit mode, a modifier, the
+  text typed): trees whose Curve Object nodes read it are refreshed.
 All persistent (they outlive file loads) and removed by unregister.
 """
 import bpy
@@ -11,7 +12,7 @@ from bpy.app.handlers import persistent
 
 from . import compat, ids
 from .console import log_once
-from .node_tree import events
+from .node_tree import curves, events
 
 
 def sdf_trees():
@@ -20,6 +21,20 @@ def sdf_trees():
 
 def _followed_objects(tree):
     return {n.object.name for n in tree.nodes if n.bl_idname == ids.OBJECT_TRANSFORM and n.object is not None}
+
+
+def _reshaped(depsgraph):
+    """Names of the objects whose geometry an update changed: the objects themselves, and the
+    users of curve data that changed (typing into a text object updates its data)."""
+    out, data = set(), set()
+    for u in depsgraph.updates:
+        if isinstance(u.id, bpy.types.Object) and u.is_updated_geometry:
+            out.add(u.id.original.name)
+        elif isinstance(u.id, bpy.types.Curve):
+            data.add(u.id.original.name)
+    if data:
+        out.update(o.name for o in bpy.data.objects if o.type in curves.OBJECT_TYPES and o.data.name in data)
+    return out
 
 
 def _is_animated(tree):
@@ -52,7 +67,7 @@ def on_frame_change_post(scene, *_args):
         if _rendering():
             return
         for tree in sdf_trees():
-            if _is_animated(tree) or _followed_objects(tree):
+            if _is_animated(tree) or _followed_objects(tree) or curves.followed_objects(tree):
                 events.tree_changed(tree)
     except Exception:
         log_once("frame_change_post handler")
@@ -65,10 +80,12 @@ def on_depsgraph_update_post(scene, depsgraph=None):
             return
         moved = {u.id.original.name for u in depsgraph.updates
                  if isinstance(u.id, bpy.types.Object) and u.is_updated_transform}
-        if not moved:
+        trees = sdf_trees()
+        reshaped = _reshaped(depsgraph) if any(curves.followed_objects(t) for t in trees) else set()
+        if not moved and not reshaped:
             return
-        for tree in sdf_trees():
-            if _followed_objects(tree) & moved:
+        for tree in trees:
+            if _followed_objects(tree) & moved or curves.followed_objects(tree) & reshaped:
                 events.tree_changed(tree)
     except Exception:
         log_once("depsgraph_update_post handler")

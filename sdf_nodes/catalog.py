@@ -27,6 +27,8 @@ import math
 from types import SimpleNamespace
 from typing import Callable, Optional
 
+from .polylines import Polylines
+
 # Parameter kinds, with the GLSL type of the uniform that carries them. Kinds mapped to None
 # are structural: their value is part of the shader text (an enum picks a function).
 KIND_GLSL = {
@@ -39,7 +41,12 @@ KIND_GLSL = {
     "bool3": "vec3",
     "enum": None,
     "path": None,
+    # Outlines of any number of points (sdf_nodes/polylines.py): an array in GLSL, not a
+    # uniform of its own (glsl/scene/codegen.py writes it and the function that reads it).
+    "polylines": None,
 }
+# Kinds whose value is an array of numbers on the GPU rather than a uniform or shader text.
+ARRAY_KINDS = ("polylines",)
 
 EXACTNESS = ("exact", "bound", "approx")
 CATEGORIES = ("Primitives", "Booleans", "Domain", "Modifiers", "Building", "Heightfield", "Profiles")
@@ -64,7 +71,11 @@ class Param:
 
     @property
     def structural(self):
-        return KIND_GLSL[self.kind] is None
+        return KIND_GLSL[self.kind] is None and self.kind not in ARRAY_KINDS
+
+    @property
+    def array(self):
+        return self.kind in ARRAY_KINDS
 
 
 @dataclass(frozen=True)
@@ -175,6 +186,8 @@ class NodeType:
                 v = tuple(float(x) for x in v)
             elif p.kind == "float":
                 v = _flush(float(v))
+            elif p.kind == "polylines":
+                v = Polylines(v)
             values[p.name] = v
         ns = SimpleNamespace(**values)
         for d in self.derived:
@@ -216,12 +229,12 @@ def primitive(name, label, doc, exactness, params, distance, glsl, bounds, deriv
                    material=material, glsl_material=glsl_material, cost=cost, unbounded=unbounded)
 
 
-def profile(name, label, doc, exactness, params, distance, glsl, bounds, check=None):
+def profile(name, label, doc, exactness, params, distance, glsl, bounds, check=None, cost=None):
     """A 2D profile: distance(p, P) from p[0], p[1]; bounds in the plane (z from 0 to 0: Extrude
     and Revolve evaluate their profile at z = 0)."""
     return declare(name=name, label=label, category="Profiles", role="primitive", doc=doc,
                    exactness=exactness, params=tuple(params) + (COLOR,), distance=distance,
-                   glsl=glsl, bounds=bounds, check=check, dims=2)
+                   glsl=glsl, bounds=bounds, check=check, dims=2, cost=cost)
 
 
 def combine(name, label, doc, exactness, params, distance, material, glsl, glsl_material, bounds,

@@ -36,6 +36,8 @@ DEMOS = (
     Demo("city", "City", "demos/city.json"),
     # The lecture's second half (docs/heightfield.md): a heightfield from an image, shadowed by feeler rays.
     Demo("terrain", "Terrain (Heightfield)", "demos/terrain.json"),
+    # Vocabulary v2: profiles, Extrude and Revolve, hg_sdf's chamfer, a sign in Blender text.
+    Demo("facade", "Facade (Profiles, Revolve, Text)", "demos/facade.json"),
 )
 
 

@@ -1,9 +1,13 @@
 """docs/nodes.md, generated from the catalogue (`python -m sdf_nodes catalog`)."""
+import json
+
 from .catalog import CATALOG, CATEGORIES
 from .settings import CAMERA_PARAMS, RENDER_PARAMS
 
 
 def _value(v):
+    if isinstance(v, dict):  # an outline of a polylines default
+        return json.dumps(v, separators=(", ", ": "))
     if isinstance(v, (tuple, list)):
         return "[" + ", ".join(_value(x) for x in v) + "]"
     if isinstance(v, bool):

@@ -41,6 +41,9 @@ def value_message(p, v):
         return None if v in p.choices else f"must be one of {', '.join(p.choices)}; found {json.dumps(v)}"
     if k == "path":
         return None if isinstance(v, str) else f"must be a file path (text), found {json.dumps(v)}"
+    if k == "polylines":
+        from .polylines import value_message as polylines_message
+        return polylines_message(v)
     return f"has unknown kind {k}"
 
 

@@ -262,8 +262,21 @@ _ARC = [(0.5 * math.sin(t), 0.5 * math.cos(t)) for t in (-2.0 + 4.0 * i / 4000 f
 _SEG = [(-0.4 + 0.9 * i / 2000, -0.1 + 0.4 * i / 2000) for i in range(2001)]
 _STAR = star_vertices(0.6, 0.25, 5)
 
+# The curve profile's: a "D" (its counter a hole, the two running opposite ways) and an open stroke.
+_D_OUT = [(-0.5, -0.5), (0.1, -0.5), (0.4, -0.3), (0.45, 0.0), (0.4, 0.3), (0.1, 0.5), (-0.5, 0.5)]
+_D_IN = [(-0.3, 0.3), (0.05, 0.3), (0.22, 0.15), (0.25, 0.0), (0.22, -0.15), (0.05, -0.3), (-0.3, -0.3)]
+_STROKE = [(0.3, 0.55), (0.55, 0.3), (0.55, -0.4)]
+_STROKE_PTS = [(a[0] + (b[0] - a[0]) * i / 1500, a[1] + (b[1] - a[1]) * i / 1500)
+               for a, b in zip(_STROKE, _STROKE[1:]) for i in range(1501)]
+_CURVE = [{"closed": True, "points": [list(p) for p in _D_OUT]},
+          {"closed": True, "points": [list(p) for p in _D_IN]},
+          {"closed": False, "points": [list(p) for p in _STROKE]}]
+
 # name -> (params, inside(x, y), sampling half extent)
 PROFILE_SHAPES = {
+    "curve": ({"polylines": _CURVE, "thickness": 0.04},
+              lambda x, y: (_in_polygon(x, y, _D_OUT) != _in_polygon(x, y, _D_IN))
+              or _dist_to_points(x, y, _STROKE_PTS) < 0.04, 0.65),
     "circle": ({"radius": 0.5}, lambda x, y: x * x + y * y < 0.25, 0.6),
     "rectangle": ({"half_x": 0.5, "half_y": 0.3}, lambda x, y: abs(x) < 0.5 and abs(y) < 0.3, 0.6),
     "rounded_rectangle": ({"half_x": 0.5, "half_y": 0.3, "radius": 0.12},

@@ -11,7 +11,8 @@ from blender_env import add, link, new_tree, output, pkg, scene  # noqa: E402,F4
 pytestmark = pytest.mark.blender
 
 RNA_TYPES = {"float": "FLOAT", "int": "INT", "bool": "BOOLEAN", "vec3": "FLOAT", "color": "FLOAT",
-             "int3": "INT", "bool3": "BOOLEAN", "enum": "ENUM", "path": "STRING"}
+             "int3": "INT", "bool3": "BOOLEAN", "enum": "ENUM", "path": "STRING",
+             "polylines": "STRING"}
 
 
 def test_every_catalogue_type_is_a_node_with_its_params_and_sockets(scene):
@@ -28,7 +29,7 @@ def test_every_catalogue_type_is_a_node_with_its_params_and_sockets(scene):
         for p in t.params:
             rna = node.bl_rna.properties[properties.attr_name(p)]
             assert rna.type == RNA_TYPES[p.kind], (t.name, p.name)
-            assert rna.is_animatable or p.kind == "path", (t.name, p.name)  # Blender animates no strings
+            assert rna.is_animatable or p.kind in ("path", "polylines"), (t.name, p.name)  # Blender animates no strings
             if p.kind in properties.VECTOR_KINDS:
                 assert rna.array_length == 3
                 assert properties.plain(p, rna.default_array) == properties.plain(p, p.default)

@@ -8,7 +8,7 @@ import bpy
 
 from ...sdf_nodes import CATALOG
 from .. import ids
-from . import events, images, properties
+from . import curves, events, images, properties
 from .base import SdfNode
 
 OUTPUT_NAME = "SDF"
@@ -41,6 +41,8 @@ class CatalogNode(SdfNode):
         for p in self.node_type.params:
             if p in image_params:
                 images.draw(self, col, p)
+            elif p.array:
+                curves.draw(self, col, p)
             else:
                 col.prop(self, properties.attr_name(p))
 
@@ -56,6 +58,8 @@ class CatalogNode(SdfNode):
         for p in t.params:
             if p in image_params:
                 images.draw(self, col, p, full=True)
+            elif p.array:
+                curves.draw(self, col, p, full=True)
             else:
                 col.prop(self, properties.attr_name(p))
 
@@ -64,6 +68,8 @@ def make_node_class(t):
     annotations = {properties.attr_name(p): properties.make_property(p, update=events.node_changed) for p in t.params}
     # Blender-only extras: an Image pointer beside each parameter that names an image file.
     annotations.update(images.node_properties(t, update=events.node_changed))
+    # and an Object pointer beside each parameter that holds outlines (a Curve Object's).
+    annotations.update(curves.node_properties(t, update=events.node_changed))
     namespace = {
         "bl_idname": ids.node_idname(t.name),
         "bl_label": t.label,

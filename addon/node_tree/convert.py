@@ -27,7 +27,7 @@ from ...sdf_nodes.errors import node_name
 from ...sdf_nodes.graph import MAX_NODES
 from .. import compat, ids
 from ..console import log_once
-from . import events, images, object_transform, output, properties
+from . import curves, events, images, object_transform, output, properties
 
 SEPARATOR = "/"       # between a Group node's id and the ids of the nodes it inlines
 STAND_IN = ":"        # between a Group Input's id and the name of the input a stand-in replaces
@@ -207,6 +207,12 @@ class _Converter:
                     self.problem(gid, m)
                 if problems and not v:
                     unusable.append(p.name)
+            elif p.array:  # outlines from a curve or text object, or stored (curves.py)
+                v, problems = curves.param_value(node, p)
+                for m in problems:  # the graph cannot render; the node keeps its default
+                    self.problem(gid, m)
+                if problems:
+                    v = properties.plain(p, p.default)
             else:
                 v = properties.read(node, p)
             if v != properties.plain(p, p.default):
@@ -391,6 +397,9 @@ def graph_to_tree(graph, tree=None, name="SDF Scene", collapse_rows=None):
                 messages.append(f"node {node_name(nid)} is called '{node.name}' in Blender (names hold 63 bytes)")
             if gn.label:
                 node.label = gn.label
+            for p in t.params:  # outlines left at their default are the default's points, not "no object"
+                if p.array and p.name not in gn.params:
+                    properties.write(node, p, properties.plain(p, p.default))
             for k, v in gn.params.items():
                 if k not in t.param_names:
                     messages.append(f"node {node_name(nid)}: {t.name} has no parameter {k!r}, left out")

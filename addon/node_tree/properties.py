@@ -9,6 +9,7 @@ Blender silently clamps values to hard limits, which would hide a negative radiu
 a driver or read from a file instead of letting the validator name it on its node; the validator
 is the one place that decides what is out of range.
 """
+import json
 import math
 import struct
 
@@ -81,6 +82,10 @@ def make_property(param, update=None, attr=None):
         # class when it registers (bpy.props defers the check), so ask the version.
         extra = {"options": {"PATH_SUPPORTS_BLEND_RELATIVE"}} if bpy.app.version >= (4, 5, 0) else {}
         return bpy.props.StringProperty(default=str(p.default or ""), subtype="FILE_PATH", **extra, **common)
+    if k == "polylines":
+        # Points from a scene file (JSON, not shown); the Curve Object node's Object pointer
+        # beside it (addon/node_tree/curves.py) wins when set.
+        return bpy.props.StringProperty(default="", options={"HIDDEN"}, **common)
     raise ValueError(f"parameter {p.name}: kind {k!r} has no Blender property (teach addon/node_tree/properties.py)")
 
 
@@ -142,6 +147,10 @@ def plain(param, value):
         return [int(x) for x in value]
     if k == "bool3":
         return [bool(x) for x in value]
+    if k == "polylines":
+        if isinstance(value, str):  # the stored JSON; nothing stored stands for the default
+            value = json.loads(value) if value else param.default
+        return json.loads(json.dumps(value))
     return str(value)
 
 
@@ -170,6 +179,8 @@ def write(owner, param, value, attr=None):
             setattr(owner, attr, int(value))
         elif k == "bool":
             setattr(owner, attr, bool(value))
+        elif k == "polylines":
+            setattr(owner, attr, json.dumps(value, separators=(",", ":")))
         elif k == "enum":
             if value not in param.choices:
                 raise ValueError(f"must be one of {', '.join(param.choices)}; found {value!r}")

@@ -267,6 +267,11 @@ def _scene_lines(graph, compiled):
 def _uniform_lines(compiled):
     lines = []
     for u in compiled.uniforms:
+        if u.length:  # an array (a Curve's segments: ax, ay, bx, by each)
+            rows = ", ".join(glsl_literal(u.glsl_type, u.value[4 * k:4 * k + 4]) for k in range(u.length))
+            lines.append(f"//   {u.glsl_type} {u.name}[{u.length}] = {u.glsl_type}[{u.length}]({rows});"
+                         f"  node {comment_text(u.node, 24)}, {u.param}")
+            continue
         lines.append(f"//   {u.glsl_type} {u.name} = {glsl_literal(u.glsl_type, u.value)};"
                      f"  node {comment_text(u.node, 24)}, {u.param}")
     return lines

@@ -42,6 +42,7 @@ class Uniform:
     node: str
     param: str
     slot: int          # first vec4 of the uniform block it occupies
+    length: int = 0    # an array of this many (a Curve's vec4 segments); 0: one value
 
 
 @dataclass
@@ -64,6 +65,7 @@ class Compiled:
     nodes: list = field(default_factory=list)       # node ids in index order
     textures: list = field(default_factory=list)    # TextureSlot per texture-derived uniform
     ray_nodes: list = field(default_factory=list)   # node id per ray hook (sdfRayHit<k>), in order
+    functions: str = ""              # functions generated for nodes (a Curve's segment loop)
 
     @property
     def key(self):
@@ -101,8 +103,8 @@ def literal(glsl_type, value):
         return f"({s})" if x < 0 else s
     if glsl_type == "float":
         return f(value[0])
-    if glsl_type == "vec3":
-        return f"vec3({', '.join(f(x) for x in value)})"
+    if glsl_type in ("vec3", "vec4"):
+        return f"{glsl_type}({', '.join(f(x) for x in value)})"
     if glsl_type == "mat3":
         return f"mat3({', '.join(f(x) for x in value)})"
     raise ValueError(glsl_type)
@@ -121,6 +123,8 @@ class _Generator:
         self.copies = copies
         self.uniforms = []
         self.textures = []
+        self.functions = []   # GLSL generated per node (array params), before map()
+        self.arrays = []      # the Uniforms that are arrays, declared by generate()
         self.slot = 0
         self.refs = {}  # node id -> {field: expression}
         bounded = _bounded_nodes(self.program.steps)
@@ -168,7 +172,7 @@ class _Generator:
         t = CATALOG[node.type]
         P = t.resolve(node.params)
         refs = {}
-        entries = [(p.name, p.glsl_type) for p in t.params if not p.structural]
+        entries = [(p.name, p.glsl_type) for p in t.params if not p.structural and not p.array]
         entries += [(d.name, d.glsl_type) for d in t.derived]
         for p in t.params:
             if p.structural:
@@ -183,11 +187,46 @@ class _Generator:
             self.slot += SLOTS[gtype]
             self.uniforms.append(u)
             refs[name] = self._ref(u)
+        for p in t.params:
+            if p.array:
+                refs[p.name] = self._polylines(idx, node_id, p.name, getattr(P, p.name))
         for role, gtype in [(r, "sampler2D") for r in t.samplers] + [(r, "vec4") for r in t.texture_uniforms]:
             slot = TextureSlot(f"u{idx}_{role}", node_id, role, gtype)
             self.textures.append(slot)
             refs[role] = slot.name
         return refs
+
+    def _polylines(self, idx, node_id, name, lines):
+        """A polylines param (sdf_nodes/polylines.py): its segments as an array of vec4, its
+        counts as a vec3 (closed segments, all segments), and a function of this node that
+        loops over them, returning (signed distance to the closed ones' region, distance to
+        the open ones). In the uniform block the array takes `capacity` slots; elsewhere it is
+        a uniform or const array. Returns the function's name, the template's {name}."""
+        flat, cap = lines.packed()
+        counts = Uniform(f"u{idx}_{name}_counts", "vec3",
+                         (float(lines.closed_count), float(len(lines.segments)), 0.0), node_id, name + "_counts", self.slot)
+        self.slot += 1
+        arr = Uniform(f"u{idx}_{name}", "vec4", flat, node_id, name, self.slot, cap)
+        self.slot += cap
+        self.uniforms += [counts, arr]
+        self.arrays.append(arr)
+        if self.params_mode == "block":
+            elem = f"{BLOCK_ARRAY}[{arr.slot} + i]"
+        else:
+            elem = f"{arr.name}[i]"
+        n = self._ref(counts)
+        fname = f"sdfPolylines{idx}"
+        self.functions.append("\n".join([
+            f"// node {idx}: up to {cap} segments, closed polylines' first (sdf_nodes/polylines.py)",
+            f"vec2 {fname}(vec2 p) {{",
+            "    vec3 acc = vec3(3e38, 3e38, 0.0);",
+            f"    vec3 n = {n};",
+            f"    for (int i = 0; i < int(n.x); i++) acc = curveClosedStep(p, {elem}, acc);",
+            f"    for (int i = int(n.x); i < int(n.y); i++) acc = curveOpenStep(p, {elem}, acc);",
+            "    return vec2(n.x > 0.0 ? (acc.z > 0.5 ? -1.0 : 1.0) * sqrt(acc.x) : 1e20,",
+            "                n.y > n.x ? sqrt(acc.y) : 1e20);",
+            "}"]))
+        return fname
 
     def _ref(self, u):
         if self.params_mode == "constants":
@@ -356,14 +395,18 @@ def generate(graph, root=None, params="block", material=True, bounds=False, copi
     if params == "block":
         parts.append(f"layout(std140) uniform {BLOCK_NAME} {{\n    vec4 {BLOCK_ARRAY}[{max(gen.slot, 1)}];\n}};")
     elif params == "uniforms":
-        parts.extend(f"uniform {u.glsl_type} {u.name};" for u in gen.uniforms)
+        parts.extend(f"uniform {u.glsl_type} {u.name}[{u.length}];" if u.length else f"uniform {u.glsl_type} {u.name};"
+                     for u in gen.uniforms)
+    elif params == "constants":
+        parts.extend(_const_array(u) for u in gen.arrays)
     # Texture data is not a parameter: it is a uniform in every mode, constants included.
     parts.extend(f"uniform {t.glsl_type} {t.name};" for t in gen.textures)
     header = "\n".join(parts)
 
     ray = gen.ray_steps()
     hooks = _ray_hooks(gen, ray)
-    funcs = [hooks]
+    generated = "\n\n".join(gen.functions)
+    funcs = [hooks, generated]
     bodies = []
     for mat in ((False, True) if material else (False,)):
         lines, line_nodes, result = gen.body(mat, ray if not mat else ())
@@ -375,6 +418,7 @@ def generate(graph, root=None, params="block", material=True, bounds=False, copi
     out = [header] if header else []
     out.append(_ray_lookups(ray))
     out.append(lib)
+    out.append(generated)
     out.append(hooks)
     text = "\n\n".join(x for x in out if x) + "\n\n"
     line_map = {}
@@ -385,7 +429,14 @@ def generate(graph, root=None, params="block", material=True, bounds=False, copi
             line_map[start + idx - 1] = node_id
         text += sig + "\n" + "\n".join(lines) + f"\n    return {result};\n}}\n\n"
     return Compiled(text.rstrip() + "\n", gen.uniforms, params, gen.slot, line_map, gen.program.nodes,
-                    gen.textures, [s.node for s in ray])
+                    gen.textures, [s.node for s in ray], generated)
+
+
+def _const_array(u):
+    """A const array of vec4 with u's values, four to a line."""
+    rows = [literal("vec4", u.value[4 * k:4 * k + 4]) for k in range(u.length)]
+    lines = [", ".join(rows[k:k + 4]) for k in range(0, len(rows), 4)]
+    return f"const vec4 {u.name}[{u.length}] = vec4[{u.length}](\n    " + ",\n    ".join(lines) + ");"
 
 
 def _ray_lookups(ray):

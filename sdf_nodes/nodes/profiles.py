@@ -240,3 +240,40 @@ domain("revolve", "Revolve",
        _revolve_bounds, point=revolve_point, post=revolve_post,
        glsl_point="pRevolve({p}, {offset})", glsl_post="fOpRevolve({d}, {p}, {angle})",
        category="Profiles", input_dims=2)
+
+
+# --- outlines of any shape: Blender curves and text -----------------------------------------
+
+# A square with a square hole: the default shows what the even-odd rule does.
+_SQUARE_WITH_HOLE = [
+    {"closed": True, "points": [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]},
+    {"closed": True, "points": [[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]]},
+]
+
+
+def _curve_bounds(P, c):
+    box = P.polylines.box
+    if box is None:
+        return ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    r = max(P.thickness, 0.0)
+    return ((box[0][0] - r, box[0][1] - r, 0.0), (box[1][0] + r, box[1][1] + r, 0.0))
+
+
+def _curve_check(P):
+    if not P.polylines.segments:
+        yield "the curve is empty: it has no polylines"
+
+
+profile("curve", "Curve Object",
+        "Outlines in the XY plane: a Blender curve or text object's evaluated splines in its local XY plane "
+        "(the add-on's node picks the object; a scene file holds the points). Closed polylines fill by the "
+        "even-odd rule (a polyline inside another is a hole: letters' counters); open ones are strokes "
+        "`thickness` either side; with `fill` off every polyline is a stroke. The exact distance to the "
+        "polylines; a Bézier spline is flattened at its resolution, within the bound its node states.",
+        "exact",
+        [Param("polylines", "polylines", _SQUARE_WITH_HOLE,
+               doc="the outlines: a list of {closed, points: [[x, y], ...]}"),
+         Param("thickness", "float", 0.02, 0.0, None, doc="half the width of open strokes", subtype="DISTANCE"),
+         Param("fill", "bool", True, doc="closed polylines are regions (off: every polyline is a stroke)")],
+        lambda p, P: P.polylines.distance(p[0], p[1], P.thickness, P.fill),
+        "fCurve({polylines}({p}.xy), {thickness}, {fill})", _curve_bounds, check=_curve_check, cost=8)

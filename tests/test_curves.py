@@ -321,3 +321,26 @@ def test_scene_files_with_outlines_come_into_blender_and_back(bscene):
         back, _ = convert.tree_to_graph(tree)
         assert back.validate() == []
         assert back.nodes["c"].params == g.nodes["c"].params
+
+
+@pytest.mark.blender
+def test_typing_into_the_text_refreshes_the_tree(bscene):
+    import bpy
+    from sdf_raymarch.addon.node_tree import events
+    obj = _sdf_text()
+    tree, node = _curve_node(obj)
+    seen = []
+
+    def listener(t):
+        seen.append(t.name)
+    events.subscribe(listener)
+    try:
+        bpy.context.view_layer.update()
+        seen.clear()
+        obj.data.body = "SDFO"
+        bpy.context.view_layer.update()
+        assert tree.name in seen
+    finally:
+        events.unsubscribe(listener)
+    lines = _graph(tree).nodes["Outline"].params["polylines"]
+    assert len(lines) == 6  # S, D and its counter, F, O and its counter

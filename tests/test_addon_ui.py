@@ -92,7 +92,7 @@ def context_for(scene, tree):
 
 def test_every_node_draws_its_buttons(scene):
     from sdf_raymarch.addon import ids
-    from sdf_raymarch.addon.node_tree import images, properties
+    from sdf_raymarch.addon.node_tree import curves, images, properties
     from sdf_raymarch.sdf_nodes import CATALOG
     tree = blender_env.build_reference_scene(scene)
     for t in CATALOG.values():
@@ -106,10 +106,12 @@ def test_every_node_draws_its_buttons(scene):
             layout = Layout()
             draw(ctx, layout)
         if getattr(node, "sdf_type", ""):
-            # every param as a property, but those naming images: an image selector instead
+            # every param as a property, but those naming images: an image selector instead,
+            # and those holding outlines: the object selector
             t = CATALOG[node.sdf_type]
             drawn = [name for kind, name in layout.log if kind in ("prop", "template_ID")]
-            assert drawn == [images.datablock_attr(p) if p in images.image_params(t) else properties.attr_name(p)
+            assert drawn == [images.datablock_attr(p) if p in images.image_params(t)
+                             else curves.object_attr(p) if p.array else properties.attr_name(p)
                              for p in t.params]
     assert tree.nodes["Hole"].draw_label() == "Hollow"
     assert tree.nodes["Follow"].draw_label() == "Handle"

@@ -115,15 +115,17 @@ def test_cpu_and_gpu_agree(renderer):
         assert max(abs(a - b) for a, b in zip(cpu, gpu)) < 2e-5
 
 
-@pytest.mark.gpu
 def test_the_glsl_of_every_mode_compiles(tmp_path):
     from conftest import validate_glsl
     from glsl.export import exporters
-    g = curve_graph(polylines_value := [square(0.5), square(0.2)], half_height=0.2)
-    assert polylines_value
-    for params in ("uniforms", "constants"):
-        validate_glsl("#version 330 core\n" + exporters.snippet(g, params=params) + "\nout vec4 o;\nvoid main() { o = mapMaterial(vec3(0.0)); }\n",
-                      tmp_path=tmp_path)
+    from glsl.scene import codegen
+    g = curve_graph([square(0.5), square(0.2), {"closed": False, "points": [[0.0, 0.6], [0.4, 0.7]]}], half_height=0.2)
+    main = "\nout vec4 o;\nvoid main() { o = mapMaterial(vec3(0.0)) + vec4(map(vec3(1.0))); }\n"
+    sources = [exporters.snippet(g, params=params) for params in ("uniforms", "constants")]
+    sources.append(codegen.generate(g, params="block").source)
+    for source in sources:
+        ok, out = validate_glsl("#version 330 core\n" + source + main, tmp_path=tmp_path)
+        assert ok, out
 
 
 # --- Blender curves and text through the add-on ---------------------------------------------------

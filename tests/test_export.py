@@ -466,7 +466,9 @@ def draw_es(ctx, fragment, size, uniforms, textures=()):
     vao = ctx.vertex_array(prog, [])
     try:
         for name, value in uniforms.items():
-            if name in prog:
+            if name in prog and prog[name].array_length > 1:  # an array (a Curve's segments)
+                prog[name].write(array("f", value).tobytes())
+            elif name in prog:
                 prog[name].value = value
         for unit, (names, texture) in enumerate(textures, 1):
             texture.use(location=unit)
@@ -491,8 +493,22 @@ def shadertoy_image(ctx, g, w, h, mouse=(0.0, 0.0, 0.0, 0.0)):
     return pixels
 
 
+def curve_scene():
+    """A Curve Object profile (a D with its counter, an open stroke) extruded, on the ground."""
+    from oracles import PROFILE_SHAPES
+    g = Graph()
+    g.add("letter", "curve", polylines=PROFILE_SHAPES["curve"][0]["polylines"], thickness=0.04,
+          color=[0.9, 0.6, 0.2])
+    g.add("solid", "extrude", shape="letter", half_height=0.15, rounding=0.02)
+    g.add("up", "translate", shape="solid", offset=[0.0, 0.0, 0.15])
+    g.add("ground", "plane", color=[0.6, 0.6, 0.55])
+    g.output = g.add("u", "union", a="up", b="ground")
+    g.sections["camera"] = {"location": [0.6, -1.6, 1.9], "look_at": [0.0, 0.0, 0.1], "lens": 40.0}
+    return g
+
+
 SCENES = {"sphere_on_plane": sphere_on_plane, "boolean_shadows_ao": boolean_scene,
-          "ortho_shift_vertical_fit": camera_variants_scene}
+          "ortho_shift_vertical_fit": camera_variants_scene, "curve_letter": curve_scene}
 
 
 @pytest.mark.gpu
@@ -532,8 +548,9 @@ def test_shadertoy_mouse_orbits_and_release_returns_to_the_scene_camera(renderer
 
 
 @pytest.mark.gpu
-def test_webgl_export_draws_the_renderers_picture_with_its_uniform_table(renderer):
-    g = boolean_scene()
+@pytest.mark.parametrize("name", ["boolean_shadows_ao", "curve_letter"])
+def test_webgl_export_draws_the_renderers_picture_with_its_uniform_table(renderer, name):
+    g = SCENES[name]()
     w, h = 128, 96
     source, table, _ = webgl_program(g, width=w, height=h)
     uniforms = {name: (value[0] if len(value) == 1 else tuple(value)) for name, _, value in table}
@@ -595,7 +612,7 @@ def chromium_run(exe, page, w, h, *args):
 
 @pytest.mark.gpu
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["sphere_on_plane", "boolean_shadows_ao"])
+@pytest.mark.parametrize("name", ["sphere_on_plane", "boolean_shadows_ao", "curve_letter"])
 def test_html_export_draws_the_scene_in_chromium(renderer, name, tmp_path):
     from glsl.render.image_io import read_pixels
     exe = chromium()

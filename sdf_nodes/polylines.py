@@ -8,16 +8,23 @@ another is a hole (the counter of an "O", a "D"), whichever way either runs.
 
 The Curve profile (sdf_nodes/nodes/profiles.py) is the distance to them: the exact signed
 distance to the filled region of the closed ones, the unsigned distance to the open ones less
-a thickness. Both evaluators loop over the same segments, closed ones first: Polylines.segments
-here, and the GLSL array of vec4 (ax, ay, bx, by) that glsl/scene/codegen.py writes from it
-(MAX_SEGMENTS of them at most, so a scene's parameters fit a GPU's uniform block).
+a thickness. The CPU evaluator loops over every segment (Polylines.distances). The GPU gets
+the segments in pieces of up to PIECE consecutive ones of one polyline, each piece led by two
+vec4: its bounding box (xmin, ymin, xmax, ymax) and (segments, closed, 0, 0); then the segments
+as vec4 (ax, ay, bx, by) (Polylines.packed; glsl/scene/codegen.py writes the loop). A piece
+whose box is no nearer than the nearest segment so far is skipped, and its crossings counted
+only where the ray from p towards +X can meet it (p within its rows, left of its right edge):
+the same distance, exactly, for a fraction of the work away from the outlines. All of it in
+MAX_ENTRIES vec4 at most, so a scene's parameters fit a GPU's uniform block.
 """
 import json
 import math
 
-# Segments one node may carry to the GPU: 2048 vec4 are 32 KiB of the uniform block, half of
-# what NVIDIA, AMD, Intel and llvmpipe drivers allow (GL_MAX_UNIFORM_BLOCK_SIZE = 64 KiB).
-MAX_SEGMENTS = 2048
+# vec4 one node may carry to the GPU (its segments and two a piece): 2048 are 32 KiB of the
+# uniform block, half of what NVIDIA, AMD, Intel and llvmpipe drivers allow
+# (GL_MAX_UNIFORM_BLOCK_SIZE = 64 KiB).
+MAX_ENTRIES = 2048
+PIECE = 24
 # The GLSL array's length: the segment count rounded up to a power of two from MIN_CAPACITY,
 # so editing a curve changes the shader's text (a compile) only when it doubles or halves.
 MIN_CAPACITY = 16
@@ -28,7 +35,7 @@ def value_message(v):
     """What is wrong with v as a polylines value, or None."""
     if not isinstance(v, (list, tuple)):
         return f"must be a list of polylines, found {_short(v)}"
-    total = 0
+    total = entries = 0
     for i, line in enumerate(v):
         where = f"polyline {i + 1}"
         if not isinstance(line, dict):
@@ -52,10 +59,13 @@ def value_message(v):
         if len(pts) < need:
             return (f"{where} has {len(pts)} point{'s' if len(pts) != 1 else ''}: a "
                     f"{'closed' if closed else 'open'} polyline needs at least {need}")
-        total += len(pts) if closed else len(pts) - 1
-    if total > MAX_SEGMENTS:
-        return (f"has {total} segments, more than the {MAX_SEGMENTS} one node carries to the GPU: lower the "
-                "curve's resolution (Resolution Preview U), or split it over several nodes joined by a union")
+        n = len(pts) if closed else len(pts) - 1
+        total += n
+        entries += n + 2 * -(-n // PIECE)
+    if entries > MAX_ENTRIES:
+        return (f"has {total} segments ({entries} entries with their pieces' boxes), more than the "
+                f"{MAX_ENTRIES} entries one node carries to the GPU: lower the curve's resolution "
+                "(Resolution Preview U), or split it over several nodes joined by a union")
     return None
 
 
@@ -75,22 +85,25 @@ class Polylines:
     """A validated polylines value, resolved: the segments both evaluators loop over."""
 
     def __init__(self, value):
-        closed, open_ = [], []
+        closed, open_, pieces = [], [], []
         lo, hi = [math.inf, math.inf], [-math.inf, -math.inf]
         for line in value or ():
             pts = [(float(p[0]), float(p[1])) for p in line["points"]]
             for x, y in pts:
                 lo[0], lo[1] = min(lo[0], x), min(lo[1], y)
                 hi[0], hi[1] = max(hi[0], x), max(hi[1], y)
-            if line.get("closed", False):
-                closed.extend((a[0], a[1], b[0], b[1]) for a, b in zip(pts, pts[1:] + pts[:1]))
-            else:
-                open_.extend((a[0], a[1], b[0], b[1]) for a, b in zip(pts, pts[1:]))
+            is_closed = line.get("closed", False)
+            segs = [(a[0], a[1], b[0], b[1]) for a, b in zip(pts, pts[1:] + pts[:1] if is_closed else pts[1:])]
+            (closed if is_closed else open_).extend(segs)
+            for k in range(0, len(segs), PIECE):
+                pieces.append((is_closed, segs[k:k + PIECE]))
         self.value = value
         self.closed_count = len(closed)
         self.segments = tuple(closed + open_)  # (ax, ay, bx, by), closed ones first
         self.box = (tuple(lo), tuple(hi)) if self.segments else None
         self.count = len(value or ())
+        self.pieces = pieces
+        self.entries = sum(2 + len(segs) for _, segs in pieces)
 
     def __repr__(self):
         return f"Polylines({self.count} polylines, {len(self.segments)} segments)"
@@ -124,7 +137,12 @@ class Polylines:
         return min(abs(dc), do) - thickness
 
     def packed(self):
-        """The GLSL array's contents: 4 floats a segment, zeros up to the capacity."""
-        cap = capacity(len(self.segments))
-        flat = [c for s in self.segments for c in s]
+        """The GLSL array's contents (see the module's doc), zeros up to the capacity."""
+        cap = capacity(self.entries)
+        flat = []
+        for is_closed, segs in self.pieces:
+            xs = [c for s in segs for c in (s[0], s[2])]
+            ys = [c for s in segs for c in (s[1], s[3])]
+            flat += [min(xs), min(ys), max(xs), max(ys), float(len(segs)), 1.0 if is_closed else 0.0, 0.0, 0.0]
+            flat += [c for s in segs for c in s]
         return tuple(flat + [0.0] * (4 * cap - len(flat))), cap

@@ -68,8 +68,8 @@ def test_values_are_validated_on_their_node():
         ([{"points": [[0, 0], [1, float("nan")]]}], "finite"),
         ([{"points": [[0, 0], [1, 1]], "radius": 2}], "unknown key"),
         ([], "the curve is empty"),
-        ([{"closed": True, "points": [[math.cos(k), math.sin(k)] for k in range(polylines.MAX_SEGMENTS + 1)]}],
-         f"more than the {polylines.MAX_SEGMENTS}"),
+        ([{"closed": True, "points": [[math.cos(k), math.sin(k)] for k in range(polylines.MAX_ENTRIES)]}],
+         f"more than the {polylines.MAX_ENTRIES} entries"),
     ]:
         found = problems(value)
         assert found and found[0][0] == "c" and words in found[0][1], (value if len(str(value)) < 80 else words, found)
@@ -101,6 +101,27 @@ def test_glsl_text_depends_on_the_capacity_not_the_points():
     assert "uniform vec4 u1_polylines[16];" in uni
     const = codegen.generate(curve_graph([square(0.5)]), params="constants").source
     assert "const vec4 u1_polylines[16] = vec4[16](" in const
+
+
+@pytest.mark.gpu
+def test_cpu_and_gpu_agree_where_pieces_are_skipped(renderer):
+    """Long polylines come to the GPU in pieces that it skips when their boxes are no nearer:
+    the distance is the same as the CPU's, which visits every segment, near and far."""
+    def blob(n, r0, wobble, phase, reverse=False):
+        pts = [[(r0 + wobble * math.sin(7 * t + phase)) * math.cos(t), (r0 + wobble * math.sin(7 * t + phase)) * math.sin(t)]
+               for t in (2 * math.pi * k / n for k in range(n))]
+        return {"closed": True, "points": pts[::-1] if reverse else pts}
+    lines = [blob(300, 0.6, 0.08, 0.0), blob(170, 0.25, 0.05, 1.0, reverse=True),
+             {"closed": False, "points": [[0.9 + 0.01 * k, 0.3 * math.sin(k / 9)] for k in range(90)]}]
+    from sdf_nodes.catalog import CATALOG
+    P = CATALOG["curve"].resolve({"polylines": lines})
+    assert len(P.polylines.pieces) > 20
+    g = curve_graph(lines, half_height=0.3, thickness=0.03)
+    pts = [(RNG.uniform(-3.0, 3.0), RNG.uniform(-3.0, 3.0), RNG.uniform(-0.5, 0.5)) for _ in range(1000)]
+    pts += [(RNG.uniform(-1.0, 1.9), RNG.uniform(-0.9, 0.9), RNG.uniform(-0.4, 0.4)) for _ in range(3000)]
+    cpu = Evaluator(g).distances(pts)
+    gpu = renderer.probe(g, pts)
+    assert max(abs(a - b) for a, b in zip(cpu, gpu)) < 2e-5
 
 
 @pytest.mark.gpu

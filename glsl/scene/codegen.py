@@ -197,34 +197,55 @@ class _Generator:
         return refs
 
     def _polylines(self, idx, node_id, name, lines):
-        """A polylines param (sdf_nodes/polylines.py): its segments as an array of vec4, its
-        counts as a vec3 (closed segments, all segments), and a function of this node that
-        loops over them, returning (signed distance to the closed ones' region, distance to
-        the open ones). In the uniform block the array takes `capacity` slots; elsewhere it is
-        a uniform or const array. Returns the function's name, the template's {name}."""
+        """A polylines param (sdf_nodes/polylines.py): its pieces as an array of vec4, with a
+        vec3 (entries, any closed, any open), and a function of this node that loops over
+        them, returning (signed distance to the closed ones' region, distance to the open
+        ones). A piece whose box is no nearer than the best so far is skipped, and where the
+        ray towards +X cannot cross it, its crossings too: the distance stays exact. In the
+        uniform block the array takes `capacity` slots; elsewhere it is a uniform or const
+        array. Returns the function's name, the template's {name}."""
         flat, cap = lines.packed()
+        has_open = len(lines.segments) > lines.closed_count
         counts = Uniform(f"u{idx}_{name}_counts", "vec3",
-                         (float(lines.closed_count), float(len(lines.segments)), 0.0), node_id, name + "_counts", self.slot)
+                         (float(lines.entries), float(lines.closed_count > 0), float(has_open)),
+                         node_id, name + "_counts", self.slot)
         self.slot += 1
         arr = Uniform(f"u{idx}_{name}", "vec4", flat, node_id, name, self.slot, cap)
         self.slot += cap
         self.uniforms += [counts, arr]
         self.arrays.append(arr)
-        if self.params_mode == "block":
-            elem = f"{BLOCK_ARRAY}[{arr.slot} + i]"
-        else:
-            elem = f"{arr.name}[i]"
-        n = self._ref(counts)
+
+        def elem(i):
+            return f"{BLOCK_ARRAY}[{arr.slot} + {i}]" if self.params_mode == "block" else f"{arr.name}[{i}]"
         fname = f"sdfPolylines{idx}"
         self.functions.append("\n".join([
-            f"// node {idx}: up to {cap} segments, closed polylines' first (sdf_nodes/polylines.py)",
+            f"// node {idx}: up to {cap} entries, pieces of polylines (sdf_nodes/polylines.py)",
             f"vec2 {fname}(vec2 p) {{",
-            "    vec3 acc = vec3(3e38, 3e38, 0.0);",
-            f"    vec3 n = {n};",
-            f"    for (int i = 0; i < int(n.x); i++) acc = curveClosedStep(p, {elem}, acc);",
-            f"    for (int i = int(n.x); i < int(n.y); i++) acc = curveOpenStep(p, {elem}, acc);",
-            "    return vec2(n.x > 0.0 ? (acc.z > 0.5 ? -1.0 : 1.0) * sqrt(acc.x) : 1e20,",
-            "                n.y > n.x ? sqrt(acc.y) : 1e20);",
+            f"    vec3 n = {self._ref(counts)};",
+            "    vec2 best = vec2(3e38);  // least squared distances: to closed segments, to open ones",
+            "    bool inside = false;",
+            "    int i = 0;",
+            "    while (i < int(n.x)) {",
+            f"        vec4 box = {elem('i')};",
+            f"        vec4 info = {elem('i + 1')};",
+            "        int m = int(info.x);",
+            "        bool closed = info.y > 0.5;",
+            "        i += 2;",
+            "        bool near = curveBoxDistance2(p, box) < (closed ? best.x : best.y);",
+            "        bool across = closed && p.y >= box.y && p.y <= box.w && p.x <= box.z;",
+            "        if (near || across) {",
+            "            for (int k = 0; k < m; k++) {",
+            f"                vec4 s = {elem('i + k')};",
+            "                if (closed && curveCrosses(p, s)) inside = !inside;",
+            "                if (near) {",
+            "                    float d2 = curveSegmentDistance2(p, s);",
+            "                    if (closed) best.x = min(best.x, d2); else best.y = min(best.y, d2);",
+            "                }",
+            "            }",
+            "        }",
+            "        i += m;",
+            "    }",
+            "    return vec2(n.y > 0.5 ? (inside ? -1.0 : 1.0) * sqrt(best.x) : 1e20, n.z > 0.5 ? sqrt(best.y) : 1e20);",
             "}"]))
         return fname
 

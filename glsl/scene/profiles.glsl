@@ -94,25 +94,27 @@ vec3 pProfileTransform(vec3 p, vec2 offset, float angle) {
     return vec3(c * q.x + s * q.y, -s * q.x + c * q.y, 0.0);
 }
 
-// The Curve profile's segments (sdf_nodes/polylines.py): the code generator writes, per Curve
-// node, a loop over its array of vec4 (ax, ay, bx, by), closed polylines' segments first, that
-// folds each into acc = (least squared distance to a closed segment, to an open one, crossings
-// of the ray from p towards +X with closed segments: odd is inside, the even-odd rule).
-vec3 curveClosedStep(vec2 p, vec4 s, vec3 acc) {
-    vec2 e = s.zw - s.xy;
-    vec2 w = p - s.xy;
-    vec2 q = w - e * clamp(dot(w, e) / max(dot(e, e), 1e-30), 0.0, 1.0);
-    acc.x = min(acc.x, dot(q, q));
-    if ((s.y > p.y) != (s.w > p.y) && p.x < s.x + (p.y - s.y) * e.x / e.y) acc.z = 1.0 - acc.z;
-    return acc;
+// The Curve profile's pieces (sdf_nodes/polylines.py): the code generator writes, per Curve
+// node, a loop over its array: each piece's box (xmin, ymin, xmax, ymax), then (segments,
+// closed, 0, 0), then its segments (ax, ay, bx, by). These are the loop's steps.
+
+// Squared distance from p to a box (0 inside it).
+float curveBoxDistance2(vec2 p, vec4 box) {
+    vec2 q = max(max(box.xy - p, p - box.zw), vec2(0.0));
+    return dot(q, q);
 }
 
-vec3 curveOpenStep(vec2 p, vec4 s, vec3 acc) {
+// Squared distance from p to the segment s.
+float curveSegmentDistance2(vec2 p, vec4 s) {
     vec2 e = s.zw - s.xy;
     vec2 w = p - s.xy;
     vec2 q = w - e * clamp(dot(w, e) / max(dot(e, e), 1e-30), 0.0, 1.0);
-    acc.y = min(acc.y, dot(q, q));
-    return acc;
+    return dot(q, q);
+}
+
+// Whether the ray from p towards +X crosses the segment s (the even-odd rule's count).
+bool curveCrosses(vec2 p, vec4 s) {
+    return (s.y > p.y) != (s.w > p.y) && p.x < s.x + (p.y - s.y) * (s.z - s.x) / (s.w - s.y);
 }
 
 // d: (signed distance to the closed polylines' region, distance to the open ones), 1e20 for none.

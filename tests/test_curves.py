@@ -367,3 +367,23 @@ def test_typing_into_the_text_refreshes_the_tree(bscene):
         events.unsubscribe(listener)
     lines = _graph(tree).nodes["Outline"].params["polylines"]
     assert len(lines) == 6  # S, D and its counter, F, O and its counter
+
+
+@pytest.mark.blender
+def test_the_curve_is_read_as_evaluated_with_its_modifiers(bscene):
+    """A closed poly square tapered by a Simple Deform modifier: the profile is the trapezoid."""
+    import bpy
+    cu = bpy.data.curves.new("Square", "CURVE")
+    cu.dimensions = "2D"
+    sp = cu.splines.new("POLY")
+    sp.points.add(3)
+    sp.use_cyclic_u = True
+    for pt, co in zip(sp.points, [(-1, -1, 0, 1), (1, -1, 0, 1), (1, 1, 0, 1), (-1, 1, 0, 1)]):
+        pt.co = co
+    obj = _link(bpy.data.objects.new("Square", cu))
+    tree, node = _curve_node(obj)
+    assert _graph(tree).nodes["Outline"].params["polylines"] == [square(1.0)]
+    m = obj.modifiers.new("Taper", "SIMPLE_DEFORM")
+    m.deform_method, m.deform_axis, m.factor = "TAPER", "Y", 0.5
+    lines = _graph(tree).nodes["Outline"].params["polylines"]
+    assert lines == [{"closed": True, "points": [[-0.75, -1.0], [0.75, -1.0], [1.25, 1.0], [-1.25, 1.0]]}]

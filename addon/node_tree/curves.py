@@ -20,6 +20,7 @@ each span); flattening_bound() states how far the polylines may be from the true
 """
 import json
 import math
+import threading
 
 import bpy
 
@@ -67,11 +68,14 @@ def followed_objects(tree):
 # --- object -> polylines ------------------------------------------------------------------------
 
 def _evaluated(obj):
-    if obj.is_evaluated:
+    """The object as evaluated: itself when it comes from an evaluated tree (a render's
+    depsgraph), else through the context's depsgraph, which only Blender's main thread may
+    ask for; elsewhere the original (its to_mesh() leaves the modifiers out)."""
+    if obj.is_evaluated or threading.current_thread() is not threading.main_thread():
         return obj
     try:
         return obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
-    except Exception:  # no depsgraph here (a render thread): the original, without modifiers
+    except Exception:  # no depsgraph in this context
         return obj
 
 

@@ -93,3 +93,31 @@ vec3 pProfileTransform(vec3 p, vec2 offset, float angle) {
     float s = sin(angle);
     return vec3(c * q.x + s * q.y, -s * q.x + c * q.y, 0.0);
 }
+
+// The Curve profile's pieces (sdf_nodes/polylines.py): the code generator writes, per Curve
+// node, a loop over its array: each piece's box (xmin, ymin, xmax, ymax), then (segments,
+// closed, 0, 0), then its segments (ax, ay, bx, by). These are the loop's steps.
+
+// Squared distance from p to a box (0 inside it).
+float curveBoxDistance2(vec2 p, vec4 box) {
+    vec2 q = max(max(box.xy - p, p - box.zw), vec2(0.0));
+    return dot(q, q);
+}
+
+// Squared distance from p to the segment s.
+float curveSegmentDistance2(vec2 p, vec4 s) {
+    vec2 e = s.zw - s.xy;
+    vec2 w = p - s.xy;
+    vec2 q = w - e * clamp(dot(w, e) / max(dot(e, e), 1e-30), 0.0, 1.0);
+    return dot(q, q);
+}
+
+// Whether the ray from p towards +X crosses the segment s (the even-odd rule's count).
+bool curveCrosses(vec2 p, vec4 s) {
+    return (s.y > p.y) != (s.w > p.y) && p.x < s.x + (p.y - s.y) * (s.z - s.x) / (s.w - s.y);
+}
+
+// d: (signed distance to the closed polylines' region, distance to the open ones), 1e20 for none.
+float fCurve(vec2 d, float thickness, float fill) {
+    return fill > 0.5 ? min(d.x, d.y - thickness) : min(abs(d.x), d.y) - thickness;
+}

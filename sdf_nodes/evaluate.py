@@ -7,7 +7,7 @@ functions from the catalogue. `distance(p)` gives the signed distance; `material
 from . import height_grid
 from .catalog import CATALOG
 from .nodes.primitives import box_distance
-from .program import FAR, BoundBlock, CellLoop, DistStep, PointStep, PostStep, bound_margin, lower
+from .program import BoundBlock, CellLoop, DistStep, PointStep, PostStep, bound_margin, bound_slacks, lower
 
 
 COPIES = ("lazy", "all", "previous")
@@ -31,8 +31,10 @@ class Evaluator:
         for n in self.program.nodes:
             if self.types[n].texture_param:  # a heightfield: its grid, from the file or function
                 height_grid.attach(self.params[n], graph, n)
-        # (centre, half size, margin) of every node a BoundBlock tests
+        # (centre, half size, margin) of every node a BoundBlock tests: the margin is the box's
+        # own and the slack of the operations above it (sdf_nodes.program.bound_slacks)
         self.boxes = {}
+        slacks = bound_slacks(graph, root) if bounds else {}
         node_bounds = graph.node_bounds(root)
         # Each repetition's layout of its copies, from its shape's bounds.
         self.layouts = {n: self.types[n].copies.layout(self.params[n], node_bounds[graph.nodes[n].inputs["shape"]])
@@ -40,7 +42,7 @@ class Evaluator:
         for n in (self.program.nodes if bounds else ()):
             lo, hi = node_bounds[n]
             self.boxes[n] = (tuple((a + b) / 2 for a, b in zip(lo, hi)), tuple((b - a) / 2 for a, b in zip(lo, hi)),
-                             bound_margin(lo, hi))
+                             bound_margin(lo, hi) + slacks.get(n, 0.0))
 
     def distance(self, p):
         return self._run(p, False)
@@ -83,8 +85,7 @@ class Evaluator:
                 p = pts[s.point]
                 b = box_distance((p[0] - c[0], p[1] - c[1], p[2] - c[2]), h)
                 if b > margin:
-                    far = FAR if s.ignore else b
-                    ds[s.out] = (far, (0.0, 0.0, 0.0)) if mat else far
+                    ds[s.out] = (b, (0.0, 0.0, 0.0)) if mat else b
                 else:
                     self._block(s.body, pts, ds, mat)
                     ds[s.out] = ds[s.result]

@@ -10,10 +10,13 @@ reused); reached under different domains it is lowered for each, since its input
 Bounding volumes: an input of a boolean whose subtree costs at least BOUND_MIN_COST is
 wrapped in a BoundBlock. Where the query point is farther than a margin from the subtree's
 bounding box, the box's distance stands in for it (a lower bound of the true distance, so
-sphere tracing stays safe), or, for an input the boolean negates (subtraction's cutter), the
-input is left out, which can only lower the result. Only there is the subtree evaluated.
-Whether a subtree is wrapped depends on the topology alone, so parameter edits never change
-the shader's text. Off by default: it pays only where the GPU skips the branch it does not
+sphere tracing stays safe); only nearer is the subtree evaluated. The margin is the box's own
+(bound_margin) plus the slack of everything above the subtree (bound_slacks): a smooth union
+with radius k changes its result wherever an input is within k of the other, so a stand-in
+nearer than k could pull a phantom surface out of the blend; each operation's share is
+slack_below. Whether a subtree is wrapped depends on the topology alone (an operation whose
+slack is not known is a barrier: nothing below it is wrapped), so parameter edits never change
+the shader's text, only the margins in the uniform block. Off by default: it pays only where the GPU skips the branch it does not
 take; a software rasteriser such as llvmpipe evaluates both sides of every branch, and there
 bounding measured 45 % slower on the city (see glsl/render/renderer.py, which chooses per device).
 """
@@ -62,11 +65,13 @@ class CellLoop:
 
 @dataclass
 class BoundBlock:
-    """out = body's distance, or a stand-in where the point is far from the node's box."""
+    """out = body's distance, or the distance to the node's box where that is more than the
+    node's margin (bound_margin + its slack). The same for an input the boolean negates (a
+    cutter): it changes the result only inside, where it is never deeper than the truth (leaving
+    the cutter out there would be deeper, and a cutter of a cutter would then overestimate)."""
     out: int
     node: str
     point: int
-    ignore: bool           # far away: leave the input out (1e20) rather than use the box distance
     body: list = field(default_factory=list)
     result: int = -1
 
@@ -81,6 +86,75 @@ def bound_margin(lo, hi):
     diagonal, so rays that skim a box never stop on it (its distance stays well above any hit
     epsilon there) and reach the shape's own distance before they get close."""
     return 0.1 * sum((b - a) ** 2 for a, b in zip(lo, hi)) ** 0.5 + 1e-3
+
+
+SQRT2 = 2.0 ** 0.5
+
+
+def _plus(param):
+    return lambda P, name, c: c + max(getattr(P, param), 0.0)
+
+
+def _same(P, name, c):
+    return c
+
+
+# How far below an operation a stand-in must keep (c_in) so that its output keeps c: a stand-in
+# w' for a true w with w' = w, or c_in < w' <= w, or w <= w' < -c_in ("Q(c_in)": on the same
+# side, never deeper, and not within c_in of the surface) gives outputs with Q(c)
+# (tests/test_bounds.py checks every combiner numerically). Smooth booleans change min/max only
+# where the two inputs are within their radius, and then by less than it; the edge profiles only
+# where both are within their radius; modifiers shift (round, onion) or scale (scale, transform,
+# extrude's taper) the distance.
+SLACK = {
+    "union": _same, "intersection": _same, "subtraction": _same,
+    "smooth_union": _plus("k"), "smooth_subtraction": _plus("k"), "smooth_intersection": _plus("k"),
+    **{f"{fam}_{op}": _plus("radius") for fam in ("chamfer", "round", "stairs", "columns")
+       for op in ("union", "subtraction", "intersection")},
+    "pipe": _plus("radius"),
+    "groove": lambda P, name, c: c + max(P.depth if name == "a" else P.half_width, 0.0),
+    "tongue": lambda P, name, c: c + max(P.height if name == "a" else P.half_width, 0.0),
+    "engrave": lambda P, name, c: (SQRT2 * c if name == "a" else c) + max(P.depth, 0.0),
+    "scale": lambda P, name, c: c / P.factor,
+    "transform": lambda P, name, c: c / P.min_scale,
+    "round": _plus("radius"),
+    "onion": _plus("thickness"),
+    "extrude": lambda P, name, c: (c + max(P.rounding, 0.0)) / min(1.0, 1.0 - P.taper),
+    "elongate": _same, "unsigned": _same, "revolve": _same,
+}
+
+
+def slack_known(t):
+    """Whether slack_below knows node type t: a primitive has nothing below it; a domain node
+    that only moves the point keeps the distance as it is (repetitions take the smallest of
+    their copies, which keeps Q too)."""
+    return t.role == "primitive" or t.name in SLACK or (t.role == "domain" and t.post is None)
+
+
+def slack_below(t, P, name, c):
+    """The c_in an input `name` of node type t (parameters P) needs for the output to keep c;
+    infinity where t is not known (nothing below it is bounded)."""
+    if t.name in SLACK:
+        return SLACK[t.name](P, name, c)
+    return c if slack_known(t) else float("inf")
+
+
+def bound_slacks(graph, root=None):
+    """{node id: slack}: the largest, over every path from root down to the node, of what the
+    operations on the path add to a stand-in's margin (bound_margin + slack is the margin in
+    the node's own distance units). Infinite below an operation slack_below does not know."""
+    order = graph.reachable(root)  # children first
+    out = {n: 0.0 for n in order[-1:]}
+    for node_id in reversed(order):  # parents before children
+        c = out.get(node_id, 0.0)
+        node = graph.nodes[node_id]
+        t = CATALOG[node.type]
+        P = t.resolve(node.params) if t.name in SLACK else None
+        for name in t.inputs:
+            child = node.inputs.get(name)
+            if child in graph.nodes:
+                out[child] = max(out.get(child, 0.0), slack_below(t, P, name, c))
+    return out
 
 
 def subtree_costs(graph, root):
@@ -115,6 +189,8 @@ def lower(graph, root=None, bounds=False):
     nodes = graph.nodes
     order, seen = [], set()
     costs = subtree_costs(graph, root) if bounds else {}
+    # Barriers are topology: an unknown operation above a subtree keeps it unbounded.
+    known = _slack_known_below(graph, root) if bounds else {}
     scopes = [{}]  # the cache, one scope per bound block: their values exist only inside
     counts = {"p": 1, "d": 0}  # point 0 is the query point
     blocks = [[]]
@@ -147,8 +223,8 @@ def lower(graph, root=None, bounds=False):
             for name in t.inputs:
                 child = node.inputs[name]
                 cost, finite = costs.get(child, (0, False))
-                if finite and cost >= BOUND_MIN_COST:
-                    args.append((yield (BOUND, child, pvar, name in t.negated_inputs)))
+                if finite and cost >= BOUND_MIN_COST and known.get(child, False):
+                    args.append((yield (BOUND, child, pvar)))
                 else:
                     args.append((yield (child, pvar)))
             d = new("d")
@@ -175,12 +251,12 @@ def lower(graph, root=None, bounds=False):
         scopes[-1][key] = d
         return d
 
-    def bound(node_id, pvar, ignore):
-        key = (BOUND, node_id, pvar, ignore)
+    def bound(node_id, pvar):
+        key = (BOUND, node_id, pvar)
         hit = cached(key)
         if hit is not None:
             return hit
-        block = BoundBlock(-1, node_id, pvar, ignore)
+        block = BoundBlock(-1, node_id, pvar)
         blocks.append(block.body)
         scopes.append({})
         block.result = yield (node_id, pvar)
@@ -202,3 +278,15 @@ def lower(graph, root=None, bounds=False):
         value = None
         stack.append(bound(*request[1:]) if request[0] is BOUND else visit(*request))
     return Program(blocks[0], value, order, counts["p"], counts["d"])
+
+
+def _slack_known_below(graph, root):
+    """{node id: whether every operation on every path from root down to it is one
+    slack_below knows} (so its slack is finite for any parameters)."""
+    order = graph.reachable(root)
+    out = {n: True for n in order[-1:]}
+    for node_id in reversed(order):
+        ok = out.get(node_id, True) and slack_known(CATALOG[graph.nodes[node_id].type])
+        for child in graph.children(node_id):
+            out[child] = out.get(child, True) and ok
+    return out

@@ -127,10 +127,11 @@ class _Generator:
         repeats = [n for n in self.program.nodes if CATALOG[graph.nodes[n].type].copies is not None
                    and copies != "previous"]
         node_bounds = graph.node_bounds(root) if bounded or repeats else {}
+        slacks = program_mod.bound_slacks(graph, root) if bounded else {}
         for idx, node_id in enumerate(self.program.nodes):
             self.refs[node_id] = self._node_refs(idx, node_id)
             if node_id in bounded:
-                self.refs[node_id].update(self._bound_refs(idx, node_id, node_bounds[node_id]))
+                self.refs[node_id].update(self._bound_refs(idx, node_id, node_bounds[node_id], slacks[node_id]))
             if node_id in repeats:
                 self.refs[node_id].update(self._copies_refs(idx, node_id, node_bounds))
 
@@ -148,13 +149,14 @@ class _Generator:
             refs[name] = self._ref(u)
         return refs
 
-    def _bound_refs(self, idx, node_id, box):
-        """Uniforms of a node's bounding box: computed from its parameters, so an edit that
-        resizes the shape moves its box without touching the shader."""
+    def _bound_refs(self, idx, node_id, box, slack):
+        """Uniforms of a node's bounding box and margin (the box's own and the slack of the
+        operations above it, sdf_nodes.program.bound_slacks): computed from the parameters, so
+        an edit that resizes the shape or a blend moves them without touching the shader."""
         lo, hi = box
         values = {"bound_center": ("vec3", tuple((a + b) / 2 for a, b in zip(lo, hi))),
                   "bound_half": ("vec3", tuple((b - a) / 2 for a, b in zip(lo, hi))),
-                  "bound_margin": ("float", (program_mod.bound_margin(lo, hi),))}
+                  "bound_margin": ("float", (program_mod.bound_margin(lo, hi) + slack,))}
         refs = {}
         for name, (gtype, value) in values.items():
             u = Uniform(f"u{idx}_{name}", gtype, value, node_id, name, self.slot)
@@ -269,8 +271,7 @@ class _Generator:
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")
                 elif isinstance(s, program_mod.BoundBlock):
                     r = self.refs[s.node]
-                    far = f"{program_mod.FAR:.0e}".replace("+", "") if s.ignore else f"b{s.out}"
-                    far = f"vec4({far}, 0.0, 0.0, 0.0)" if material else far
+                    far = f"vec4(b{s.out}, 0.0, 0.0, 0.0)" if material else f"b{s.out}"
                     lines.append(f"{pad}{dtype} {dv}{s.out};")
                     line_nodes.append((len(lines), s.node))
                     lines.append(f"{pad}float b{s.out} = fBox(p{s.point} - {r['bound_center']}, {r['bound_half']});")

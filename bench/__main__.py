@@ -11,7 +11,7 @@ import platform
 import sys
 import time
 
-from . import (compile_bench, editing, handwritten, heightfield_methods, mesh_bake, relax, repetition,
+from . import (bounds, compile_bench, editing, handwritten, heightfield_methods, mesh_bake, relax, repetition,
                scale, viewport_frame, viewport_progressive)
 from .scenes import demo_graphs
 
@@ -47,6 +47,7 @@ BENCHES = {
     "over_relaxation": lambda env: relax.run(env.renderer, env.demos, progress=env.progress),
     "generated_vs_handwritten": lambda env: handwritten.run(env.renderer, progress=env.progress),
     "repetition": lambda env: repetition.run(env.renderer, progress=env.progress),
+    "bounds": lambda env: bounds.run(env.renderer, progress=env.progress),
     "scale": lambda env: scale.run(env.renderer, progress=env.progress),
     "viewport_frame": lambda env: viewport_frame.run(env.renderer, env.demos, progress=env.progress),
     "viewport_progressive": lambda env: viewport_progressive.run(env.demos, progress=env.progress),

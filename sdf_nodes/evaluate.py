@@ -7,7 +7,8 @@ functions from the catalogue. `distance(p)` gives the signed distance; `material
 from . import height_grid
 from .catalog import CATALOG
 from .nodes.primitives import box_distance
-from .program import BoundBlock, CellLoop, DistStep, PointStep, PostStep, bound_margin, bound_slacks, lower
+from .program import (FAR, BoundBlock, CellLoop, DistStep, Fold, Gate, PointStep, PostStep, UnionBegin, bound_margin,
+                      bound_slacks, lower)
 
 
 COPIES = ("lazy", "all", "previous")
@@ -89,6 +90,20 @@ class Evaluator:
                 else:
                     self._block(s.body, pts, ds, mat)
                     ds[s.out] = ds[s.result]
+            elif isinstance(s, UnionBegin):
+                ds[s.out] = (FAR, (0.0, 0.0, 0.0)) if mat else FAR
+            elif isinstance(s, Fold):
+                a, b = (ds[s.arg], ds[s.best]) if s.first else (ds[s.best], ds[s.arg])
+                if mat:
+                    ds[s.best] = a if a[0] <= b[0] else b
+                else:
+                    ds[s.best] = min(a, b)
+            elif isinstance(s, Gate):
+                c, h, _ = self.boxes[s.node]
+                p = pts[s.point]
+                best = ds[s.best][0] if mat else ds[s.best]
+                if box_distance((p[0] - c[0], p[1] - c[1], p[2] - c[2]), h) < best:
+                    self._block(s.body, pts, ds, mat)
             elif isinstance(s, CellLoop):
                 # As the shader: the bound of the copies past the window, then the own cell's
                 # copy, then the others nearest box first while a box is nearer than the best

@@ -16,9 +16,14 @@ with radius k changes its result wherever an input is within k of the other, so 
 nearer than k could pull a phantom surface out of the blend; each operation's share is
 slack_below. Whether a subtree is wrapped depends on the topology alone (an operation whose
 slack is not known is a barrier: nothing below it is wrapped), so parameter edits never change
-the shader's text, only the margins in the uniform block. Off by default: it pays only where the GPU skips the branch it does not
-take; a software rasteriser such as llvmpipe evaluates both sides of every branch, and there
-bounding measured 45 % slower on the city (see glsl/render/renderer.py, which chooses per device).
+the shader's text, only the margins in the uniform block.
+
+Unions that skip (bounds="unions"): a tree of unions becomes one running best distance; its
+cheap items are folded in first, then each expensive one (a union among them with its own items:
+the tree is the hierarchy) only where the distance to its box is less than the best so far. A
+skipped shape is no nearer than its box, so the result is the union's own (exact, unlike the
+stand-ins, which lower distances more than a margin away: AO and soft shadows read them).
+Which the renderer uses is measured per device (glsl/render/renderer.py, bench/bounds.py).
 """
 from dataclasses import dataclass, field
 
@@ -76,7 +81,47 @@ class BoundBlock:
     result: int = -1
 
 
+@dataclass
+class UnionBegin:
+    """out = FAR: the smallest distance so far of a tree of unions (`node` its top), which the
+    Folds below lower and whose final value is the tree's distance."""
+    out: int
+    node: str
+
+
+@dataclass
+class Fold:
+    """best = union(best, arg); `first`: arg's shapes come before every shape folded so far in
+    the tree's order (it wins a tie, as in the original tree's mOpUnion)."""
+    best: int
+    node: str
+    arg: int
+    first: bool
+
+
+@dataclass
+class Gate:
+    """body runs only where the distance to `node`'s box (at `point`) is less than best: the
+    shapes in it are no nearer than their box, so the union's result is the same without them."""
+    node: str
+    point: int
+    best: int
+    body: list = field(default_factory=list)
+
+
 BOUND_MIN_COST = 6
+GATE_MAX_DEPTH = 8   # gates nested deeper than this inside one union tree are flattened
+# bounds= values: False, "boxes" (stand-ins at every boolean's expensive inputs, the BoundBlocks),
+# "unions" (trees of unions skip what their boxes show is farther than the best so far: exact),
+# True (both: unions skip, the other booleans' inputs get stand-ins).
+BOUNDS = (False, "boxes", "unions", True)
+
+
+def bound_modes(bounds):
+    """(stand-ins, union skipping) for a bounds= value."""
+    if bounds not in BOUNDS:
+        raise ValueError(f"bounds must be one of {BOUNDS}, not {bounds!r}")
+    return bounds in (True, "boxes"), bounds in (True, "unions")
 FAR = 1e20
 BOUND = object()  # marks a request to lower a subtree inside a BoundBlock
 
@@ -188,6 +233,7 @@ def lower(graph, root=None, bounds=False):
     root = graph.output if root is None else root
     nodes = graph.nodes
     order, seen = [], set()
+    boxes, unions = bound_modes(bounds)
     costs = subtree_costs(graph, root) if bounds else {}
     # Barriers are topology: an unknown operation above a subtree keeps it unbounded.
     known = _slack_known_below(graph, root) if bounds else {}
@@ -218,12 +264,16 @@ def lower(graph, root=None, bounds=False):
         if t.role == "primitive":
             d = new("d")
             blocks[-1].append(DistStep(d, node_id, pvar, ()))
+        elif t.role == "combine" and unions and t.name == "union":
+            d = new("d")
+            blocks[-1].append(UnionBegin(d, node_id))
+            yield from union_tree(node_id, pvar, d)
         elif t.role == "combine":
             args = []
             for name in t.inputs:
                 child = node.inputs[name]
                 cost, finite = costs.get(child, (0, False))
-                if finite and cost >= BOUND_MIN_COST and known.get(child, False):
+                if boxes and finite and cost >= BOUND_MIN_COST and known.get(child, False):
                     args.append((yield (BOUND, child, pvar)))
                 else:
                     args.append((yield (child, pvar)))
@@ -250,6 +300,64 @@ def lower(graph, root=None, bounds=False):
                 blocks[-1].append(PostStep(d, node_id, pvar, arg))
         scopes[-1][key] = d
         return d
+
+    def gated(node_id):
+        cost, finite = costs.get(node_id, (0, False))
+        return finite and cost >= BOUND_MIN_COST and not CATALOG[nodes[node_id].type].glsl_trace
+
+    def union_tree(top, pvar, best):
+        """The leaves of the tree of unions under top (a union reached twice, or deeper than
+        GATE_MAX_DEPTH gates, is taken whole or flattened), in the tree's order, each folded
+        into best: cheap items first, then the expensive ones each behind a Gate of its box,
+        a union among them a Gate around its own items (the hierarchy is the tree's)."""
+        # items: (node, leaf range, children or None); built without recursion
+        def expand(u, depth, first_leaf):
+            items, stack, n = [], [nodes[u].inputs[k] for k in reversed(CATALOG["union"].inputs)], first_leaf
+            while stack:
+                c = stack.pop()
+                if nodes[c].type == "union" and cached((c, pvar)) is None and depth < GATE_MAX_DEPTH and gated(c):
+                    sub, n2 = expand(c, depth + 1, n)
+                    items.append((c, (n, n2 - 1), sub))
+                    n = n2
+                elif nodes[c].type == "union" and cached((c, pvar)) is None:
+                    stack.extend(nodes[c].inputs[k] for k in reversed(CATALOG["union"].inputs))
+                else:
+                    items.append((c, (n, n), None))
+                    n += 1
+            return items, n
+        tree, _ = expand(top, 0, 0)
+        folded = []
+        # an explicit stack of [remaining items, the gate opened for them or None]
+        frames = [[sorted(tree, key=lambda it: gated(it[0])), None]]
+        while frames:
+            todo, gate = frames[-1]
+            if not todo:
+                frames.pop()
+                if gate is not None:
+                    scopes.pop()
+                    blocks.pop()
+                continue
+            item = todo.pop(0)
+            node_c, (lo, hi), sub = item
+            if node_c not in seen:
+                seen.add(node_c)
+                order.append(node_c)
+            if sub is not None or gated(node_c):
+                g = Gate(node_c, pvar, best)
+                blocks[-1].append(g)
+                blocks.append(g.body)
+                scopes.append({})
+                if sub is not None:
+                    frames.append([sorted(sub, key=lambda it: gated(it[0])), g])
+                    continue
+            else:
+                g = None
+            arg = yield (node_c, pvar)
+            blocks[-1].append(Fold(best, node_c, arg, bool(folded) and hi < min(folded)))
+            folded.append(lo)
+            if g is not None:
+                scopes.pop()
+                blocks.pop()
 
     def bound(node_id, pvar):
         key = (BOUND, node_id, pvar)

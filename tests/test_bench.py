@@ -6,7 +6,7 @@ import random
 
 import pytest
 
-from bench import handwritten, repetition, scale
+from bench import bounds, handwritten, repetition, scale
 from bench.timing import image_diff
 from glsl.scene import codegen
 from glsl.render.renderer import GLSL_VERSION, shading_source
@@ -97,3 +97,11 @@ def test_repetition_bench_compares_the_same_city(renderer):
     res = repetition.run(renderer, size=(32, 18), repeats=1, progress=lambda m: None)
     assert {(r["path"], r["variant"]) for r in res["rows"]} == {(p, m) for p in ("live", "final") for m in repetition.MODES}
     assert res["same_image"] and all(r["steps"] > 0 for r in res["rows"])
+
+
+def test_bounds_bench_compares_the_same_pictures(renderer):
+    res = bounds.run(renderer, size=(32, 18), repeats=1, progress=lambda m: None, paths=("live",), only=("city",),
+                     compile_times=False)
+    assert {(r["scene"], r["variant"]) for r in res["rows"]} == {("city", m) for m in bounds.MODES}
+    rows = {r["variant"]: r for r in res["rows"]}
+    assert rows["unions"]["same_image"] and rows["all"]["same_image"]

@@ -70,7 +70,7 @@ def sample(rng, n, lo, hi):
 
 
 def check(g, pts, c=1e-6, ordered=True):
-    exact, bounded = Evaluator(g), Evaluator(g, bounds=True)
+    exact, bounded = Evaluator(g), Evaluator(g, bounds="boxes")
     assert any(isinstance(s, program_mod.BoundBlock) for s in bounded.program.steps)
     bad = []
     for p in pts:
@@ -89,7 +89,7 @@ def test_a_bound_stays_a_true_bound_under_the_operations_above_it(scene):
 
 def test_the_boxes_still_stand_in_somewhere():
     g = blended_scene()
-    exact, bounded = Evaluator(g), Evaluator(g, bounds=True)
+    exact, bounded = Evaluator(g), Evaluator(g, bounds="boxes")
     pts = sample(random.Random(3), 800, (-12, -12, -12), (12, 12, 12))
     assert sum(bounded.distance(p) < exact.distance(p) - 1e-6 for p in pts) > 50
 
@@ -102,7 +102,7 @@ def test_random_graphs_keep_the_bound_on_their_side(seed):
     subtrees below, as in the scenes above, the stand-in is never above the field."""
     rng = random.Random(seed)
     g = random_graph(rng, size=30)
-    if not any(isinstance(s, program_mod.BoundBlock) for s in program_mod.lower(g, bounds=True).steps):
+    if not any(isinstance(s, program_mod.BoundBlock) for s in program_mod.lower(g, bounds="boxes").steps):
         pytest.skip("nothing bounded in this graph")
     pts = sample(rng, 400, (-3, -3, -3), (3, 3, 3))
     bad = check(g, pts, ordered=False)
@@ -148,10 +148,10 @@ def test_the_gpu_agrees_with_the_cpu_with_bounds_under_blends():
     from glsl.render.renderer import Renderer
     from glsl.scene import codegen
     g = blended_scene()
-    assert " > sdf_params[" in codegen.generate(g, bounds=True).source
+    assert " > sdf_params[" in codegen.generate(g, bounds="boxes").source
     pts = sample(random.Random(17), 4000, (-3, -2.5, -2.5), (4, 5, 3))
-    exact, bounded = Evaluator(g), Evaluator(g, bounds=True)
-    with Renderer(bounds=True) as r:
+    exact, bounded = Evaluator(g), Evaluator(g, bounds="boxes")
+    with Renderer(bounds="boxes") as r:
         gpu = r.probe(g, pts)
     cpu = bounded.distances(pts)
     off = [(p, a, b) for p, a, b in zip(pts, gpu, cpu) if abs(a - b) > 2e-4 + 1e-4 * abs(b)]
@@ -168,9 +168,91 @@ def test_the_gpu_agrees_with_the_cpu_with_bounds_under_blends():
 def test_bounds_give_the_same_picture_under_blends():
     from glsl.render.renderer import Renderer
     g = blended_scene()
-    with Renderer(bounds=True) as rb, Renderer(bounds=False) as rp:
+    with Renderer(bounds="boxes") as rb, Renderer(bounds=False) as rp:
         a = rb.render(g, 96, 64, ao=True, shadows="soft")
         b = rp.render(g, 96, 64, ao=True, shadows="soft")
+    ca, cb = a.color, b.color
+    mean = sum(abs(x - y) for i, (x, y) in enumerate(zip(ca, cb)) if i % 4 < 3) / (0.75 * len(ca))
+    assert mean < 1.0 / 255.0
+
+
+# --- unions that skip what is farther than their best so far (bounds="unions", and True) ---------
+
+def _city():
+    from sdf_nodes import demos
+    return demos.load("city")
+
+
+def _many():
+    """16 buildings in a balanced tree of unions on a plane (bench/scale.py's growing city)."""
+    from bench import scale
+    return scale.growing(4, 4)
+
+
+@pytest.mark.parametrize("scene", [_city, _many])
+@pytest.mark.parametrize("mode", ["unions", True])
+def test_skipping_unions_give_the_same_field_and_colours(scene, mode):
+    """Exact fields below: a skipped shape's box is no nearer than the best so far, so the
+    union's result is the same, and the colour too (the tree's order decides ties)."""
+    g = scene()
+    prog = program_mod.lower(g, bounds=mode)
+    assert any(isinstance(s, program_mod.UnionBegin) for s in prog.steps)
+    exact, skip = Evaluator(g), Evaluator(g, bounds=mode)
+    lo, hi = g.focus_bounds()
+    rng = random.Random(11)
+    pts = sample(rng, 600, tuple(a - 5 for a in lo), tuple(b + 5 for b in hi))
+    if mode == "unions":
+        assert [exact.material(p) for p in pts] == [skip.material(p) for p in pts]
+    else:
+        assert not [p for p in pts if not same_side(exact.distance(p), skip.distance(p), 1e-6)]
+
+
+def test_a_union_tree_is_a_hierarchy_of_gates():
+    g = _many()
+    gates, stack, depth = 0, [(program_mod.lower(g, bounds="unions").steps, 0)], 0
+    while stack:
+        steps, d = stack.pop()
+        for s in steps:
+            if isinstance(s, program_mod.Gate):
+                gates += 1
+                depth = max(depth, d + 1)
+                stack.append((s.body, d + 1))
+    assert gates == 16 + 15  # every building and every union below the scene's top
+    assert depth == 5            # log2(16) unions, then the building
+
+
+@pytest.mark.parametrize("seed", range(60))
+def test_random_graphs_with_skipping_unions_stay_on_their_side(seed):
+    rng = random.Random(seed)
+    g = random_graph(rng, size=30)
+    exact, skip = Evaluator(g), Evaluator(g, bounds=True)
+    bad = [p for p in sample(rng, 300, (-3, -3, -3), (3, 3, 3))
+           if not same_side(exact.distance(p), skip.distance(p), 1e-6, ordered=False)]
+    assert not bad
+
+
+@pytest.mark.gpu
+@pytest.mark.parametrize("mode", ["unions", True])
+def test_skipping_unions_on_the_gpu_match_the_cpu(mode):
+    from glsl.render.renderer import Renderer
+    g = _many()
+    lo, hi = g.focus_bounds()
+    pts = sample(random.Random(2), 500, tuple(a - 5 for a in lo), tuple(b + 5 for b in hi))
+    with Renderer(bounds=mode) as r:
+        gpu, mats = r.probe(g, pts, with_material=True)
+    cpu = Evaluator(g, bounds=mode)
+    off = [p for p, d in zip(pts, gpu) if abs(d - cpu.distance(p)) > 2e-4 + 1e-4 * abs(cpu.distance(p))]
+    assert len(off) <= 2
+
+
+@pytest.mark.gpu
+@pytest.mark.parametrize("mode", ["unions", True])
+def test_skipping_unions_give_the_same_picture(mode):
+    from glsl.render.renderer import Renderer
+    g = _many()
+    with Renderer(bounds=mode) as rb, Renderer(bounds=False) as rp:
+        a = rb.render(g, 64, 36)
+        b = rp.render(g, 64, 36)
     ca, cb = a.color, b.color
     mean = sum(abs(x - y) for i, (x, y) in enumerate(zip(ca, cb)) if i % 4 < 3) / (0.75 * len(ca))
     assert mean < 1.0 / 255.0

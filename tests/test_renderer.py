@@ -346,7 +346,7 @@ def test_bounding_volumes_are_safe_and_match_on_the_gpu():
     never more than the exact field, equal near the surface, and the GPU agrees with the CPU."""
     from sdf_nodes import demos
     g = demos.load("city")
-    exact, bounded = Evaluator(g), Evaluator(g, bounds=True)
+    exact, bounded = Evaluator(g), Evaluator(g, bounds="boxes")
     rng = random.Random(4)
     pts = [(rng.uniform(-40, 40), rng.uniform(-40, 40), rng.uniform(0, 40)) for _ in range(300)]
     skipped = 0
@@ -357,9 +357,9 @@ def test_bounding_volumes_are_safe_and_match_on_the_gpu():
             assert b == pytest.approx(a), p
         skipped += b < a - 1e-6
     assert skipped > 30  # the boxes really stand in somewhere
-    with Renderer(bounds=True) as r:
+    with Renderer(bounds="boxes") as r:
         gpu = r.probe(g, pts)
-        assert " > sdf_params[" in codegen_source(g, True) and " > sdf_params[" not in codegen_source(g, False)
+        assert " > sdf_params[" in codegen_source(g, "boxes") and " > sdf_params[" not in codegen_source(g, False)
     cpu = bounded.distances(pts)
     assert sum(not close(x, y) for x, y in zip(gpu, cpu)) <= 1
 

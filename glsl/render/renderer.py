@@ -227,10 +227,13 @@ def camera_uniforms(cam):
     }
 
 
+BOUNDS = sdf_nodes.program.BOUNDS
+
+
 class Renderer:
     def __init__(self, ctx=None, backend="egl", bounds="auto", fold="auto", copies="lazy"):
-        """bounds: bounding-volume tests in the generated code (sdf_nodes.program); "auto" uses
-        them except on software rasterisers, which run both sides of every branch. fold:
+        """bounds: bounding-volume tests in the generated code (sdf_nodes.program.BOUNDS: False,
+        "boxes", "unions", True); "auto": "unions" on a GPU, none on software rasterisers. fold:
         parameters as constants for final renders of FOLD_MIN_PIXELS or more; "auto" folds on
         software rasterisers only. copies: how repetitions evaluate their neighbouring copies
         (codegen.generate): "lazy"; "all" or "previous" to compare against."""
@@ -258,7 +261,14 @@ class Renderer:
         self.on_compile = None   # called before the driver compiles a program (a status to show)
         self.device = ctx.info.get("GL_RENDERER", "unknown")
         software = any(name in self.device.lower() for name in ("llvmpipe", "softpipe", "swiftshader"))
-        self.bounds = (not software) if bounds == "auto" else bool(bounds)
+        # Bounding volumes (bench/bounds.py, side by side on llvmpipe): on llvmpipe every mode was
+        # slower on the city (unions 0.73x live, 0.79x final) or changed its picture (the
+        # stand-ins, "boxes": 1.11x and 1.38x faster, but AO and soft shadows read their lower
+        # distances: a mean difference of 2.3/255), so software rasterisers keep them off. A GPU
+        # gets the unions that skip what is farther than their best so far: exact, the same
+        # picture; not measured on a GPU yet (bench/README.md says what to measure).
+        self.bounds = (False if software else "unions") if bounds == "auto" else (
+            bounds if bounds in BOUNDS else bool(bounds))
         # Final (not interactive) renders fold the parameters into the shader text where reading
         # them from the uniform block is slow: on llvmpipe the city renders 4.7 times faster
         # with constants (10.9 s against 2.3 s at 480x270), which pays for the extra compile

@@ -224,7 +224,13 @@ class _Generator:
                     consumers.setdefault(a, []).append((name, s.out))
             elif isinstance(s, program_mod.PostStep):
                 consumers.setdefault(s.arg, []).append((None, s.out))
+            elif isinstance(s, program_mod.Fold):  # a union into the tree's result
+                consumers.setdefault(s.arg, []).append(("union", s.best))
         for s in reversed(steps):  # every consumer of a variable comes after its definition
+            if isinstance(s, program_mod.Fold) and s.best not in safe:
+                # the tree's result, whose consumers all come after the tree
+                uses = consumers.get(s.best, [])
+                safe[s.best] = bool(uses) and all(n in RAY_SAFE_COMBINERS and safe.get(o, False) for n, o in uses)
             out = getattr(s, "out", None)
             if out is None or out in safe:
                 continue
@@ -282,6 +288,22 @@ class _Generator:
                     lines.append(f"{pad}    {dv}{s.out} = {dv}{s.result};")
                     lines.append(f"{pad}}}")
                     continue
+                elif isinstance(s, program_mod.UnionBegin):
+                    init = "vec4(1e20, 0.0, 0.0, 0.0)" if material else "1e20"
+                    lines.append(f"{pad}{dtype} {dv}{s.out} = {init};")
+                elif isinstance(s, program_mod.Fold):
+                    a, b = (f"{dv}{s.arg}", f"{dv}{s.best}") if s.first else (f"{dv}{s.best}", f"{dv}{s.arg}")
+                    comb = f"mOpUnion({a}, {b})" if material else f"min({a}, {b})"
+                    lines.append(f"{pad}{dv}{s.best} = {comb};")
+                    continue
+                elif isinstance(s, program_mod.Gate):
+                    r = self.refs[s.node]
+                    best = f"{dv}{s.best}.x" if material else f"{dv}{s.best}"
+                    line_nodes.append((len(lines), s.node))
+                    lines.append(f"{pad}if (fBox(p{s.point} - {r['bound_center']}, {r['bound_half']}) < {best}) {{")
+                    emit(s.body, indent + 1)
+                    lines.append(f"{pad}}}")
+                    continue
                 elif isinstance(s, program_mod.CellLoop) and self.copies == "previous":
                     init = "vec4(1e20, 0.0, 0.0, 0.0)" if material else "1e20"
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {init};")
@@ -334,7 +356,7 @@ def _bounded_nodes(steps):
     out, stack = set(), [steps]
     while stack:
         for s in stack.pop():
-            if isinstance(s, program_mod.BoundBlock):
+            if isinstance(s, (program_mod.BoundBlock, program_mod.Gate)):
                 out.add(s.node)
                 stack.append(s.body)
             elif isinstance(s, program_mod.CellLoop):
@@ -343,8 +365,9 @@ def _bounded_nodes(steps):
 
 
 def generate(graph, root=None, params="block", material=True, bounds=False, copies="lazy"):
-    """Compile a valid graph (call graph.check() first for readable errors). bounds: wrap
-    expensive subtrees in bounding-box tests (sdf_nodes.program). copies: how repetitions
+    """Compile a valid graph (call graph.check() first for readable errors). bounds: bounding-box
+    tests (sdf_nodes.program.BOUNDS): "boxes" wraps expensive inputs of booleans in stand-ins,
+    "unions" lets trees of unions skip what is farther than their best so far, True both. copies: how repetitions
     evaluate their copies, "lazy" (nearest box first, while one can be nearer), "all" (every
     candidate: the neighbour-checked reference) or "previous" (as before they were bounds: the
     benchmarks' baseline); see sdf_nodes/repetition.py and sdf_nodes.evaluate.Evaluator."""

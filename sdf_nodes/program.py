@@ -10,12 +10,20 @@ reused); reached under different domains it is lowered for each, since its input
 Bounding volumes: an input of a boolean whose subtree costs at least BOUND_MIN_COST is
 wrapped in a BoundBlock. Where the query point is farther than a margin from the subtree's
 bounding box, the box's distance stands in for it (a lower bound of the true distance, so
-sphere tracing stays safe), or, for an input the boolean negates (subtraction's cutter), the
-input is left out, which can only lower the result. Only there is the subtree evaluated.
-Whether a subtree is wrapped depends on the topology alone, so parameter edits never change
-the shader's text. Off by default: it pays only where the GPU skips the branch it does not
-take; a software rasteriser such as llvmpipe evaluates both sides of every branch, and there
-bounding measured 45 % slower on the city (see glsl/render/renderer.py, which chooses per device).
+sphere tracing stays safe); only nearer is the subtree evaluated. The margin is the box's own
+(bound_margin) plus the slack of everything above the subtree (bound_slacks): a smooth union
+with radius k changes its result wherever an input is within k of the other, so a stand-in
+nearer than k could pull a phantom surface out of the blend; each operation's share is
+slack_below. Whether a subtree is wrapped depends on the topology alone (an operation whose
+slack is not known is a barrier: nothing below it is wrapped), so parameter edits never change
+the shader's text, only the margins in the uniform block.
+
+Unions that skip (bounds="unions"): a tree of unions becomes one running best distance; its
+cheap items are folded in first, then each expensive one (a union among them with its own items:
+the tree is the hierarchy) only where the distance to its box is less than the best so far. A
+skipped shape is no nearer than its box, so the result is the union's own (exact, unlike the
+stand-ins, which lower distances more than a margin away: AO and soft shadows read them).
+Which the renderer uses is measured per device (glsl/render/renderer.py, bench/bounds.py).
 """
 from dataclasses import dataclass, field
 
@@ -62,16 +70,58 @@ class CellLoop:
 
 @dataclass
 class BoundBlock:
-    """out = body's distance, or a stand-in where the point is far from the node's box."""
+    """out = body's distance, or the distance to the node's box where that is more than the
+    node's margin (bound_margin + its slack). The same for an input the boolean negates (a
+    cutter): it changes the result only inside, where it is never deeper than the truth (leaving
+    the cutter out there would be deeper, and a cutter of a cutter would then overestimate)."""
     out: int
     node: str
     point: int
-    ignore: bool           # far away: leave the input out (1e20) rather than use the box distance
     body: list = field(default_factory=list)
     result: int = -1
 
 
+@dataclass
+class UnionBegin:
+    """out = FAR: the smallest distance so far of a tree of unions (`node` its top), which the
+    Folds below lower and whose final value is the tree's distance."""
+    out: int
+    node: str
+
+
+@dataclass
+class Fold:
+    """best = union(best, arg); `first`: arg's shapes come before every shape folded so far in
+    the tree's order (it wins a tie, as in the original tree's mOpUnion)."""
+    best: int
+    node: str
+    arg: int
+    first: bool
+
+
+@dataclass
+class Gate:
+    """body runs only where the distance to `node`'s box (at `point`) is less than best: the
+    shapes in it are no nearer than their box, so the union's result is the same without them."""
+    node: str
+    point: int
+    best: int
+    body: list = field(default_factory=list)
+
+
 BOUND_MIN_COST = 6
+GATE_MAX_DEPTH = 8   # gates nested deeper than this inside one union tree are flattened
+# bounds= values: False, "boxes" (stand-ins at every boolean's expensive inputs, the BoundBlocks),
+# "unions" (trees of unions skip what their boxes show is farther than the best so far: exact),
+# True (both: unions skip, the other booleans' inputs get stand-ins).
+BOUNDS = (False, "boxes", "unions", True)
+
+
+def bound_modes(bounds):
+    """(stand-ins, union skipping) for a bounds= value."""
+    if bounds not in BOUNDS:
+        raise ValueError(f"bounds must be one of {BOUNDS}, not {bounds!r}")
+    return bounds in (True, "boxes"), bounds in (True, "unions")
 FAR = 1e20
 BOUND = object()  # marks a request to lower a subtree inside a BoundBlock
 
@@ -81,6 +131,75 @@ def bound_margin(lo, hi):
     diagonal, so rays that skim a box never stop on it (its distance stays well above any hit
     epsilon there) and reach the shape's own distance before they get close."""
     return 0.1 * sum((b - a) ** 2 for a, b in zip(lo, hi)) ** 0.5 + 1e-3
+
+
+SQRT2 = 2.0 ** 0.5
+
+
+def _plus(param):
+    return lambda P, name, c: c + max(getattr(P, param), 0.0)
+
+
+def _same(P, name, c):
+    return c
+
+
+# How far below an operation a stand-in must keep (c_in) so that its output keeps c: a stand-in
+# w' for a true w with w' = w, or c_in < w' <= w, or w <= w' < -c_in ("Q(c_in)": on the same
+# side, never deeper, and not within c_in of the surface) gives outputs with Q(c)
+# (tests/test_bounds.py checks every combiner numerically). Smooth booleans change min/max only
+# where the two inputs are within their radius, and then by less than it; the edge profiles only
+# where both are within their radius; modifiers shift (round, onion) or scale (scale, transform,
+# extrude's taper) the distance.
+SLACK = {
+    "union": _same, "intersection": _same, "subtraction": _same,
+    "smooth_union": _plus("k"), "smooth_subtraction": _plus("k"), "smooth_intersection": _plus("k"),
+    **{f"{fam}_{op}": _plus("radius") for fam in ("chamfer", "round", "stairs", "columns")
+       for op in ("union", "subtraction", "intersection")},
+    "pipe": _plus("radius"),
+    "groove": lambda P, name, c: c + max(P.depth if name == "a" else P.half_width, 0.0),
+    "tongue": lambda P, name, c: c + max(P.height if name == "a" else P.half_width, 0.0),
+    "engrave": lambda P, name, c: (SQRT2 * c if name == "a" else c) + max(P.depth, 0.0),
+    "scale": lambda P, name, c: c / P.factor,
+    "transform": lambda P, name, c: c / P.min_scale,
+    "round": _plus("radius"),
+    "onion": _plus("thickness"),
+    "extrude": lambda P, name, c: (c + max(P.rounding, 0.0)) / min(1.0, 1.0 - P.taper),
+    "elongate": _same, "unsigned": _same, "revolve": _same,
+}
+
+
+def slack_known(t):
+    """Whether slack_below knows node type t: a primitive has nothing below it; a domain node
+    that only moves the point keeps the distance as it is (repetitions take the smallest of
+    their copies, which keeps Q too)."""
+    return t.role == "primitive" or t.name in SLACK or (t.role == "domain" and t.post is None)
+
+
+def slack_below(t, P, name, c):
+    """The c_in an input `name` of node type t (parameters P) needs for the output to keep c;
+    infinity where t is not known (nothing below it is bounded)."""
+    if t.name in SLACK:
+        return SLACK[t.name](P, name, c)
+    return c if slack_known(t) else float("inf")
+
+
+def bound_slacks(graph, root=None):
+    """{node id: slack}: the largest, over every path from root down to the node, of what the
+    operations on the path add to a stand-in's margin (bound_margin + slack is the margin in
+    the node's own distance units). Infinite below an operation slack_below does not know."""
+    order = graph.reachable(root)  # children first
+    out = {n: 0.0 for n in order[-1:]}
+    for node_id in reversed(order):  # parents before children
+        c = out.get(node_id, 0.0)
+        node = graph.nodes[node_id]
+        t = CATALOG[node.type]
+        P = t.resolve(node.params) if t.name in SLACK else None
+        for name in t.inputs:
+            child = node.inputs.get(name)
+            if child in graph.nodes:
+                out[child] = max(out.get(child, 0.0), slack_below(t, P, name, c))
+    return out
 
 
 def subtree_costs(graph, root):
@@ -114,7 +233,10 @@ def lower(graph, root=None, bounds=False):
     root = graph.output if root is None else root
     nodes = graph.nodes
     order, seen = [], set()
+    boxes, unions = bound_modes(bounds)
     costs = subtree_costs(graph, root) if bounds else {}
+    # Barriers are topology: an unknown operation above a subtree keeps it unbounded.
+    known = _slack_known_below(graph, root) if bounds else {}
     scopes = [{}]  # the cache, one scope per bound block: their values exist only inside
     counts = {"p": 1, "d": 0}  # point 0 is the query point
     blocks = [[]]
@@ -142,13 +264,17 @@ def lower(graph, root=None, bounds=False):
         if t.role == "primitive":
             d = new("d")
             blocks[-1].append(DistStep(d, node_id, pvar, ()))
+        elif t.role == "combine" and unions and t.name == "union":
+            d = new("d")
+            blocks[-1].append(UnionBegin(d, node_id))
+            yield from union_tree(node_id, pvar, d)
         elif t.role == "combine":
             args = []
             for name in t.inputs:
                 child = node.inputs[name]
                 cost, finite = costs.get(child, (0, False))
-                if finite and cost >= BOUND_MIN_COST:
-                    args.append((yield (BOUND, child, pvar, name in t.negated_inputs)))
+                if boxes and finite and cost >= BOUND_MIN_COST and known.get(child, False):
+                    args.append((yield (BOUND, child, pvar)))
                 else:
                     args.append((yield (child, pvar)))
             d = new("d")
@@ -175,12 +301,70 @@ def lower(graph, root=None, bounds=False):
         scopes[-1][key] = d
         return d
 
-    def bound(node_id, pvar, ignore):
-        key = (BOUND, node_id, pvar, ignore)
+    def gated(node_id):
+        cost, finite = costs.get(node_id, (0, False))
+        return finite and cost >= BOUND_MIN_COST and not CATALOG[nodes[node_id].type].glsl_trace
+
+    def union_tree(top, pvar, best):
+        """The leaves of the tree of unions under top (a union reached twice, or deeper than
+        GATE_MAX_DEPTH gates, is taken whole or flattened), in the tree's order, each folded
+        into best: cheap items first, then the expensive ones each behind a Gate of its box,
+        a union among them a Gate around its own items (the hierarchy is the tree's)."""
+        # items: (node, leaf range, children or None); built without recursion
+        def expand(u, depth, first_leaf):
+            items, stack, n = [], [nodes[u].inputs[k] for k in reversed(CATALOG["union"].inputs)], first_leaf
+            while stack:
+                c = stack.pop()
+                if nodes[c].type == "union" and cached((c, pvar)) is None and depth < GATE_MAX_DEPTH and gated(c):
+                    sub, n2 = expand(c, depth + 1, n)
+                    items.append((c, (n, n2 - 1), sub))
+                    n = n2
+                elif nodes[c].type == "union" and cached((c, pvar)) is None:
+                    stack.extend(nodes[c].inputs[k] for k in reversed(CATALOG["union"].inputs))
+                else:
+                    items.append((c, (n, n), None))
+                    n += 1
+            return items, n
+        tree, _ = expand(top, 0, 0)
+        folded = []
+        # an explicit stack of [remaining items, the gate opened for them or None]
+        frames = [[sorted(tree, key=lambda it: gated(it[0])), None]]
+        while frames:
+            todo, gate = frames[-1]
+            if not todo:
+                frames.pop()
+                if gate is not None:
+                    scopes.pop()
+                    blocks.pop()
+                continue
+            item = todo.pop(0)
+            node_c, (lo, hi), sub = item
+            if node_c not in seen:
+                seen.add(node_c)
+                order.append(node_c)
+            if sub is not None or gated(node_c):
+                g = Gate(node_c, pvar, best)
+                blocks[-1].append(g)
+                blocks.append(g.body)
+                scopes.append({})
+                if sub is not None:
+                    frames.append([sorted(sub, key=lambda it: gated(it[0])), g])
+                    continue
+            else:
+                g = None
+            arg = yield (node_c, pvar)
+            blocks[-1].append(Fold(best, node_c, arg, bool(folded) and hi < min(folded)))
+            folded.append(lo)
+            if g is not None:
+                scopes.pop()
+                blocks.pop()
+
+    def bound(node_id, pvar):
+        key = (BOUND, node_id, pvar)
         hit = cached(key)
         if hit is not None:
             return hit
-        block = BoundBlock(-1, node_id, pvar, ignore)
+        block = BoundBlock(-1, node_id, pvar)
         blocks.append(block.body)
         scopes.append({})
         block.result = yield (node_id, pvar)
@@ -202,3 +386,15 @@ def lower(graph, root=None, bounds=False):
         value = None
         stack.append(bound(*request[1:]) if request[0] is BOUND else visit(*request))
     return Program(blocks[0], value, order, counts["p"], counts["d"])
+
+
+def _slack_known_below(graph, root):
+    """{node id: whether every operation on every path from root down to it is one
+    slack_below knows} (so its slack is finite for any parameters)."""
+    order = graph.reachable(root)
+    out = {n: True for n in order[-1:]}
+    for node_id in reversed(order):
+        ok = out.get(node_id, True) and slack_known(CATALOG[graph.nodes[node_id].type])
+        for child in graph.children(node_id):
+            out[child] = out.get(child, True) and ok
+    return out

@@ -131,10 +131,11 @@ class _Generator:
         repeats = [n for n in self.program.nodes if CATALOG[graph.nodes[n].type].copies is not None
                    and copies != "previous"]
         node_bounds = graph.node_bounds(root) if bounded or repeats else {}
+        slacks = program_mod.bound_slacks(graph, root) if bounded else {}
         for idx, node_id in enumerate(self.program.nodes):
             self.refs[node_id] = self._node_refs(idx, node_id)
             if node_id in bounded:
-                self.refs[node_id].update(self._bound_refs(idx, node_id, node_bounds[node_id]))
+                self.refs[node_id].update(self._bound_refs(idx, node_id, node_bounds[node_id], slacks[node_id]))
             if node_id in repeats:
                 self.refs[node_id].update(self._copies_refs(idx, node_id, node_bounds))
 
@@ -152,13 +153,14 @@ class _Generator:
             refs[name] = self._ref(u)
         return refs
 
-    def _bound_refs(self, idx, node_id, box):
-        """Uniforms of a node's bounding box: computed from its parameters, so an edit that
-        resizes the shape moves its box without touching the shader."""
+    def _bound_refs(self, idx, node_id, box, slack):
+        """Uniforms of a node's bounding box and margin (the box's own and the slack of the
+        operations above it, sdf_nodes.program.bound_slacks): computed from the parameters, so
+        an edit that resizes the shape or a blend moves them without touching the shader."""
         lo, hi = box
         values = {"bound_center": ("vec3", tuple((a + b) / 2 for a, b in zip(lo, hi))),
                   "bound_half": ("vec3", tuple((b - a) / 2 for a, b in zip(lo, hi))),
-                  "bound_margin": ("float", (program_mod.bound_margin(lo, hi),))}
+                  "bound_margin": ("float", (program_mod.bound_margin(lo, hi) + slack,))}
         refs = {}
         for name, (gtype, value) in values.items():
             u = Uniform(f"u{idx}_{name}", gtype, value, node_id, name, self.slot)
@@ -282,7 +284,13 @@ class _Generator:
                     consumers.setdefault(a, []).append((name, s.out))
             elif isinstance(s, program_mod.PostStep):
                 consumers.setdefault(s.arg, []).append((None, s.out))
+            elif isinstance(s, program_mod.Fold):  # a union into the tree's result
+                consumers.setdefault(s.arg, []).append(("union", s.best))
         for s in reversed(steps):  # every consumer of a variable comes after its definition
+            if isinstance(s, program_mod.Fold) and s.best not in safe:
+                # the tree's result, whose consumers all come after the tree
+                uses = consumers.get(s.best, [])
+                safe[s.best] = bool(uses) and all(n in RAY_SAFE_COMBINERS and safe.get(o, False) for n, o in uses)
             out = getattr(s, "out", None)
             if out is None or out in safe:
                 continue
@@ -329,8 +337,7 @@ class _Generator:
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")
                 elif isinstance(s, program_mod.BoundBlock):
                     r = self.refs[s.node]
-                    far = f"{program_mod.FAR:.0e}".replace("+", "") if s.ignore else f"b{s.out}"
-                    far = f"vec4({far}, 0.0, 0.0, 0.0)" if material else far
+                    far = f"vec4(b{s.out}, 0.0, 0.0, 0.0)" if material else f"b{s.out}"
                     lines.append(f"{pad}{dtype} {dv}{s.out};")
                     line_nodes.append((len(lines), s.node))
                     lines.append(f"{pad}float b{s.out} = fBox(p{s.point} - {r['bound_center']}, {r['bound_half']});")
@@ -339,6 +346,22 @@ class _Generator:
                     lines.append(f"{pad}}} else {{")
                     emit(s.body, indent + 1)
                     lines.append(f"{pad}    {dv}{s.out} = {dv}{s.result};")
+                    lines.append(f"{pad}}}")
+                    continue
+                elif isinstance(s, program_mod.UnionBegin):
+                    init = "vec4(1e20, 0.0, 0.0, 0.0)" if material else "1e20"
+                    lines.append(f"{pad}{dtype} {dv}{s.out} = {init};")
+                elif isinstance(s, program_mod.Fold):
+                    a, b = (f"{dv}{s.arg}", f"{dv}{s.best}") if s.first else (f"{dv}{s.best}", f"{dv}{s.arg}")
+                    comb = f"mOpUnion({a}, {b})" if material else f"min({a}, {b})"
+                    lines.append(f"{pad}{dv}{s.best} = {comb};")
+                    continue
+                elif isinstance(s, program_mod.Gate):
+                    r = self.refs[s.node]
+                    best = f"{dv}{s.best}.x" if material else f"{dv}{s.best}"
+                    line_nodes.append((len(lines), s.node))
+                    lines.append(f"{pad}if (fBox(p{s.point} - {r['bound_center']}, {r['bound_half']}) < {best}) {{")
+                    emit(s.body, indent + 1)
                     lines.append(f"{pad}}}")
                     continue
                 elif isinstance(s, program_mod.CellLoop) and self.copies == "previous":
@@ -393,7 +416,7 @@ def _bounded_nodes(steps):
     out, stack = set(), [steps]
     while stack:
         for s in stack.pop():
-            if isinstance(s, program_mod.BoundBlock):
+            if isinstance(s, (program_mod.BoundBlock, program_mod.Gate)):
                 out.add(s.node)
                 stack.append(s.body)
             elif isinstance(s, program_mod.CellLoop):
@@ -402,8 +425,9 @@ def _bounded_nodes(steps):
 
 
 def generate(graph, root=None, params="block", material=True, bounds=False, copies="lazy"):
-    """Compile a valid graph (call graph.check() first for readable errors). bounds: wrap
-    expensive subtrees in bounding-box tests (sdf_nodes.program). copies: how repetitions
+    """Compile a valid graph (call graph.check() first for readable errors). bounds: bounding-box
+    tests (sdf_nodes.program.BOUNDS): "boxes" wraps expensive inputs of booleans in stand-ins,
+    "unions" lets trees of unions skip what is farther than their best so far, True both. copies: how repetitions
     evaluate their copies, "lazy" (nearest box first, while one can be nearer), "all" (every
     candidate: the neighbour-checked reference) or "previous" (as before they were bounds: the
     benchmarks' baseline); see sdf_nodes/repetition.py and sdf_nodes.evaluate.Evaluator."""

@@ -42,7 +42,12 @@ KIND_GLSL = {
 }
 
 EXACTNESS = ("exact", "bound", "approx")
-CATEGORIES = ("Primitives", "Booleans", "Domain", "Modifiers", "Building", "Heightfield", "Profiles")
+CATEGORIES = ("Primitives", "Booleans", "Domain", "Modifiers", "Building", "Heightfield", "Profiles", "Field")
+# Parameter kinds that are input sockets: linkable to a value node's output (sdf_nodes/fields.py),
+# with the kind of value they take. Enums, paths, booleans stay properties.
+LINKABLE = {"float": "float", "int": "float", "vec3": "vec3", "color": "color", "int3": "vec3"}
+# The kinds a value node's output can be, with their GLSL type.
+VALUE_GLSL = {"float": "float", "vec3": "vec3", "color": "vec3"}
 UNBOUNDED = float("inf")
 
 
@@ -57,6 +62,15 @@ class Param:
     doc: str = ""
     # Blender property subtype hint: "DISTANCE", "ANGLE", "FACTOR", "COLOR_GAMMA", "XYZ", "NONE".
     subtype: str = "NONE"
+    # How much the node's distance can change per unit change of this parameter (its Lipschitz
+    # constant in the parameter; for a vec3, in the Euclidean norm): declared where a field that
+    # varies over space may drive it. The code generator scales the distance by
+    # 1 / (1 + sum of sensitivity x the field's Lipschitz bound), so it stays a bound.
+    sensitivity: Optional[float] = None
+
+    @property
+    def linkable(self):
+        return self.kind in LINKABLE
 
     @property
     def glsl_type(self):
@@ -151,6 +165,21 @@ class NodeType:
     # combine nodes), and what a domain node's `shape` input must be.
     dims: Optional[int] = 3
     input_dims: int = 3
+    # Value nodes (role "value", sdf_nodes/nodes/fields.py): their outputs ((name, kind), ...),
+    # value(P, ctx) -> {output: value} (ctx: .p the point in the space of the node fed, .world
+    # the query point, .frame, .fps, .seconds), GLSL expressions per output (templates of the
+    # params, {p} and {world}; a callable of P where an enum picks the text), whether the value
+    # depends on the point (else it is folded on the CPU into the uniform of whatever it feeds),
+    # and interval(P, I) -> {output: (lo, hi, L)}: the range and Lipschitz bound of each output
+    # given those of the params (I[name]; lo and hi tuples for vectors).
+    outputs: tuple = ()
+    value: Optional[Callable] = None
+    glsl_value: Optional[dict] = None
+    varying: bool = False
+    interval: Optional[Callable] = None
+    # (P, I, children) -> bounds, for a node whose parameters a field drives (I as for interval):
+    # without it such a node is unbounded.
+    field_bounds: Optional[Callable] = None
 
     def param(self, name):
         for p in self.params:
@@ -201,7 +230,7 @@ def declare(**kw):
     assert t.name not in CATALOG, t.name
     assert t.category in CATEGORIES, t.category
     assert t.exactness in EXACTNESS, t.exactness
-    assert t.role in ("primitive", "combine", "domain"), t.role
+    assert t.role in ("primitive", "combine", "domain", "value"), t.role
     CATALOG[t.name] = t
     return t
 
@@ -234,12 +263,20 @@ def combine(name, label, doc, exactness, params, distance, material, glsl, glsl_
 
 def domain(name, label, doc, exactness, params, bounds, point=None, post=None, glsl_point="",
            glsl_post="", derived=(), copies=None, category="Domain", check=None, unbounded=None,
-           input_dims=None, dims=None):
+           input_dims=None, dims=None, field_bounds=None):
     return declare(name=name, label=label, category=category, role="domain", doc=doc,
                    exactness=exactness, params=tuple(params), inputs=("shape",), point=point,
                    post=post, glsl_point=glsl_point, glsl_post=glsl_post, derived=tuple(derived),
                    copies=copies, bounds=bounds, check=check, unbounded=unbounded,
-                   input_dims=input_dims, dims=dims)
+                   input_dims=input_dims, dims=dims, field_bounds=field_bounds)
+
+
+def value_node(name, label, doc, params, outputs, value, glsl_value, interval=None, varying=False):
+    """A value node: no shape, outputs of numbers (a field where it depends on the point)."""
+    return declare(name=name, label=label, category="Field", role="value", doc=doc, exactness="exact",
+                   params=tuple(params), outputs=tuple(outputs), value=value, glsl_value=dict(glsl_value),
+                   interval=interval, varying=varying, dims=None,
+                   bounds=lambda P, c: ((-UNBOUNDED,) * 3, (UNBOUNDED,) * 3))
 
 
 def centered_bounds(center, half):

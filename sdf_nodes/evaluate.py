@@ -4,10 +4,13 @@ It runs the lowered program (sdf_nodes.program) with each node type's Python ref
 functions from the catalogue. `distance(p)` gives the signed distance; `material(p)` gives
 (distance, colour), with colours carried through booleans as the shader carries them.
 """
+from types import SimpleNamespace
+
 from . import height_grid
 from .catalog import CATALOG
+from .fields import convert
 from .nodes.primitives import box_distance
-from .program import FAR, BoundBlock, CellLoop, DistStep, PointStep, PostStep, bound_margin, lower
+from .program import FAR, BoundBlock, CellLoop, DistStep, PointStep, PostStep, ValueStep, bound_margin, lower
 
 
 COPIES = ("lazy", "all", "previous")
@@ -25,15 +28,19 @@ class Evaluator:
             raise ValueError(f"copies must be one of {', '.join(COPIES)}, not {copies!r}")
         graph.check()
         self.lazy, self.previous = copies == "lazy", copies == "previous"
-        self.program = lower(graph, root, bounds)
+        analysis = graph.fields()
+        self.program = lower(graph, root, bounds, analysis)
         self.types = {n: CATALOG[graph.nodes[n].type] for n in self.program.nodes}
-        self.params = {n: self.types[n].resolve(graph.nodes[n].params) for n in self.program.nodes}
+        self.params = {n: self.types[n].resolve(analysis.params[n]) for n in self.program.nodes}
+        # What the distance of a node whose size a field drives is multiplied by (fields.py)
+        self.scale = {n: analysis.step_factor(n) for n in self.program.nodes}
+        self.ctx = analysis.ctx
         for n in self.program.nodes:
             if self.types[n].texture_param:  # a heightfield: its grid, from the file or function
                 height_grid.attach(self.params[n], graph, n)
         # (centre, half size, margin) of every node a BoundBlock tests
         self.boxes = {}
-        node_bounds = graph.node_bounds(root)
+        node_bounds = graph.node_bounds(root, analysis)
         # Each repetition's layout of its copies, from its shape's bounds.
         self.layouts = {n: self.types[n].copies.layout(self.params[n], node_bounds[graph.nodes[n].inputs["shape"]])
                         for n in self.program.nodes if self.types[n].copies is not None}
@@ -54,15 +61,35 @@ class Evaluator:
     def _run(self, p, with_color):
         pts = [None] * self.program.point_count
         ds = [None] * self.program.dist_count
+        self.vs = [None] * self.program.value_count
         pts[0] = p
         self._block(self.program.steps, pts, ds, with_color)
         return ds[self.program.result]
+
+    def _with_fields(self, P, fields):
+        """P with the per-point values of its fields (derived values stay: the shader's do)."""
+        P = SimpleNamespace(**vars(P))
+        for name, (var, src, dst) in fields.items():
+            setattr(P, name, convert(self.vs[var], src, dst))
+        return P
+
+    def _scaled(self, node, d, mat):
+        k = self.scale[node]
+        if k is None:
+            return d
+        return (d[0] * k, d[1]) if mat else d * k
 
     def _block(self, steps, pts, ds, mat):
         types, params = self.types, self.params
         for s in steps:
             t, P = types[s.node], params[s.node]
-            if isinstance(s, PointStep):
+            if getattr(s, "fields", None):
+                P = self._with_fields(P, s.fields)
+            if isinstance(s, ValueStep):
+                ctx = self.ctx
+                ctx = SimpleNamespace(p=pts[s.point], world=pts[0], frame=ctx.frame, fps=ctx.fps, seconds=ctx.seconds)
+                self.vs[s.out] = t.value(P, ctx)[s.output]
+            elif isinstance(s, PointStep):
                 pts[s.out] = t.point(pts[s.src], P)
             elif isinstance(s, DistStep):
                 if t.role == "primitive":
@@ -71,6 +98,8 @@ class Evaluator:
                     else:
                         d = t.distance(pts[s.point], P)
                         ds[s.out] = (d, P.color) if mat else d
+                    if s.fields:
+                        ds[s.out] = self._scaled(s.node, ds[s.out], mat)
                 elif mat:
                     ds[s.out] = t.material(ds[s.args[0]], ds[s.args[1]], P)
                 else:
@@ -78,6 +107,8 @@ class Evaluator:
             elif isinstance(s, PostStep):
                 v = ds[s.arg]
                 ds[s.out] = (t.post(v[0], pts[s.point], P), v[1]) if mat else t.post(v, pts[s.point], P)
+                if s.fields:
+                    ds[s.out] = self._scaled(s.node, ds[s.out], mat)
             elif isinstance(s, BoundBlock):
                 c, h, margin = self.boxes[s.node]
                 p = pts[s.point]

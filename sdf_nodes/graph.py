@@ -11,15 +11,18 @@ import os
 from dataclasses import dataclass, field
 from typing import Optional
 
-from . import settings
+from . import fields, settings
 from .catalog import CATALOG
 from .errors import Problem, SceneError, node_name
 from .height_grid import file_message
 from .values import value_message
 
 FORMAT = "sdf-scene"
-VERSION = 1
-SUPPORTED_VERSIONS = (1,)
+# Version 2 adds `links` (parameters linked to value nodes). A file without links is written as
+# version 1, which every add-on since 0.1.0 reads; version 1 files load unchanged.
+VERSION = 2
+SUPPORTED_VERSIONS = (1, 2)
+Link = fields.Link
 SECTIONS = ("camera", "render")  # optional top-level sections, validated by their owners
 MAX_NODES = 100000
 
@@ -30,6 +33,9 @@ class Node:
     params: dict = field(default_factory=dict)
     inputs: dict = field(default_factory=dict)
     label: Optional[str] = None
+    # parameter name -> Link: the value node output that drives it (its params entry is then
+    # the value it has unlinked)
+    links: dict = field(default_factory=dict)
 
     def to_dict(self):
         d = {"type": self.type}
@@ -39,7 +45,12 @@ class Node:
             d["params"] = dict(self.params)
         if self.inputs:
             d["inputs"] = dict(self.inputs)
+        if self.links:
+            d["links"] = {k: v.to_json() if isinstance(v, Link) else v for k, v in self.links.items()}
         return d
+
+    def copy(self):
+        return Node(self.type, dict(self.params), dict(self.inputs), self.label, dict(self.links))
 
 
 class Graph:
@@ -51,6 +62,10 @@ class Graph:
         # to: the scene file's, set by load(); None means the working directory. It is where
         # the file is, not something written in it.
         self.base_dir = base_dir
+        # The frame being rendered and the scene's frame rate (Scene Time): set by whoever
+        # renders (the add-on from the scene), not written in the file.
+        self.frame = 1.0
+        self.fps = 24.0
         self._load_problems = []  # found while reading it (a file, a Blender tree): add_problem()
 
     # --- building -------------------------------------------------------------------------------
@@ -61,19 +76,30 @@ class Graph:
         self._load_problems.append(problem)
 
     def add(self, node_id, type_name, label=None, **values):
-        """Add a node; keyword arguments that name one of the type's inputs are links, the rest
-        are params. Returns node_id so calls can nest."""
+        """Add a node; keyword arguments that name one of the type's inputs are links, those
+        whose value is a Link link a parameter to a value node, the rest are params. Returns
+        node_id so calls can nest."""
         t = CATALOG.get(type_name)
         inputs = {k: v for k, v in values.items() if t and k in t.inputs}
-        params = {k: _plain(v) for k, v in values.items() if k not in inputs}
-        self.nodes[node_id] = Node(type_name, params, inputs, label)
+        links = {k: v for k, v in values.items() if isinstance(v, Link)}
+        params = {k: _plain(v) for k, v in values.items() if k not in inputs and k not in links}
+        self.nodes[node_id] = Node(type_name, params, inputs, label, links)
         return node_id
 
+    def link(self, node_id, param, source, output=""):
+        """Link parameter `param` of node_id to `output` of value node `source`."""
+        self.nodes[node_id].links[param] = Link(source, output)
+
     def copy(self):
-        g = Graph({k: Node(n.type, dict(n.params), dict(n.inputs), n.label) for k, n in self.nodes.items()},
+        g = Graph({k: n.copy() for k, n in self.nodes.items()},
                   self.output, json.loads(json.dumps(self.sections)), self.base_dir)
+        g.frame, g.fps = self.frame, self.fps
         g._load_problems = list(self._load_problems)
         return g
+
+    def fields(self):
+        """The graph's fields worked out (sdf_nodes/fields.py): folded values, links that vary."""
+        return fields.analyse(self)
 
     def with_absolute_paths(self):
         """A copy whose file parameters (images) are absolute, resolved against base_dir, so the
@@ -98,7 +124,8 @@ class Graph:
     # --- files ----------------------------------------------------------------------------------
 
     def to_dict(self):
-        d = {"format": FORMAT, "version": VERSION,
+        version = VERSION if any(n.links for n in self.nodes.values()) else 1
+        d = {"format": FORMAT, "version": version,
              "nodes": {k: n.to_dict() for k, n in self.nodes.items()},
              "output": self.output}
         for name in SECTIONS:
@@ -168,7 +195,7 @@ class Graph:
                 problems.append(Problem(node_id, "a node must be an object with a 'type'"))
                 continue
             for key in nd:
-                if key not in ("type", "params", "inputs", "label"):
+                if key not in ("type", "params", "inputs", "label") + (("links",) if version >= 2 else ()):
                     problems.append(Problem(node_id, f"unknown key {key!r}"))
             type_name = nd.get("type")
             if not isinstance(type_name, str):
@@ -185,7 +212,20 @@ class Graph:
             if label is not None and not isinstance(label, str):
                 problems.append(Problem(node_id, "'label' must be text"))
                 label = None
-            g.nodes[node_id] = Node(type_name, dict(params), dict(inputs), label)
+            links = {}
+            raw = nd.get("links", {}) if version >= 2 else {}
+            if not isinstance(raw, dict):
+                problems.append(Problem(node_id, "'links' must be an object of parameter name to node id, "
+                                                 "or to [node id, output]"))
+                raw = {}
+            for name, v in raw.items():
+                link = fields.link_from_json(v)
+                if link is None:
+                    problems.append(Problem(node_id, f"link {name} must be a node id or [node id, output], "
+                                                     f"found {json.dumps(v)}"))
+                else:
+                    links[name] = link
+            g.nodes[node_id] = Node(type_name, dict(params), dict(inputs), label, links)
         output = data.get("output")
         if output is not None and not isinstance(output, str):
             problems.append(Problem(None, "'output' must be a node id"))
@@ -204,6 +244,10 @@ class Graph:
             problems.extend(Problem(None, m) for m in settings.messages(name, values))
         for node_id, node in self.nodes.items():
             problems.extend(Problem(node_id, m) for m in _node_messages(node, self.nodes, self.base_dir))
+        analysis = self.fields()
+        problems.extend(analysis.problems)
+        if not analysis.problems:
+            problems.extend(analysis.unbounded_problems())
         dims, mixed = self.dims()
         problems.extend(Problem(node_id, m) for node_id, m in mixed)
         if dims.get(self.output) == 2:
@@ -236,7 +280,7 @@ class Graph:
         for node_id in self._post_order():
             node = self.nodes[node_id]
             t = CATALOG.get(node.type) if isinstance(node.type, str) else None
-            if t is None:
+            if t is None or t.role == "value":
                 continue
             # a link that is not a node id (a mistake named elsewhere) has no kind
             kids = {name: dims.get(node.inputs[name]) if isinstance(node.inputs.get(name), str) else None
@@ -266,7 +310,7 @@ class Graph:
             if root in state:
                 continue
             state[root] = 1
-            stack = [(root, iter(self.children(root)))]
+            stack = [(root, iter(self.dependencies(root)))]
             while stack:
                 node_id, it = stack[-1]
                 nxt = next(it, None)
@@ -276,7 +320,7 @@ class Graph:
                     stack.pop()
                 elif nxt not in state:
                     state[nxt] = 1
-                    stack.append((nxt, iter(self.children(nxt))))
+                    stack.append((nxt, iter(self.dependencies(nxt))))
         return order
 
     def children(self, node_id):
@@ -285,13 +329,19 @@ class Graph:
         names = t.inputs if t else tuple(node.inputs)
         return [node.inputs[n] for n in names if isinstance(node.inputs.get(n), str) and node.inputs[n] in self.nodes]
 
+    def dependencies(self, node_id):
+        """The nodes node_id reads: its shape inputs and the value nodes its parameters link to."""
+        node = self.nodes[node_id]
+        return self.children(node_id) + [l.node for l in node.links.values()
+                                         if isinstance(l, Link) and l.node in self.nodes]
+
     def find_cycle(self):
         """The node ids of one cycle in link order, or [] when there is none (iterative DFS)."""
         state = {}
         for root in self.nodes:
             if root in state:
                 continue
-            stack = [(root, iter(self.children(root)))]
+            stack = [(root, iter(self.dependencies(root)))]
             path = [root]
             state[root] = 1
             while stack:
@@ -306,7 +356,7 @@ class Graph:
                     return path[path.index(nxt):]
                 if nxt not in state:
                     state[nxt] = 1
-                    stack.append((nxt, iter(self.children(nxt))))
+                    stack.append((nxt, iter(self.dependencies(nxt))))
                     path.append(nxt)
         return []
 
@@ -328,18 +378,22 @@ class Graph:
                 stack.append((nxt, iter(self.children(nxt))))
         return order
 
-    def resolved(self, node_id):
+    def resolved(self, node_id, analysis=None):
+        """A node's parameters resolved, with the values of constant links folded in."""
         node = self.nodes[node_id]
-        return CATALOG[node.type].resolve(node.params)
+        analysis = analysis or self.fields()
+        return CATALOG[node.type].resolve(analysis.params.get(node_id, node.params))
 
-    def node_bounds(self, root=None):
+    def node_bounds(self, root=None, analysis=None):
         """Axis-aligned bounds (lo, hi) of every node reachable from root, infinite where a
-        shape is unbounded."""
+        shape is unbounded (or sized by a field whose node cannot bound it)."""
         boxes = {}
+        analysis = analysis or self.fields()
         for node_id in self.reachable(root):
             node = self.nodes[node_id]
             t = CATALOG[node.type]
-            boxes[node_id] = t.bounds(t.resolve(node.params), {k: boxes[v] for k, v in node.inputs.items()})
+            P = t.resolve(analysis.params.get(node_id, node.params))
+            boxes[node_id] = analysis.bounds_of(node_id, P, {k: boxes[v] for k, v in node.inputs.items()})
         return boxes
 
     def bounds(self, root=None):
@@ -419,6 +473,10 @@ def _node_messages(node, nodes, base_dir=None):
             yield f"input {name} must name a node id, found {json.dumps(target)}"
         elif target not in nodes:
             yield f"input {name} links to node {node_name(target)}, which does not exist"
+        elif getattr(CATALOG.get(nodes[target].type) if isinstance(nodes[target].type, str) else None,
+                     "role", None) == "value":
+            yield (f"input {name} links to {CATALOG[nodes[target].type].label} {node_name(target)}, which gives "
+                   "a value: link a shape")
     for name in t.inputs:
         if name not in node.inputs:
             yield f"input {name} is not connected"

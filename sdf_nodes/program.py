@@ -23,10 +23,25 @@ from .catalog import CATALOG
 
 
 @dataclass
+class ValueStep:
+    """A field: value variable out = output `output` of value node `node`, evaluated at point
+    variable `point` (the point of the shape node it feeds), its linked inputs in `fields`."""
+    out: int
+    node: str
+    output: str
+    point: int
+    fields: dict = field(default_factory=dict)
+
+
+# Every step of a node whose parameters fields drive carries `fields`: {param: (value
+# variable, its kind, the param's kind)}, so both evaluators substitute the per-point value.
+
+@dataclass
 class PointStep:
     out: int      # point variable defined here
     node: str
     src: int      # point variable it is computed from
+    fields: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -35,6 +50,7 @@ class DistStep:
     node: str
     point: int
     args: tuple   # distance variables of the inputs (combine) or () (primitive)
+    fields: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -43,6 +59,7 @@ class PostStep:
     node: str
     point: int    # the point the domain node itself was evaluated at
     arg: int      # the child's distance
+    fields: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -102,6 +119,8 @@ class Program:
     nodes: list            # node ids in the order first reached: their index names their uniforms
     point_count: int
     dist_count: int
+    value_count: int = 0
+    analysis: object = None   # sdf_nodes.fields.Analysis: folded params, fields, their bounds
 
     def index(self, node_id):
         return self._index[node_id]
@@ -110,13 +129,14 @@ class Program:
         self._index = {n: i for i, n in enumerate(self.nodes)}
 
 
-def lower(graph, root=None, bounds=False):
+def lower(graph, root=None, bounds=False, analysis=None):
     root = graph.output if root is None else root
     nodes = graph.nodes
+    analysis = analysis or graph.fields()
     order, seen = [], set()
     costs = subtree_costs(graph, root) if bounds else {}
     scopes = [{}]  # the cache, one scope per bound block: their values exist only inside
-    counts = {"p": 1, "d": 0}  # point 0 is the query point
+    counts = {"p": 1, "d": 0, "v": 0}  # point 0 is the query point
     blocks = [[]]
 
     def new(kind):
@@ -129,19 +149,46 @@ def lower(graph, root=None, bounds=False):
                 return scope[key]
         return None
 
+    def reach(node_id):
+        if node_id not in seen:
+            seen.add(node_id)
+            order.append(node_id)
+
+    def value_vars(node_id, pvar):
+        """The fields of node_id's params at point pvar: ValueSteps for what is not yet in
+        scope, value nodes before the nodes they feed (an explicit stack, no recursion)."""
+        want = analysis.varying.get(node_id, {})
+        stack = [(s, o) for s, o, _, _ in want.values()]
+        while stack:
+            n, o = stack[-1]
+            if cached(("v", n, o, pvar)) is not None:
+                stack.pop()
+                continue
+            links = analysis.varying.get(n, {})
+            missing = [(s, so) for s, so, _, _ in links.values() if cached(("v", s, so, pvar)) is None]
+            if missing:
+                stack.extend(missing)
+                continue
+            stack.pop()
+            reach(n)
+            v = new("v")
+            blocks[-1].append(ValueStep(v, n, o, pvar, {p: (cached(("v", s, so, pvar)), sk, dk)
+                                                        for p, (s, so, sk, dk) in links.items()}))
+            scopes[-1][("v", n, o, pvar)] = v
+        return {p: (cached(("v", s, o, pvar)), sk, dk) for p, (s, o, sk, dk) in want.items()}
+
     def visit(node_id, pvar):
         key = (node_id, pvar)
         hit = cached(key)
         if hit is not None:
             return hit
-        if node_id not in seen:
-            seen.add(node_id)
-            order.append(node_id)
+        reach(node_id)
         node = nodes[node_id]
         t = CATALOG[node.type]
         if t.role == "primitive":
+            fx = value_vars(node_id, pvar)
             d = new("d")
-            blocks[-1].append(DistStep(d, node_id, pvar, ()))
+            blocks[-1].append(DistStep(d, node_id, pvar, (), fx))
         elif t.role == "combine":
             args = []
             for name in t.inputs:
@@ -151,8 +198,9 @@ def lower(graph, root=None, bounds=False):
                     args.append((yield (BOUND, child, pvar, name in t.negated_inputs)))
                 else:
                     args.append((yield (child, pvar)))
+            fx = value_vars(node_id, pvar)
             d = new("d")
-            blocks[-1].append(DistStep(d, node_id, pvar, tuple(args)))
+            blocks[-1].append(DistStep(d, node_id, pvar, tuple(args), fx))
         else:
             child = node.inputs["shape"]
             if t.copies is not None:
@@ -166,12 +214,14 @@ def lower(graph, root=None, bounds=False):
             else:
                 q = pvar
                 if t.point is not None:
+                    fx = value_vars(node_id, pvar)
                     q = new("p")
-                    blocks[-1].append(PointStep(q, node_id, pvar))
+                    blocks[-1].append(PointStep(q, node_id, pvar, fx))
                 d = yield (child, q)
             if t.post is not None:
+                fx = value_vars(node_id, pvar)
                 arg, d = d, new("d")
-                blocks[-1].append(PostStep(d, node_id, pvar, arg))
+                blocks[-1].append(PostStep(d, node_id, pvar, arg, fx))
         scopes[-1][key] = d
         return d
 
@@ -201,4 +251,4 @@ def lower(graph, root=None, bounds=False):
             continue
         value = None
         stack.append(bound(*request[1:]) if request[0] is BOUND else visit(*request))
-    return Program(blocks[0], value, order, counts["p"], counts["d"])
+    return Program(blocks[0], value, order, counts["p"], counts["d"], counts["v"], analysis)

@@ -1,12 +1,35 @@
 """Small graphs used across the tests: one per node type, and random ones."""
 
 from sdf_nodes import CATALOG, Graph
+from sdf_nodes.graph import Link
+
+
+def value_graph(type_name):
+    """A value node fed by Position where it has an input (so it varies and compiles to GLSL),
+    each of its outputs the colour of a sphere of a union."""
+    t = CATALOG[type_name]
+    g = Graph()
+    g.add("pos", "position")
+    g.add("sx", "separate_xyz", vector=Link("pos"))
+    first = next((p for p in t.params if p.linkable), None)
+    links = {}
+    if first is not None:
+        links[first.name] = Link("pos") if first.kind in ("vec3", "color") else Link("sx", "x")
+    g.add("n", type_name, **links)
+    shape = None
+    for k, (out, _) in enumerate(t.outputs):
+        s = g.add(f"s{k}", "sphere", center=[0.3 * k, 0.0, 0.0], radius=0.4, color=Link("n", out))
+        shape = s if shape is None else g.add(f"u{k}", "union", a=shape, b=s)
+    g.output = shape
+    return g
 
 
 def graph_for(type_name):
     """A graph whose output is a node of type_name over simple children."""
     t = CATALOG[type_name]
     g = Graph()
+    if t.role == "value":
+        return value_graph(type_name)
     if t.role == "primitive" and t.dims == 2:  # a profile is seen through an extrusion
         g.add("n", type_name)
         g.output = g.add("x", "extrude", shape="n", half_height=0.4)
@@ -60,7 +83,7 @@ def random_params(rng, t):
 
 def random_graph(rng, size=8, types=None):
     """A random valid tree of about `size` nodes using every role."""
-    names = types or list(CATALOG)
+    names = [n for n in (types or list(CATALOG)) if CATALOG[n].role != "value"]
     # by what they give: 3 (a shape) or 2 (a profile); combine nodes give what they are given
     prims = {d: [n for n in names if CATALOG[n].role == "primitive" and CATALOG[n].dims == d] for d in (2, 3)}
     ops = {d: [n for n in names if CATALOG[n].role != "primitive" and CATALOG[n].dims in (d, None)] for d in (2, 3)}

@@ -250,13 +250,14 @@ def test_declaration_against_brute_force(case):
 # Checked against brute force or closed forms in their own files: the edge combinators in
 # tests/test_operations.py (distances to the surface they make), the 2D profiles, Revolve and
 # Profile Transform in tests/test_profiles.py (outlines, the torus, a turned rectangle).
-ELSEWHERE = set(COMBINERS) | set(PROFILE_SHAPES) | {"revolve", "profile_transform"}
+# Displace in tests/test_fields.py (its bound under random fields, against brute force).
+ELSEWHERE = set(COMBINERS) | set(PROFILE_SHAPES) | {"revolve", "profile_transform", "displace"}
 
 
 def test_every_exact_or_bound_declaration_is_checked():
     here = {c[0] for c in CASES.values()} | ELSEWHERE
     for name, t in CATALOG.items():
-        if t.exactness == "approx":
+        if t.exactness == "approx" or t.role == "value":  # value nodes give no distance
             continue
         assert name in here or (t.role == "primitive" and name in SHAPES), name
 

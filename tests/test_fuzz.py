@@ -14,7 +14,7 @@ from sdf_nodes.evaluate import Evaluator
 
 # by what they give: 3 (a shape) or 2 (a profile); combine nodes give what they are given
 PRIMITIVES = {d: sorted(n for n, t in CATALOG.items() if t.role == "primitive" and t.dims == d) for d in (2, 3)}
-OPERATIONS = {d: sorted(n for n, t in CATALOG.items() if t.role != "primitive" and t.dims in (d, None))
+OPERATIONS = {d: sorted(n for n, t in CATALOG.items() if t.role not in ("primitive", "value") and t.dims in (d, None))
               for d in (2, 3)}
 WRAP = "#version 330 core\n{}\nout vec4 o;\nvoid main() {{ vec3 p = gl_FragCoord.xyz; o = vec4(map(p)) + mapMaterial(p); }}\n"
 

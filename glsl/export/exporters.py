@@ -303,7 +303,7 @@ def heightfields(graph, compiled):
         if node.type != "heightfield":
             raise ExportError(f"node {comment_text(node_id, 24)}: the exports do not know the "
                               f"textures of node type {node.type}")
-        P = CATALOG[node.type].resolve(node.params)
+        P = graph.resolved(node_id)  # constant links folded in
         out.append(Heightfield(node_id, P, height_grid.grid_for(P, graph.base_dir, node_id), slots))
     return out
 

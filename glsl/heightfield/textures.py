@@ -326,7 +326,7 @@ class Textures:
             if slot.name not in prog:
                 continue
             node = graph.nodes[slot.node]
-            P = CATALOG[node.type].resolve(node.params)
+            P = graph.resolved(slot.node)  # constant links folded in
             grid = height_grid.grid_for(P, graph.base_dir, slot.node)
             if slot.glsl_type == "vec4":
                 prog[slot.name].value = tuple(float(x) for x in grid.info(P.size, P.height))

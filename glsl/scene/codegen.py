@@ -117,7 +117,8 @@ def _as_floats(glsl_type, v):
 class _Generator:
     def __init__(self, graph, root, params, bounds, copies="lazy"):
         self.graph, self.params_mode = graph, params
-        self.program = program_mod.lower(graph, root, bounds)
+        self.analysis = graph.fields()
+        self.program = program_mod.lower(graph, root, bounds, self.analysis)
         self.copies = copies
         self.uniforms = []
         self.textures = []
@@ -126,7 +127,7 @@ class _Generator:
         bounded = _bounded_nodes(self.program.steps)
         repeats = [n for n in self.program.nodes if CATALOG[graph.nodes[n].type].copies is not None
                    and copies != "previous"]
-        node_bounds = graph.node_bounds(root) if bounded or repeats else {}
+        node_bounds = graph.node_bounds(root, self.analysis) if bounded or repeats else {}
         for idx, node_id in enumerate(self.program.nodes):
             self.refs[node_id] = self._node_refs(idx, node_id)
             if node_id in bounded:
@@ -139,7 +140,7 @@ class _Generator:
         parameters and its shape's bounds: an edit that resizes the shape changes numbers only."""
         node = self.graph.nodes[node_id]
         t = CATALOG[node.type]
-        layout = t.copies.layout(t.resolve(node.params), node_bounds[node.inputs["shape"]])
+        layout = t.copies.layout(t.resolve(self.analysis.params[node_id]), node_bounds[node.inputs["shape"]])
         refs = {}
         for name, gtype in t.copies.uniforms:
             u = Uniform(f"u{idx}_{name}", gtype, _as_floats(gtype, layout[name]), node_id, name, self.slot)
@@ -166,10 +167,20 @@ class _Generator:
     def _node_refs(self, idx, node_id):
         node = self.graph.nodes[node_id]
         t = CATALOG[node.type]
-        P = t.resolve(node.params)
+        # Values of constant links are folded in: they fill the parameter's uniform as if typed in.
+        P = t.resolve(self.analysis.params[node_id])
         refs = {}
-        entries = [(p.name, p.glsl_type) for p in t.params if not p.structural]
+        varying = self.analysis.varying.get(node_id, {})
+        entries = [(p.name, p.glsl_type) for p in t.params if not p.structural and p.name not in varying]
         entries += [(d.name, d.glsl_type) for d in t.derived]
+        scale = self.analysis.step_factor(node_id)
+        if scale is not None:
+            # what the distance is multiplied by to stay a bound (sdf_nodes/fields.py): a uniform,
+            # since the bound moves with the numbers of the value nodes
+            P.field_scale = scale
+            entries.append(("field_scale", "float"))
+        if t.role == "value":
+            refs.update(self._value_templates(t, P))
         for p in t.params:
             if p.structural:
                 refs[p.name] = str(getattr(P, p.name))
@@ -188,6 +199,20 @@ class _Generator:
             self.textures.append(slot)
             refs[role] = slot.name
         return refs
+
+    def _value_templates(self, t, P):
+        """A value node's GLSL per output, its enum-chosen text resolved (as {output} refs)."""
+        out = {}
+        for name, tpl in t.glsl_value.items():
+            out["__value_" + name] = tpl(P) if callable(tpl) else tpl
+        return out
+
+    def field_extra(self, s):
+        """{param: expression} of the fields a step reads, converted to the param's kind."""
+        fx = getattr(s, "fields", None)
+        if not fx:
+            return {}
+        return {name: sdf_nodes.fields.glsl_convert(f"v{var}", src, dst) for name, (var, src, dst) in fx.items()}
 
     def _ref(self, u):
         if self.params_mode == "constants":
@@ -223,7 +248,7 @@ class _Generator:
             elif isinstance(s, program_mod.PostStep):
                 consumers.setdefault(s.arg, []).append((None, s.out))
         for s in reversed(steps):  # every consumer of a variable comes after its definition
-            out = getattr(s, "out", None)
+            out = None if isinstance(s, program_mod.ValueStep) else getattr(s, "out", None)
             if out is None or out in safe:
                 continue
             uses = consumers.get(out, [])
@@ -241,16 +266,27 @@ class _Generator:
             pad = "    " * indent
             for s in steps:
                 t = CATALOG[self.graph.nodes[s.node].type]
-                if isinstance(s, program_mod.PointStep):
-                    expr = self.fill(t.glsl_point, s.node, {"p": f"p{s.src}"})
+                fx = self.field_extra(s)
+                scale = self.refs[s.node].get("field_scale") if fx else None
+                if isinstance(s, program_mod.ValueStep):
+                    kind = dict(t.outputs)[s.output]
+                    extra = dict(fx, p=f"p{s.point}", world="p0")
+                    expr = self.fill(self.refs[s.node]["__value_" + s.output], s.node, extra)
+                    lines.append(f"{pad}{sdf_nodes.catalog.VALUE_GLSL[kind]} v{s.out} = {expr};")
+                elif isinstance(s, program_mod.PointStep):
+                    expr = self.fill(t.glsl_point, s.node, dict(fx, p=f"p{s.src}"))
                     lines.append(f"{pad}vec3 p{s.out} = {expr};")
                 elif isinstance(s, program_mod.DistStep):
                     if t.role == "primitive" and material and t.glsl_material:
-                        expr = self.fill(t.glsl_material, s.node, {"p": f"p{s.point}"})
+                        expr = self.fill(t.glsl_material, s.node, dict(fx, p=f"p{s.point}"))
+                        if scale:
+                            expr = f"sdfScaleDistance({expr}, {scale})"
                     elif t.role == "primitive":
-                        expr = self.fill(t.glsl, s.node, {"p": f"p{s.point}"})
+                        expr = self.fill(t.glsl, s.node, dict(fx, p=f"p{s.point}"))
+                        if scale:
+                            expr = f"({expr}) * {scale}"
                         if material:
-                            expr = f"vec4({expr}, {self.refs[s.node]['color']})"
+                            expr = f"vec4({expr}, {fx.get('color') or self.refs[s.node]['color']})"
                         elif id(s) in ray:
                             # Inside march(), until the ray reaches the hit its trace found, the
                             # rest of that hit's distance along the ray is a safe step.
@@ -259,11 +295,14 @@ class _Generator:
                             expr = f"a{s.out} > 0.0 ? a{s.out} : {expr}"
                     else:
                         args = {name: f"{dv}{a}" for name, a in zip(t.inputs, s.args)}
+                        args.update(fx)
                         expr = self.fill(t.glsl_material if material else t.glsl, s.node, args)
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")
                 elif isinstance(s, program_mod.PostStep):
                     src = f"{dv}{s.arg}.x" if material else f"{dv}{s.arg}"
-                    expr = self.fill(t.glsl_post, s.node, {"d": src, "p": f"p{s.point}"})
+                    expr = self.fill(t.glsl_post, s.node, dict(fx, d=src, p=f"p{s.point}"))
+                    if scale:
+                        expr = f"({expr}) * {scale}"
                     if material:
                         expr = f"vec4({expr}, {dv}{s.arg}.yzw)"
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")

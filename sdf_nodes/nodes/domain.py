@@ -322,3 +322,31 @@ domain("onion", "Onion", "Hollows the shape into a shell of half thickness `thic
        [Param("thickness", "float", 0.05, 0.0, None, subtype="DISTANCE")],
        lambda P, c: _grow(c["shape"], P.thickness),
        post=lambda d, p, P: abs(d) - P.thickness, glsl_post="abs({d}) - {thickness}")
+
+
+# --- displace -----------------------------------------------------------------------------------
+
+def _displace_bounds(P, c):
+    return _grow(c["shape"], max(P.strength * P.offset, 0.0))
+
+
+def _displace_field_bounds(P, I, c):
+    """Bounds where a field drives `offset`: the shape's grown by the most it moves outward."""
+    lo, hi, _ = I["offset"]
+    grow = max(P.strength * lo, P.strength * hi, 0.0)
+    if not math.isfinite(grow) or not _is_finite_box(c["shape"]):
+        return _unbounded()
+    return _grow(c["shape"], grow)
+
+
+domain("displace", "Displace",
+       "Moves the surface outward by `strength` × `offset`: link `offset` to a field (Noise, Math of "
+       "Position) to displace it point by point. The distance d − strength × offset is divided by "
+       "1 + |strength| × the field's Lipschitz bound (sdf_nodes/fields.py), so it stays a bound.",
+       "bound",
+       [Param("strength", "float", 1.0, doc="how far an offset of 1 moves the surface", subtype="DISTANCE"),
+        Param("offset", "float", 0.0, doc="the displacement: a field, or one number (then the shape grows)",
+              sensitivity=lambda P: abs(P.strength))],
+       _displace_bounds, post=lambda d, p, P: d - P.strength * P.offset,
+       glsl_post="{d} - {strength} * {offset}", category="Modifiers",
+       field_bounds=_displace_field_bounds)

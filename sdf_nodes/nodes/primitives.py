@@ -7,6 +7,10 @@ from ..catalog import Derived, Param, UNBOUNDED, centered_bounds, primitive
 from ..vec import (clamp, dot, length, length2, maxcomp, normalize, sign, sub, vabs, vmax)
 
 CENTER = Param("center", "vec3", (0.0, 0.0, 0.0), doc="centre in world space", subtype="TRANSLATION")
+# Sensitivity (sdf_nodes/fields.py): a distance d(p - center) moves at most as fast as the centre,
+# and one of `radius` - r by as much as r; a field may drive these over space.
+MOVING_CENTER = Param("center", "vec3", (0.0, 0.0, 0.0), doc="centre in world space", subtype="TRANSLATION",
+                      sensitivity=1.0)
 
 
 def _len(*components):
@@ -21,7 +25,7 @@ def _sphere(p, P):
 
 primitive(
     "sphere", "Sphere", "Sphere of `radius` around `center`.", "exact",
-    [CENTER, Param("radius", "float", 0.5, 0.0, None, subtype="DISTANCE")],
+    [MOVING_CENTER, Param("radius", "float", 0.5, 0.0, None, subtype="DISTANCE", sensitivity=1.0)],
     _sphere, "fSphere({p} - {center}, {radius})",
     lambda P, _: centered_bounds(P.center, (P.radius,) * 3))
 
@@ -36,7 +40,7 @@ def box_distance(q, b):
 
 primitive(
     "box", "Box", "Axis-aligned box with half extents `half_size`.", "exact",
-    [CENTER, Param("half_size", "vec3", (0.5, 0.5, 0.5), 0.0, None, subtype="XYZ_LENGTH")],
+    [MOVING_CENTER, Param("half_size", "vec3", (0.5, 0.5, 0.5), 0.0, None, subtype="XYZ_LENGTH", sensitivity=1.0)],
     lambda p, P: box_distance(sub(p, P.center), P.half_size),
     "fBox({p} - {center}, {half_size})",
     lambda P, _: centered_bounds(P.center, P.half_size))
@@ -53,9 +57,9 @@ def _round_box(p, P):
 primitive(
     "round_box", "Round Box",
     "Box with edges rounded by `radius`, inside its outer `half_size`.", "exact",
-    [CENTER, Param("half_size", "vec3", (0.5, 0.5, 0.5), 0.0, None, subtype="XYZ_LENGTH"),
+    [MOVING_CENTER, Param("half_size", "vec3", (0.5, 0.5, 0.5), 0.0, None, subtype="XYZ_LENGTH", sensitivity=2.0),
      Param("radius", "float", 0.1, 0.0, None, doc="rounding, at most the smallest half size",
-           subtype="DISTANCE")],
+           subtype="DISTANCE", sensitivity=2.0)],
     _round_box, "fRoundBox({p} - {center}, {half_size}, {radius})",
     lambda P, _: centered_bounds(P.center, P.half_size))
 
@@ -71,8 +75,8 @@ def _cylinder(p, P):
 
 primitive(
     "cylinder", "Cylinder", "Capped cylinder, axis Z.", "exact",
-    [CENTER, Param("radius", "float", 0.5, 0.0, None, subtype="DISTANCE"),
-     Param("half_height", "float", 0.5, 0.0, None, subtype="DISTANCE")],
+    [MOVING_CENTER, Param("radius", "float", 0.5, 0.0, None, subtype="DISTANCE", sensitivity=1.0),
+     Param("half_height", "float", 0.5, 0.0, None, subtype="DISTANCE", sensitivity=1.0)],
     _cylinder, "fCylinder({p} - {center}, {radius}, {half_height})",
     lambda P, _: centered_bounds(P.center, (P.radius, P.radius, P.half_height)))
 
@@ -114,8 +118,8 @@ def _torus_bounds(P, _):
 
 primitive(
     "torus", "Torus", "Ring in the XY plane around `center`.", "exact",
-    [CENTER, Param("major_radius", "float", 0.5, 0.0, None, subtype="DISTANCE"),
-     Param("minor_radius", "float", 0.15, 0.0, None, subtype="DISTANCE")],
+    [MOVING_CENTER, Param("major_radius", "float", 0.5, 0.0, None, subtype="DISTANCE", sensitivity=1.0),
+     Param("minor_radius", "float", 0.15, 0.0, None, subtype="DISTANCE", sensitivity=1.0)],
     _torus, "fTorus({p} - {center}, {major_radius}, {minor_radius})", _torus_bounds)
 
 

@@ -1,0 +1,181 @@
+// Value nodes (sdf_nodes/nodes/fields.py): Blender's Math, Vector Math, Map Range and Clamp
+// operations, one function each, as Blender's Geometry Nodes evaluate them (safe division,
+// truncated and floored modulo, wrap, ping-pong, compare with epsilon, cubic smooth minimum).
+
+float sdfClampIf(float x, float on) {
+    return on > 0.5 ? clamp(x, 0.0, 1.0) : x;
+}
+
+vec3 sdfClampIfV(vec3 x, float on) {
+    return on > 0.5 ? clamp(x, 0.0, 1.0) : x;
+}
+
+float sdfSafeDivide(float a, float b) {
+    return b != 0.0 ? a / b : 0.0;
+}
+
+float sdfSafeMod(float a, float b) {
+    return b != 0.0 ? a - b * trunc(a / b) : 0.0;
+}
+
+float sdfSafeFlooredMod(float a, float b) {
+    return b != 0.0 ? a - floor(a / b) * b : 0.0;
+}
+
+float sdfSafePow(float a, float b) {
+    if (a == 0.0) return b == 0.0 ? 1.0 : (b > 0.0 ? 0.0 : intBitsToFloat(0x7F800000));
+    if (a > 0.0) return pow(a, b);
+    if (b != floor(b)) return 0.0;
+    float r = pow(-a, b);
+    return mod(b, 2.0) == 1.0 ? -r : r;
+}
+
+float sdfWrap(float value, float hi, float lo) {
+    float range = hi - lo;
+    return range != 0.0 ? value - range * floor((value - lo) / range) : lo;
+}
+
+float sdfPingPong(float a, float b) {
+    return b != 0.0 ? abs(fract((a - b) / (b * 2.0)) * b * 2.0 - b) : 0.0;
+}
+
+float sdfSmoothMinCubic(float a, float b, float c) {
+    if (c == 0.0) return min(a, b);
+    float h = max(c - abs(a - b), 0.0) / c;
+    return min(a, b) - h * h * h * c * (1.0 / 6.0);
+}
+
+float sdfMathAdd(float a, float b, float c) { return a + b; }
+float sdfMathSubtract(float a, float b, float c) { return a - b; }
+float sdfMathMultiply(float a, float b, float c) { return a * b; }
+float sdfMathDivide(float a, float b, float c) { return sdfSafeDivide(a, b); }
+float sdfMathMultiplyAdd(float a, float b, float c) { return a * b + c; }
+float sdfMathPower(float a, float b, float c) { return sdfSafePow(a, b); }
+float sdfMathLogarithm(float a, float b, float c) { return (a > 0.0 && b > 0.0) ? sdfSafeDivide(log(a), log(b)) : 0.0; }
+float sdfMathSqrt(float a, float b, float c) { return a > 0.0 ? sqrt(a) : 0.0; }
+float sdfMathInverseSqrt(float a, float b, float c) { return a > 0.0 ? 1.0 / sqrt(a) : 0.0; }
+float sdfMathAbsolute(float a, float b, float c) { return abs(a); }
+float sdfMathExponent(float a, float b, float c) { return exp(a); }
+float sdfMathMinimum(float a, float b, float c) { return min(a, b); }
+float sdfMathMaximum(float a, float b, float c) { return max(a, b); }
+float sdfMathLessThan(float a, float b, float c) { return a < b ? 1.0 : 0.0; }
+float sdfMathGreaterThan(float a, float b, float c) { return a > b ? 1.0 : 0.0; }
+float sdfMathSign(float a, float b, float c) { return sign(a); }
+float sdfMathCompare(float a, float b, float c) { return abs(a - b) <= max(c, 1.1920928955078125e-07) ? 1.0 : 0.0; }
+float sdfMathSmoothMin(float a, float b, float c) { return sdfSmoothMinCubic(a, b, c); }
+float sdfMathSmoothMax(float a, float b, float c) { return -sdfSmoothMinCubic(-a, -b, c); }
+float sdfMathRound(float a, float b, float c) { return floor(a + 0.5); }
+float sdfMathFloor(float a, float b, float c) { return floor(a); }
+float sdfMathCeil(float a, float b, float c) { return ceil(a); }
+float sdfMathTrunc(float a, float b, float c) { return trunc(a); }
+float sdfMathFract(float a, float b, float c) { return a - floor(a); }
+float sdfMathModulo(float a, float b, float c) { return sdfSafeMod(a, b); }
+float sdfMathFlooredModulo(float a, float b, float c) { return sdfSafeFlooredMod(a, b); }
+float sdfMathWrap(float a, float b, float c) { return sdfWrap(a, b, c); }
+float sdfMathSnap(float a, float b, float c) { return floor(sdfSafeDivide(a, b)) * b; }
+float sdfMathPingpong(float a, float b, float c) { return sdfPingPong(a, b); }
+float sdfMathSine(float a, float b, float c) { return sin(a); }
+float sdfMathCosine(float a, float b, float c) { return cos(a); }
+float sdfMathTangent(float a, float b, float c) { return tan(a); }
+float sdfMathArcsine(float a, float b, float c) { return asin(clamp(a, -1.0, 1.0)); }
+float sdfMathArccosine(float a, float b, float c) { return acos(clamp(a, -1.0, 1.0)); }
+float sdfMathArctangent(float a, float b, float c) { return atan(a); }
+float sdfMathArctan2(float a, float b, float c) { return atan(a, b); }
+float sdfMathSinh(float a, float b, float c) { return sinh(a); }
+float sdfMathCosh(float a, float b, float c) { return cosh(a); }
+float sdfMathTanh(float a, float b, float c) { return tanh(a); }
+float sdfMathRadians(float a, float b, float c) { return radians(a); }
+float sdfMathDegrees(float a, float b, float c) { return degrees(a); }
+
+vec3 sdfSafeDivide3(vec3 a, vec3 b) {
+    return vec3(sdfSafeDivide(a.x, b.x), sdfSafeDivide(a.y, b.y), sdfSafeDivide(a.z, b.z));
+}
+
+vec3 sdfSafeNormalize(vec3 a) {
+    float n = length(a);
+    return n != 0.0 ? a / n : vec3(0.0);
+}
+
+vec3 sdfVMathAdd(vec3 a, vec3 b, vec3 c, float s) { return a + b; }
+vec3 sdfVMathSubtract(vec3 a, vec3 b, vec3 c, float s) { return a - b; }
+vec3 sdfVMathMultiply(vec3 a, vec3 b, vec3 c, float s) { return a * b; }
+vec3 sdfVMathDivide(vec3 a, vec3 b, vec3 c, float s) { return sdfSafeDivide3(a, b); }
+vec3 sdfVMathMultiplyAdd(vec3 a, vec3 b, vec3 c, float s) { return a * b + c; }
+vec3 sdfVMathCrossProduct(vec3 a, vec3 b, vec3 c, float s) { return cross(a, b); }
+vec3 sdfVMathProject(vec3 a, vec3 b, vec3 c, float s) {
+    float n = dot(b, b);
+    return n != 0.0 ? (dot(a, b) / n) * b : vec3(0.0);
+}
+vec3 sdfVMathReflect(vec3 a, vec3 b, vec3 c, float s) { return reflect(a, sdfSafeNormalize(b)); }
+vec3 sdfVMathRefract(vec3 a, vec3 b, vec3 c, float s) { return refract(a, sdfSafeNormalize(b), s); }
+vec3 sdfVMathFaceforward(vec3 a, vec3 b, vec3 c, float s) { return dot(c, b) < 0.0 ? a : -a; }
+float sdfVMathDotProduct(vec3 a, vec3 b, vec3 c, float s) { return dot(a, b); }
+float sdfVMathDistance(vec3 a, vec3 b, vec3 c, float s) { return length(a - b); }
+float sdfVMathLength(vec3 a, vec3 b, vec3 c, float s) { return length(a); }
+vec3 sdfVMathScale(vec3 a, vec3 b, vec3 c, float s) { return a * s; }
+vec3 sdfVMathNormalize(vec3 a, vec3 b, vec3 c, float s) { return sdfSafeNormalize(a); }
+vec3 sdfVMathAbsolute(vec3 a, vec3 b, vec3 c, float s) { return abs(a); }
+vec3 sdfVMathPower(vec3 a, vec3 b, vec3 c, float s) {
+    return vec3(sdfSafePow(a.x, b.x), sdfSafePow(a.y, b.y), sdfSafePow(a.z, b.z));
+}
+vec3 sdfVMathSign(vec3 a, vec3 b, vec3 c, float s) { return sign(a); }
+vec3 sdfVMathMinimum(vec3 a, vec3 b, vec3 c, float s) { return min(a, b); }
+vec3 sdfVMathMaximum(vec3 a, vec3 b, vec3 c, float s) { return max(a, b); }
+vec3 sdfVMathFloor(vec3 a, vec3 b, vec3 c, float s) { return floor(a); }
+vec3 sdfVMathCeil(vec3 a, vec3 b, vec3 c, float s) { return ceil(a); }
+vec3 sdfVMathFraction(vec3 a, vec3 b, vec3 c, float s) { return a - floor(a); }
+vec3 sdfVMathModulo(vec3 a, vec3 b, vec3 c, float s) {
+    return vec3(sdfSafeMod(a.x, b.x), sdfSafeMod(a.y, b.y), sdfSafeMod(a.z, b.z));
+}
+vec3 sdfVMathWrap(vec3 a, vec3 b, vec3 c, float s) {
+    return vec3(sdfWrap(a.x, b.x, c.x), sdfWrap(a.y, b.y, c.y), sdfWrap(a.z, b.z, c.z));
+}
+vec3 sdfVMathSnap(vec3 a, vec3 b, vec3 c, float s) { return floor(sdfSafeDivide3(a, b)) * b; }
+vec3 sdfVMathSine(vec3 a, vec3 b, vec3 c, float s) { return sin(a); }
+vec3 sdfVMathCosine(vec3 a, vec3 b, vec3 c, float s) { return cos(a); }
+vec3 sdfVMathTangent(vec3 a, vec3 b, vec3 c, float s) { return tan(a); }
+
+float sdfMapRangeFactor(float value, float fmin, float fmax) {
+    return sdfSafeDivide(value - fmin, fmax - fmin);
+}
+
+float sdfMapRangeClamp(float r, float tmin, float tmax, float on) {
+    if (on <= 0.5) return r;
+    return tmin > tmax ? clamp(r, tmax, tmin) : clamp(r, tmin, tmax);
+}
+
+float sdfMapRangeLinear(float v, float fmin, float fmax, float tmin, float tmax, float steps, float on) {
+    float f = sdfMapRangeFactor(v, fmin, fmax);
+    return sdfMapRangeClamp(tmin + f * (tmax - tmin), tmin, tmax, on);
+}
+
+float sdfMapRangeStepped(float v, float fmin, float fmax, float tmin, float tmax, float steps, float on) {
+    float f = sdfMapRangeFactor(v, fmin, fmax);
+    f = steps > 0.0 ? floor(f * (steps + 1.0)) / steps : 0.0;
+    return sdfMapRangeClamp(tmin + f * (tmax - tmin), tmin, tmax, on);
+}
+
+float sdfMapRangeSmoothstep(float v, float fmin, float fmax, float tmin, float tmax, float steps, float on) {
+    float f = clamp(sdfMapRangeFactor(v, fmin, fmax), 0.0, 1.0);
+    f = (3.0 - 2.0 * f) * (f * f);
+    return tmin + f * (tmax - tmin);
+}
+
+float sdfMapRangeSmootherstep(float v, float fmin, float fmax, float tmin, float tmax, float steps, float on) {
+    float f = clamp(sdfMapRangeFactor(v, fmin, fmax), 0.0, 1.0);
+    f = f * f * f * (f * (f * 6.0 - 15.0) + 10.0);
+    return tmin + f * (tmax - tmin);
+}
+
+float sdfClampMinmax(float v, float lo, float hi) {
+    return min(max(v, lo), hi);
+}
+
+float sdfClampRange(float v, float lo, float hi) {
+    return lo > hi ? min(max(v, hi), lo) : min(max(v, lo), hi);
+}
+
+// A material's distance multiplied by a field's step factor (sdf_nodes/fields.py), its colour kept.
+vec4 sdfScaleDistance(vec4 m, float k) {
+    return vec4(m.x * k, m.yzw);
+}

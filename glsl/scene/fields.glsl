@@ -124,8 +124,9 @@ vec3 sdfVMathMaximum(vec3 a, vec3 b, vec3 c, float s) { return max(a, b); }
 vec3 sdfVMathFloor(vec3 a, vec3 b, vec3 c, float s) { return floor(a); }
 vec3 sdfVMathCeil(vec3 a, vec3 b, vec3 c, float s) { return ceil(a); }
 vec3 sdfVMathFraction(vec3 a, vec3 b, vec3 c, float s) { return a - floor(a); }
+// Not safe, as Blender's: a component modulo 0 is NaN.
 vec3 sdfVMathModulo(vec3 a, vec3 b, vec3 c, float s) {
-    return vec3(sdfSafeMod(a.x, b.x), sdfSafeMod(a.y, b.y), sdfSafeMod(a.z, b.z));
+    return a - b * trunc(a / b);
 }
 vec3 sdfVMathWrap(vec3 a, vec3 b, vec3 c, float s) {
     return vec3(sdfWrap(a.x, b.x, c.x), sdfWrap(a.y, b.y, c.y), sdfWrap(a.z, b.z, c.z));
@@ -151,7 +152,7 @@ float sdfMapRangeLinear(float v, float fmin, float fmax, float tmin, float tmax,
 
 float sdfMapRangeStepped(float v, float fmin, float fmax, float tmin, float tmax, float steps, float on) {
     float f = sdfMapRangeFactor(v, fmin, fmax);
-    f = steps > 0.0 ? floor(f * (steps + 1.0)) / steps : 0.0;
+    f = sdfSafeDivide(floor(f * (steps + 1.0)), steps);
     return sdfMapRangeClamp(tmin + f * (tmax - tmin), tmin, tmax, on);
 }
 

@@ -66,6 +66,10 @@ def wrapf(value, hi, lo):
     return value - r * math.floor((value - lo) / r) if r != 0.0 else lo
 
 
+def _fmod(a, b):
+    return math.fmod(a, b) if b != 0.0 and math.isfinite(a) else math.nan
+
+
 def pingpongf(a, b):
     return abs(fractf((a - b) / (b * 2.0)) * b * 2.0 - b) if b != 0.0 else 0.0
 
@@ -321,7 +325,7 @@ VECTOR_MATH = {  # name -> (vector, value) as functions of (a, b, c, scale)
     "floor": lambda a, b, c, s: (_v(_floor, a), 0.0),
     "ceil": lambda a, b, c, s: (_v(_ceil, a), 0.0),
     "fraction": lambda a, b, c, s: (_v(fractf, a), 0.0),
-    "modulo": lambda a, b, c, s: (_v(safe_modf, a, b), 0.0),
+    "modulo": lambda a, b, c, s: (_v(_fmod, a, b), 0.0),  # not safe in Blender: x mod 0 is NaN
     "wrap": lambda a, b, c, s: (_v(wrapf, a, b, c), 0.0),
     "snap": lambda a, b, c, s: (_v(lambda x, y: _floor(safe_divide(x, y)) * y, a, b), 0.0),
     "sine": lambda a, b, c, s: (_v(math.sin, a), 0.0),
@@ -407,7 +411,7 @@ value_node(
 def map_range(value, fmin, fmax, tmin, tmax, steps, interp, clamp):
     factor = safe_divide(value - fmin, fmax - fmin)
     if interp == "stepped":
-        factor = _floor(factor * (steps + 1.0)) / steps if steps > 0.0 else 0.0
+        factor = safe_divide(_floor(factor * (steps + 1.0)), steps)
     elif interp == "smoothstep":
         factor = _clamp(factor, 0.0, 1.0)
         factor = (3.0 - 2.0 * factor) * (factor * factor)

@@ -39,6 +39,9 @@ def render_graph(scene, depsgraph=None, preview=False, view_layer=None):
         except (RuntimeError, ReferenceError):  # not in this depsgraph: the original will do
             pass
     graph, node_map = tree_to_graph(tree)
+    # Scene Time reads the frame being rendered (sdf_nodes/fields.py)
+    graph.frame = scene.frame_current + scene.frame_subframe
+    graph.fps = scene.render.fps / (scene.render.fps_base or 1.0)
     if preview:
         root = preview_root(tree, node_map)
         if root is not None:

@@ -31,7 +31,9 @@ def _is_animated(tree):
 def on_load_post(*_args):
     try:
         compat.note_loaded_file()
+        from .node_tree import catalog_nodes
         for tree in sdf_trees():
+            catalog_nodes.version_tree(tree)  # files of add-on 0.1.0: parameters become sockets
             events.tree_changed(tree)
     except Exception:
         log_once("load_post handler")

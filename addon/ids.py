@@ -5,6 +5,8 @@ them the same way. Blender stores these strings in .blend files: renaming one br
 TREE = "SdfSceneTree"              # the node tree type: "SDF Scene"
 SOCKET = "SdfSocket"               # the one socket type: a signed distance field
 INTERFACE_SOCKET = "SdfInterfaceSocket"  # the same socket in a tree's group interface
+# Value sockets (fields, sdf_nodes/fields.py): a parameter as an input, a value node's outputs.
+VALUE_SOCKETS = {"float": "SdfFloatSocket", "vec3": "SdfVectorSocket", "color": "SdfColorSocket"}
 OUTPUT = "SdfOutputNode"
 GROUP = "SdfGroupNode"
 GROUP_INPUT = "SdfGroupInputNode"

@@ -18,13 +18,22 @@ def test_every_catalogue_type_is_a_node_with_its_params_and_sockets(scene):
     from sdf_raymarch.addon import ids
     from sdf_raymarch.addon.node_tree import convert, properties
     from sdf_raymarch.sdf_nodes import CATALOG
+    from sdf_raymarch.sdf_nodes.catalog import LINKABLE
     tree = new_tree()
     for t in CATALOG.values():
         node = tree.nodes.new(ids.node_idname(t.name))
         assert node.bl_label == t.label
-        assert [s.identifier for s in node.inputs] == list(t.inputs)
-        assert all(s.bl_idname == ids.SOCKET for s in node.inputs)
-        assert [(s.identifier, s.bl_idname) for s in node.outputs] == [("sdf", ids.SOCKET)]
+        # shape inputs, then a socket per float, int, vector and colour parameter (fields.py)
+        linkable = [p for p in t.params if p.linkable]
+        assert [s.identifier for s in node.inputs] == list(t.inputs) + [p.name for p in linkable]
+        assert all(s.bl_idname == ids.SOCKET for s in node.inputs[:len(t.inputs)])
+        assert [s.bl_idname for s in node.inputs[len(t.inputs):]] == [
+            ids.VALUE_SOCKETS[LINKABLE[p.kind]] for p in linkable]
+        if t.role == "value":
+            assert [(s.identifier, s.bl_idname) for s in node.outputs] == [
+                (name, ids.VALUE_SOCKETS[kind]) for name, kind in t.outputs]
+        else:
+            assert [(s.identifier, s.bl_idname) for s in node.outputs] == [("sdf", ids.SOCKET)]
         for p in t.params:
             rna = node.bl_rna.properties[properties.attr_name(p)]
             assert rna.type == RNA_TYPES[p.kind], (t.name, p.name)

@@ -7,6 +7,7 @@ names an image file (addon/node_tree/images.py), and one SDF input socket per ca
 import bpy
 
 from ...sdf_nodes import CATALOG
+from ...sdf_nodes.catalog import LINKABLE
 from .. import ids
 from . import events, images, properties
 from .base import SdfNode
@@ -31,17 +32,34 @@ class CatalogNode(SdfNode):
     def init(self, context):
         for name in self.node_type.inputs:
             self.inputs.new(ids.SOCKET, input_label(name), identifier=name)
-        self.outputs.new(ids.SOCKET, OUTPUT_NAME, identifier=OUTPUT_IDENTIFIER)
+        if self.node_type.role == "value":
+            for name, kind in self.node_type.outputs:
+                self.outputs.new(ids.VALUE_SOCKETS[kind], input_label(name), identifier=name)
+        else:
+            self.outputs.new(ids.SOCKET, OUTPUT_NAME, identifier=OUTPUT_IDENTIFIER)
+        self.ensure_param_sockets()
         self.apply_tint()
+
+    def ensure_param_sockets(self):
+        """An input socket per float, int, vector and colour parameter (after the shape inputs),
+        added where missing: nodes of files made by add-on 0.1.0 had none. Returns how many."""
+        have = {s.identifier for s in self.inputs}
+        added = 0
+        for p in param_sockets(self.node_type):
+            if p.name not in have:
+                self.inputs.new(ids.VALUE_SOCKETS[LINKABLE[p.kind]], input_label(p.name), identifier=p.name)
+                added += 1
+        return added
 
     def draw_buttons(self, context, layout):
         self.draw_problems(layout)
         col = layout.column()
         image_params = images.image_params(self.node_type)
+        sockets = set(param_sockets(self.node_type))
         for p in self.node_type.params:
             if p in image_params:
                 images.draw(self, col, p)
-            else:
+            elif p not in sockets:  # a parameter's socket draws its value
                 col.prop(self, properties.attr_name(p))
 
     def draw_buttons_ext(self, context, layout):
@@ -58,6 +76,19 @@ class CatalogNode(SdfNode):
                 images.draw(self, col, p, full=True)
             else:
                 col.prop(self, properties.attr_name(p))
+
+
+def param_sockets(t):
+    """The parameters of node type t that are input sockets (sdf_nodes/fields.py)."""
+    return tuple(p for p in t.params if p.linkable)
+
+
+def version_tree(tree):
+    """Nodes of a file made before parameters were sockets (add-on 0.1.0) get their sockets;
+    their values, keyframes and drivers stay on the properties they always were. Returns how
+    many sockets were added."""
+    return sum(node.ensure_param_sockets() for node in tree.nodes if isinstance(node, CatalogNode))
+
 
 
 def make_node_class(t):

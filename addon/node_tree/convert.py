@@ -24,7 +24,7 @@ import bpy
 
 from ...sdf_nodes import CATALOG, Graph, Node, Problem
 from ...sdf_nodes.errors import node_name
-from ...sdf_nodes.graph import MAX_NODES
+from ...sdf_nodes.graph import MAX_NODES, Link
 from .. import compat, ids
 from ..console import log_once
 from . import events, images, object_transform, output, properties
@@ -213,7 +213,32 @@ class _Converter:
                 params[p.name] = v
         for name in unusable:
             self.map.superseded.setdefault(gid, set()).update(_empty_messages(t, params, name))
-        self.graph.nodes[gid] = Node(t.name, params, self._inputs(scope, node, gid, t.inputs), node.label or None)
+        self.graph.nodes[gid] = Node(t.name, params, self._inputs(scope, node, gid, t.inputs), node.label or None,
+                                     self._param_links(scope, node, gid, t))
+
+    def _param_links(self, scope, node, gid, t):
+        """{param: Link} for the parameter sockets linked to a value node's output."""
+        out = {}
+        for p in t.params:
+            if not p.linkable:
+                continue
+            sock = _socket(node.inputs, p.name)
+            src = scope.links.get(sock.as_pointer()) if sock is not None else None
+            if src is None:
+                continue
+            seen = set()
+            while src is not None and src.node.bl_idname == ids.REROUTE and src.node.as_pointer() not in seen:
+                seen.add(src.node.as_pointer())
+                inp = _passthrough(src.node)
+                src = scope.links.get(inp.as_pointer()) if inp is not None else None
+            if src is None:
+                continue
+            if node_kind(src.node) != "catalog" or src.node.mute:
+                self.problem(gid, f"parameter {p.name}: it is linked from '{src.node.name}', which gives no value "
+                                  "this add-on reads (link a Math, Value or Position node in the same tree)")
+                continue
+            out[p.name] = Link(scope.ids[src.node.as_pointer()], src.identifier)
+        return out
 
     def _emit_object(self, scope, node, gid):
         obj = node.object
@@ -415,6 +440,15 @@ def graph_to_tree(graph, tree=None, name="SDF Scene", collapse_rows=None):
                     messages.append(f"node {node_name(nid)}: input {inp} -> {target!r} left unconnected")
                     continue
                 tree.links.new(src.outputs[0], sock)
+            for param, link in gn.links.items():
+                sock = _socket(node.inputs, param)
+                src = made.get(getattr(link, "node", None))
+                src_sock = (_socket(src.outputs, link.output) if link.output else src.outputs[0]) if src else None
+                if sock is None or src_sock is None:
+                    messages.append(f"node {node_name(nid)}: parameter {param} -> {getattr(link, 'node', link)!r} "
+                                    "left unlinked")
+                    continue
+                tree.links.new(src_sock, sock)
         out = tree.nodes.new(ids.OUTPUT)
         if graph.output in made:
             tree.links.new(made[graph.output].outputs[0], out.inputs[0])

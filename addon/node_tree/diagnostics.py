@@ -51,6 +51,7 @@ def refresh(tree):
     return problems
 
 
+
 def messages_by_node(tree, problems, node_map, graph=None):
     """({node pointer: [message]}, [tree-level message]) for the nodes of `tree`."""
     by_node, tree_level = {}, []
@@ -145,9 +146,17 @@ def _kinds_clash(link):
     return gives is not None and needs is not None and gives != needs
 
 
+def _carries_value(socket):
+    """Whether a socket is a value socket (a parameter, a value node's output), or a reroute."""
+    return socket.bl_idname in ids.VALUE_SOCKETS.values() or socket.node.bl_idname == ids.REROUTE
+
+
 def bad_links(tree):
+    """Links that join a shape to a value or the other way round, or shapes of clashing kinds."""
     return [link for link in tree.links
-            if not (_carries_sdf(link.from_socket) and _carries_sdf(link.to_socket)) or _kinds_clash(link)]
+            if not ((_carries_sdf(link.from_socket) and _carries_sdf(link.to_socket))
+                    or (_carries_value(link.from_socket) and _carries_value(link.to_socket)))
+            or _kinds_clash(link)]
 
 
 def mark_links(tree):

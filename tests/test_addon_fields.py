@@ -1,0 +1,108 @@
+"""Fields in Blender: parameters as input sockets with Blender's socket colours, value nodes
+linked into them, the tree read into a Graph with its links and built back from one, links
+of the wrong kind drawn red, Scene Time reading the scene's frame, and files of add-on 0.1.0
+getting their sockets with their values, keyframes and drivers kept."""
+import os
+
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+import blender_env  # noqa: E402
+from blender_env import add, link, new_tree, output, pkg, scene  # noqa: E402,F401  (fixtures)
+
+pytestmark = pytest.mark.blender
+FIXTURES = os.path.join(os.path.dirname(__file__), "fixtures")
+
+
+def sock(node, identifier, outputs=False):
+    return next(s for s in (node.outputs if outputs else node.inputs) if s.identifier == identifier)
+
+
+def test_parameters_are_sockets_with_blenders_colours(scene):
+    from sdf_raymarch.addon.node_tree import sockets
+    tree = new_tree()
+    ball = add(tree, "sphere")
+    assert [s.identifier for s in ball.inputs] == ["center", "radius", "color"]
+    colours = {s.identifier: tuple(round(c, 2) for c in type(s).draw_color_simple()) for s in ball.inputs}
+    assert colours == {"center": (0.39, 0.39, 0.78, 1.0), "radius": (0.63, 0.63, 0.63, 1.0),
+                       "color": (0.78, 0.78, 0.16, 1.0)}
+    assert sockets.VALUE_COLORS["float"][:3] == (0.63, 0.63, 0.63)
+    math_node = add(tree, "math")
+    assert [(s.identifier, s.bl_idname) for s in math_node.outputs] == [("value", "SdfFloatSocket")]
+
+
+def test_a_linked_parameter_reads_into_the_graph_and_back(scene):
+    from sdf_raymarch.addon.node_tree import convert
+    from sdf_raymarch.sdf_nodes.graph import Link
+    tree = new_tree()
+    pos = add(tree, "position", name="pos")
+    xyz = add(tree, "separate_xyz", name="xyz")
+    wave = add(tree, "math", name="wave", operation="sine")
+    ball = add(tree, "sphere", name="ball", radius=0.6)
+    bump = add(tree, "displace", name="bump", strength=0.1)
+    tree.links.new(pos.outputs[0], sock(xyz, "vector"))
+    tree.links.new(sock(xyz, "z", outputs=True), sock(wave, "a"))
+    tree.links.new(wave.outputs[0], sock(bump, "offset"))
+    link(tree, ball, bump, "shape")
+    output(tree, bump)
+    graph, _ = convert.tree_to_graph(tree)
+    assert graph.validate() == []
+    assert graph.nodes["bump"].links == {"offset": Link("wave", "value")}
+    assert graph.nodes["wave"].links == {"a": Link("xyz", "z")}
+    assert graph.nodes["ball"].params == {"radius": pytest.approx(0.6)}
+    again, messages = convert.graph_to_tree(graph, name="Again")
+    assert messages == []
+    back, _ = convert.tree_to_graph(again)
+    assert back.to_dict()["nodes"] == graph.to_dict()["nodes"]
+
+
+def test_a_value_into_a_shape_input_is_drawn_red_and_named(scene):
+    from sdf_raymarch.addon.node_tree import convert, diagnostics
+    tree = new_tree()
+    value = add(tree, "value", name="v")
+    ball = add(tree, "sphere", name="ball")
+    tr = add(tree, "translate", name="t")
+    bad = tree.links.new(value.outputs[0], sock(tr, "shape"))
+    good = tree.links.new(value.outputs[0], sock(ball, "radius"))
+    output(tree, tr)
+    assert bad in diagnostics.bad_links(tree) and good not in diagnostics.bad_links(tree)
+    graph, _ = convert.tree_to_graph(tree)
+    assert any("gives no SDF shape" in str(p) for p in graph.validate())
+
+
+def test_scene_time_reads_the_scenes_frame(scene):
+    from sdf_raymarch.addon import api
+    tree = new_tree()
+    t = add(tree, "scene_time", name="time")
+    ball = add(tree, "sphere", name="ball")
+    tree.links.new(sock(t, "seconds", outputs=True), sock(ball, "radius"))
+    output(tree, ball)
+    scene.sdf_raymarch.tree = tree
+    scene.render.fps, scene.render.fps_base = 25, 1.0
+    scene.frame_set(50)
+    graph, _ = api.render_graph(scene)
+    assert graph.resolved("ball").radius == pytest.approx(2.0)
+
+
+def test_a_file_of_add_on_0_1_0_gets_its_sockets_and_keeps_its_values(pkg):
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(FIXTURES, "addon-0.1.0.blend"))
+    from sdf_raymarch.addon import api
+    from sdf_raymarch.addon.node_tree import catalog_nodes
+    from sdf_raymarch.sdf_nodes import CATALOG, Graph
+    scene = bpy.context.scene
+    tree = scene.sdf_raymarch.tree
+    for node in tree.nodes:
+        t = CATALOG.get(getattr(node, "sdf_type", ""))
+        if t is None:
+            continue
+        want = list(t.inputs) + [p.name for p in catalog_nodes.param_sockets(t)]
+        assert [s.identifier for s in node.inputs] == want, node.name
+    assert catalog_nodes.version_tree(tree) == 0  # done once, on load
+    graph, _ = api.scene_graph(scene)
+    assert graph.validate() == []
+    ref = Graph.load(os.path.join(FIXTURES, "scene-v1.json"))
+    for node_id, node in ref.nodes.items():
+        for k, v in node.params.items():
+            got = graph.nodes[node_id].params.get(k, CATALOG[node.type].param(k).default)
+            assert got == pytest.approx(v) if not isinstance(v, str) else got == v, (node_id, k)

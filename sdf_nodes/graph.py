@@ -246,7 +246,8 @@ class Graph:
             problems.extend(Problem(node_id, m) for m in _node_messages(node, self.nodes, self.base_dir))
         analysis = self.fields()
         problems.extend(analysis.problems)
-        if not analysis.problems:
+        cycle = self.find_cycle()
+        if not problems and not cycle:  # the bounds need every value valid and no loop
             problems.extend(analysis.unbounded_problems())
         dims, mixed = self.dims()
         problems.extend(Problem(node_id, m) for node_id, m in mixed)
@@ -256,7 +257,6 @@ class Graph:
             problems.append(Problem(None, "the scene has no output node"))
         elif self.output not in self.nodes:
             problems.append(Problem(None, f"the output names node {node_name(self.output)}, which does not exist"))
-        cycle = self.find_cycle()
         if cycle:
             problems.append(Problem(cycle[0], "cycle: " + " -> ".join(cycle + [cycle[0]])))
         return problems

@@ -138,10 +138,26 @@ def paths(value, prefix=()):
             yield from paths(v, prefix + (i,))
 
 
+# Version 2: parameters linked to value nodes, a field among them (sdf_nodes/fields.py).
+BASE_FIELDS = {
+    "format": "sdf-scene", "version": 2,
+    "nodes": {
+        "pos": {"type": "position"},
+        "xyz": {"type": "separate_xyz", "links": {"vector": "pos"}},
+        "wave": {"type": "math", "params": {"operation": "sine"}, "links": {"a": ["xyz", "z"]}},
+        "k": {"type": "math", "params": {"operation": "multiply", "a": 0.2, "b": 0.5}},
+        "ball": {"type": "sphere", "params": {"radius": 0.5}, "links": {"color": "pos", "radius": "k"}},
+        "d": {"type": "displace", "params": {"strength": 0.1}, "inputs": {"shape": "ball"},
+              "links": {"offset": "wave"}},
+    },
+    "output": "d",
+}
+
+
 @settings(max_examples=300, deadline=None)
-@given(st.data())
-def test_mutated_scene_files_only_give_clean_errors(data):
-    doc = json.loads(json.dumps(BASE))
+@given(st.data(), st.sampled_from([BASE, BASE_FIELDS]))
+def test_mutated_scene_files_only_give_clean_errors(data, base):
+    doc = json.loads(json.dumps(base))
     for _ in range(data.draw(st.integers(1, 4))):
         all_paths = [p for p in paths(doc) if p]
         path = data.draw(st.sampled_from(all_paths))

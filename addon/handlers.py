@@ -1,7 +1,8 @@
 """App handlers: changes that reach no update callback.
 
 - load_post: a file opened; refresh every SDF tree (sockets, dependency lists, problems).
-- frame_change_post: animated or driven parameters and animated objects have new values.
+- frame_change_post: animated or driven parameters, animated objects and Scene Time nodes have
+  new values.
 - depsgraph_update_post: an object moved (gizmo, Python); trees with Object Transform nodes
   following it are refreshed.
 All persistent (they outlive file loads) and removed by unregister.
@@ -20,6 +21,10 @@ def sdf_trees():
 
 def _followed_objects(tree):
     return {n.object.name for n in tree.nodes if n.bl_idname == ids.OBJECT_TRANSFORM and n.object is not None}
+
+
+def _uses_time(tree):
+    return any(getattr(n, "sdf_type", "") == "scene_time" for n in tree.nodes)
 
 
 def _is_animated(tree):
@@ -54,7 +59,7 @@ def on_frame_change_post(scene, *_args):
         if _rendering():
             return
         for tree in sdf_trees():
-            if _is_animated(tree) or _followed_objects(tree):
+            if _is_animated(tree) or _followed_objects(tree) or _uses_time(tree):
                 events.tree_changed(tree)
     except Exception:
         log_once("frame_change_post handler")

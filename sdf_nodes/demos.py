@@ -36,6 +36,9 @@ DEMOS = (
     Demo("city", "City", "demos/city.json"),
     # The lecture's second half (docs/heightfield.md): a heightfield from an image, shadowed by feeler rays.
     Demo("terrain", "Terrain (Heightfield)", "demos/terrain.json"),
+    # Fields (docs/scene-format.md#fields): parameters driven by value nodes.
+    Demo("blob", "Fields: Displaced Blob", "demos/fields/blob.json"),
+    Demo("pulse", "Fields: Scene Time Animation", "demos/fields/pulse.json"),
 )
 
 

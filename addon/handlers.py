@@ -20,7 +20,9 @@ def sdf_trees():
 
 
 def _followed_objects(tree):
-    return {n.object.name for n in tree.nodes if n.bl_idname == ids.OBJECT_TRANSFORM and n.object is not None}
+    return {n.object.name for n in tree.nodes
+            if (n.bl_idname == ids.OBJECT_TRANSFORM or getattr(n, "sdf_type", "") == "object_info")
+            and n.object is not None}
 
 
 def _uses_time(tree):

@@ -67,10 +67,12 @@ class Param:
     # varies over space may drive it. The code generator scales the distance by
     # 1 / (1 + sum of sensitivity x the field's Lipschitz bound), so it stays a bound.
     sensitivity: Optional[float] = None
+    # False: never an input socket (a value the add-on fills in, as Object Info's from its object)
+    link: bool = True
 
     @property
     def linkable(self):
-        return self.kind in LINKABLE
+        return self.link and self.kind in LINKABLE
 
     @property
     def glsl_type(self):

@@ -8,7 +8,6 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-import blender_env  # noqa: E402
 from blender_env import add, link, new_tree, output, pkg, scene  # noqa: E402,F401  (fixtures)
 
 pytestmark = pytest.mark.blender
@@ -106,3 +105,27 @@ def test_a_file_of_add_on_0_1_0_gets_its_sockets_and_keeps_its_values(pkg):
         for k, v in node.params.items():
             got = graph.nodes[node_id].params.get(k, CATALOG[node.type].param(k).default)
             assert got == pytest.approx(v) if not isinstance(v, str) else got == v, (node_id, k)
+
+
+def test_object_info_gives_its_objects_transform(scene):
+    from sdf_raymarch.addon import api
+    from sdf_raymarch.addon.handlers import _followed_objects
+    tree = new_tree()
+    empty = bpy.data.objects.new("Mover", None)
+    scene.collection.objects.link(empty)
+    empty.location = (1.0, 2.0, 0.5)
+    empty.scale = (2.0, 2.0, 2.0)
+    info = add(tree, "object_info", name="info")
+    info.object = empty
+    ball = add(tree, "sphere", name="ball")
+    tree.links.new(sock(info, "location", outputs=True), sock(ball, "center"))
+    tree.links.new(sock(info, "scale", outputs=True), sock(ball, "radius"))  # a vector's average
+    output(tree, ball)
+    scene.sdf_raymarch.tree = tree
+    bpy.context.view_layer.update()
+    graph, _ = api.render_graph(scene)
+    assert graph.validate() == []
+    P = graph.resolved("ball")
+    assert P.center == pytest.approx((1.0, 2.0, 0.5)) and P.radius == pytest.approx(2.0)
+    assert _followed_objects(tree) == {"Mover"}
+    assert [s.identifier for s in info.inputs] == []  # filled from the object, not sockets

@@ -54,6 +54,10 @@ class CatalogNode(SdfNode):
     def draw_buttons(self, context, layout):
         self.draw_problems(layout)
         col = layout.column()
+        if self.sdf_type == OBJECT_INFO:
+            col.prop(self, "object", text="")
+            if self.object is not None:
+                return  # without one, the values of an imported scene file show below
         image_params = images.image_params(self.node_type)
         sockets = set(param_sockets(self.node_type))
         for p in self.node_type.params:
@@ -78,6 +82,9 @@ class CatalogNode(SdfNode):
                 col.prop(self, properties.attr_name(p))
 
 
+OBJECT_INFO = "object_info"
+
+
 def param_sockets(t):
     """The parameters of node type t that are input sockets (sdf_nodes/fields.py)."""
     return tuple(p for p in t.params if p.linkable)
@@ -95,6 +102,10 @@ def make_node_class(t):
     annotations = {properties.attr_name(p): properties.make_property(p, update=events.node_changed) for p in t.params}
     # Blender-only extras: an Image pointer beside each parameter that names an image file.
     annotations.update(images.node_properties(t, update=events.node_changed))
+    if t.name == OBJECT_INFO:  # its values come from an object (convert.py reads them)
+        annotations["object"] = bpy.props.PointerProperty(
+            name="Object", type=bpy.types.Object, update=events.node_changed,
+            description="The object whose world location, rotation and scale this node gives")
     namespace = {
         "bl_idname": ids.node_idname(t.name),
         "bl_label": t.label,

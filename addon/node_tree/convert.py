@@ -211,6 +211,10 @@ class _Converter:
                 v = properties.read(node, p)
             if v != properties.plain(p, p.default):
                 params[p.name] = v
+        # Object Info gives its object's values; without an object, its own (an imported file's)
+        if t.name == "object_info" and node.object is not None:
+            params = {k: v for k, v in object_transform.transform_params(node.object).items()
+                      if not properties.is_default(t.param(k), v)}
         for name in unusable:
             self.map.superseded.setdefault(gid, set()).update(_empty_messages(t, params, name))
         self.graph.nodes[gid] = Node(t.name, params, self._inputs(scope, node, gid, t.inputs), node.label or None,

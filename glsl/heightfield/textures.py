@@ -325,7 +325,6 @@ class Textures:
         for slot in compiled.textures:
             if slot.name not in prog:
                 continue
-            node = graph.nodes[slot.node]
             P = graph.resolved(slot.node)  # constant links folded in
             grid = height_grid.grid_for(P, graph.base_dir, slot.node)
             if slot.glsl_type == "vec4":

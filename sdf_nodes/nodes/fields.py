@@ -599,6 +599,17 @@ value_node(
     interval=lambda P, I: {"position": ((-INF,) * 3, (INF,) * 3, 1.0)}, varying=True)
 
 value_node(
+    "object_info", "Object Info",
+    "An object's world location, rotation (Euler XYZ) and scale, as Blender's Object Info gives "
+    "them: in Blender, choose the object on the node; in a scene file they are the params.",
+    [Param("location", "vec3", ZERO, subtype="TRANSLATION", link=False),
+     Param("rotation", "vec3", ZERO, subtype="EULER", link=False),
+     Param("scale", "vec3", (1.0, 1.0, 1.0), subtype="XYZ", link=False)],
+    [("location", "vec3"), ("rotation", "vec3"), ("scale", "vec3")],
+    lambda P, ctx: {"location": P.location, "rotation": P.rotation, "scale": P.scale},
+    {"location": "{location}", "rotation": "{rotation}", "scale": "{scale}"})  # never varies: folded
+
+value_node(
     "scene_time", "Scene Time",
     "Blender's Scene Time: the frame and the time in seconds (frame / fps) being rendered.",
     [], [("seconds", "float"), ("frame", "float")],

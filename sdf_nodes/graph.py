@@ -381,6 +381,8 @@ class Graph:
     def resolved(self, node_id, analysis=None):
         """A node's parameters resolved, with the values of constant links folded in."""
         node = self.nodes[node_id]
+        if analysis is None and not node.links:
+            return CATALOG[node.type].resolve(node.params)  # nothing to fold: no analysis needed
         analysis = analysis or self.fields()
         return CATALOG[node.type].resolve(analysis.params.get(node_id, node.params))
 

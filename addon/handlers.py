@@ -1,7 +1,8 @@
 """App handlers: changes that reach no update callback.
 
 - load_post: a file opened; refresh every SDF tree (sockets, dependency lists, problems).
-- frame_change_post: animated or driven parameters and animated objects have new values.
+- frame_change_post: animated or driven parameters, animated objects and Scene Time nodes have
+  new values.
 - depsgraph_update_post: an object moved (gizmo, Python); trees with Object Transform nodes
   following it are refreshed; a curve or text object was reshaped (edit mode, a modifier, the
   text typed): trees whose Curve Object nodes read it are refreshed.
@@ -20,7 +21,13 @@ def sdf_trees():
 
 
 def _followed_objects(tree):
-    return {n.object.name for n in tree.nodes if n.bl_idname == ids.OBJECT_TRANSFORM and n.object is not None}
+    return {n.object.name for n in tree.nodes
+            if (n.bl_idname == ids.OBJECT_TRANSFORM or getattr(n, "sdf_type", "") == "object_info")
+            and n.object is not None}
+
+
+def _uses_time(tree):
+    return any(getattr(n, "sdf_type", "") == "scene_time" for n in tree.nodes)
 
 
 def _reshaped(depsgraph):
@@ -46,7 +53,9 @@ def _is_animated(tree):
 def on_load_post(*_args):
     try:
         compat.note_loaded_file()
+        from .node_tree import catalog_nodes
         for tree in sdf_trees():
+            catalog_nodes.version_tree(tree)  # files of add-on 0.1.0: parameters become sockets
             events.tree_changed(tree)
     except Exception:
         log_once("load_post handler")
@@ -67,7 +76,7 @@ def on_frame_change_post(scene, *_args):
         if _rendering():
             return
         for tree in sdf_trees():
-            if _is_animated(tree) or _followed_objects(tree) or curves.followed_objects(tree):
+            if _is_animated(tree) or _followed_objects(tree) or curves.followed_objects(tree) or _uses_time(tree):
                 events.tree_changed(tree)
     except Exception:
         log_once("frame_change_post handler")

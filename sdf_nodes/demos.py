@@ -38,6 +38,9 @@ DEMOS = (
     Demo("terrain", "Terrain (Heightfield)", "demos/terrain.json"),
     # Vocabulary v2: profiles, Extrude and Revolve, hg_sdf's chamfer, a sign in Blender text.
     Demo("facade", "Facade (Profiles, Revolve, Text)", "demos/facade.json"),
+    # Fields (docs/scene-format.md#fields): parameters driven by value nodes.
+    Demo("blob", "Fields: Displaced Blob", "demos/fields/blob.json"),
+    Demo("pulse", "Fields: Scene Time Animation", "demos/fields/pulse.json"),
 )
 
 

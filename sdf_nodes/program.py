@@ -31,10 +31,25 @@ from .catalog import CATALOG
 
 
 @dataclass
+class ValueStep:
+    """A field: value variable out = output `output` of value node `node`, evaluated at point
+    variable `point` (the point of the shape node it feeds), its linked inputs in `fields`."""
+    out: int
+    node: str
+    output: str
+    point: int
+    fields: dict = field(default_factory=dict)
+
+
+# Every step of a node whose parameters fields drive carries `fields`: {param: (value
+# variable, its kind, the param's kind)}, so both evaluators substitute the per-point value.
+
+@dataclass
 class PointStep:
     out: int      # point variable defined here
     node: str
     src: int      # point variable it is computed from
+    fields: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -43,6 +58,7 @@ class DistStep:
     node: str
     point: int
     args: tuple   # distance variables of the inputs (combine) or () (primitive)
+    fields: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -51,6 +67,7 @@ class PostStep:
     node: str
     point: int    # the point the domain node itself was evaluated at
     arg: int      # the child's distance
+    fields: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -184,33 +201,44 @@ def slack_below(t, P, name, c):
     return c if slack_known(t) else float("inf")
 
 
-def bound_slacks(graph, root=None):
+def bound_slacks(graph, root=None, analysis=None):
     """{node id: slack}: the largest, over every path from root down to the node, of what the
     operations on the path add to a stand-in's margin (bound_margin + slack is the margin in
-    the node's own distance units). Infinite below an operation slack_below does not know."""
+    the node's own distance units). Infinite below an operation slack_below does not know, or
+    one whose parameters a field varies over space. The parameters are those the shader gets:
+    constant links folded in (analysis: graph.fields())."""
+    analysis = analysis or graph.fields()
     order = graph.reachable(root)  # children first
     out = {n: 0.0 for n in order[-1:]}
     for node_id in reversed(order):  # parents before children
         c = out.get(node_id, 0.0)
         node = graph.nodes[node_id]
         t = CATALOG[node.type]
-        P = t.resolve(node.params) if t.name in SLACK else None
+        varies = bool(analysis.varying.get(node_id))
+        P = t.resolve(analysis.params.get(node_id, node.params)) if t.name in SLACK and not varies else None
         for name in t.inputs:
             child = node.inputs.get(name)
             if child in graph.nodes:
-                out[child] = max(out.get(child, 0.0), slack_below(t, P, name, c))
+                slack = float("inf") if varies else slack_below(t, P, name, c)
+                out[child] = max(out.get(child, 0.0), slack)
     return out
 
 
-def subtree_costs(graph, root):
+def subtree_costs(graph, root, analysis=None):
     """{node id: (cost, bounded)} for the nodes below root: cost of evaluating the subtree,
-    and whether its bounds are finite for every parameter value (no unbounded type in it)."""
+    and whether its bounds are finite for every parameter value (no unbounded type in it, and
+    no size that a field drives beyond what its node can bound: analysis, graph.fields())."""
+    boxes = graph.node_bounds(root, analysis) if analysis is not None else {}
     out = {}
     for node_id in graph.reachable(root):
         t = CATALOG[graph.nodes[node_id].type]
-        kids = [out[c] for c in graph.children(node_id)]
+        kids = [out[c] for c in graph.children(node_id) if c in out]
         cost = t.cost + sum(k[0] for k in kids)
-        out[node_id] = (cost, not t.unbounded and all(k[1] for k in kids))
+        finite = not t.unbounded and all(k[1] for k in kids)
+        if node_id in boxes:
+            lo, hi = boxes[node_id]
+            finite = finite and all(abs(x) < float("inf") for x in (*lo, *hi))
+        out[node_id] = (cost, finite)
     return out
 
 
@@ -221,6 +249,8 @@ class Program:
     nodes: list            # node ids in the order first reached: their index names their uniforms
     point_count: int
     dist_count: int
+    value_count: int = 0
+    analysis: object = None   # sdf_nodes.fields.Analysis: folded params, fields, their bounds
 
     def index(self, node_id):
         return self._index[node_id]
@@ -229,16 +259,17 @@ class Program:
         self._index = {n: i for i, n in enumerate(self.nodes)}
 
 
-def lower(graph, root=None, bounds=False):
+def lower(graph, root=None, bounds=False, analysis=None):
     root = graph.output if root is None else root
     nodes = graph.nodes
+    analysis = analysis or graph.fields()
     order, seen = [], set()
     boxes, unions = bound_modes(bounds)
-    costs = subtree_costs(graph, root) if bounds else {}
+    costs = subtree_costs(graph, root, analysis) if bounds else {}
     # Barriers are topology: an unknown operation above a subtree keeps it unbounded.
     known = _slack_known_below(graph, root) if bounds else {}
     scopes = [{}]  # the cache, one scope per bound block: their values exist only inside
-    counts = {"p": 1, "d": 0}  # point 0 is the query point
+    counts = {"p": 1, "d": 0, "v": 0}  # point 0 is the query point
     blocks = [[]]
 
     def new(kind):
@@ -251,19 +282,46 @@ def lower(graph, root=None, bounds=False):
                 return scope[key]
         return None
 
+    def reach(node_id):
+        if node_id not in seen:
+            seen.add(node_id)
+            order.append(node_id)
+
+    def value_vars(node_id, pvar):
+        """The fields of node_id's params at point pvar: ValueSteps for what is not yet in
+        scope, value nodes before the nodes they feed (an explicit stack, no recursion)."""
+        want = analysis.varying.get(node_id, {})
+        stack = [(s, o) for s, o, _, _ in want.values()]
+        while stack:
+            n, o = stack[-1]
+            if cached(("v", n, o, pvar)) is not None:
+                stack.pop()
+                continue
+            links = analysis.varying.get(n, {})
+            missing = [(s, so) for s, so, _, _ in links.values() if cached(("v", s, so, pvar)) is None]
+            if missing:
+                stack.extend(missing)
+                continue
+            stack.pop()
+            reach(n)
+            v = new("v")
+            blocks[-1].append(ValueStep(v, n, o, pvar, {p: (cached(("v", s, so, pvar)), sk, dk)
+                                                        for p, (s, so, sk, dk) in links.items()}))
+            scopes[-1][("v", n, o, pvar)] = v
+        return {p: (cached(("v", s, o, pvar)), sk, dk) for p, (s, o, sk, dk) in want.items()}
+
     def visit(node_id, pvar):
         key = (node_id, pvar)
         hit = cached(key)
         if hit is not None:
             return hit
-        if node_id not in seen:
-            seen.add(node_id)
-            order.append(node_id)
+        reach(node_id)
         node = nodes[node_id]
         t = CATALOG[node.type]
         if t.role == "primitive":
+            fx = value_vars(node_id, pvar)
             d = new("d")
-            blocks[-1].append(DistStep(d, node_id, pvar, ()))
+            blocks[-1].append(DistStep(d, node_id, pvar, (), fx))
         elif t.role == "combine" and unions and t.name == "union":
             d = new("d")
             blocks[-1].append(UnionBegin(d, node_id))
@@ -277,8 +335,9 @@ def lower(graph, root=None, bounds=False):
                     args.append((yield (BOUND, child, pvar)))
                 else:
                     args.append((yield (child, pvar)))
+            fx = value_vars(node_id, pvar)
             d = new("d")
-            blocks[-1].append(DistStep(d, node_id, pvar, tuple(args)))
+            blocks[-1].append(DistStep(d, node_id, pvar, tuple(args), fx))
         else:
             child = node.inputs["shape"]
             if t.copies is not None:
@@ -292,12 +351,14 @@ def lower(graph, root=None, bounds=False):
             else:
                 q = pvar
                 if t.point is not None:
+                    fx = value_vars(node_id, pvar)
                     q = new("p")
-                    blocks[-1].append(PointStep(q, node_id, pvar))
+                    blocks[-1].append(PointStep(q, node_id, pvar, fx))
                 d = yield (child, q)
             if t.post is not None:
+                fx = value_vars(node_id, pvar)
                 arg, d = d, new("d")
-                blocks[-1].append(PostStep(d, node_id, pvar, arg))
+                blocks[-1].append(PostStep(d, node_id, pvar, arg, fx))
         scopes[-1][key] = d
         return d
 
@@ -385,7 +446,7 @@ def lower(graph, root=None, bounds=False):
             continue
         value = None
         stack.append(bound(*request[1:]) if request[0] is BOUND else visit(*request))
-    return Program(blocks[0], value, order, counts["p"], counts["d"])
+    return Program(blocks[0], value, order, counts["p"], counts["d"], counts["v"], analysis)
 
 
 def _slack_known_below(graph, root):

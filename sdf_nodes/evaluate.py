@@ -48,6 +48,8 @@ class Evaluator:
         self.layouts = {n: self.types[n].copies.layout(self.params[n], node_bounds[graph.nodes[n].inputs["shape"]])
                         for n in self.program.nodes if self.types[n].copies is not None}
         for n in (self.program.nodes if bounds else ()):
+            if n not in node_bounds:  # a value node: no shape, no box
+                continue
             lo, hi = node_bounds[n]
             self.boxes[n] = (tuple((a + b) / 2 for a, b in zip(lo, hi)), tuple((b - a) / 2 for a, b in zip(lo, hi)),
                              bound_margin(lo, hi) + slacks.get(n, 0.0))

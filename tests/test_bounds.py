@@ -256,3 +256,32 @@ def test_skipping_unions_give_the_same_picture(mode):
     ca, cb = a.color, b.color
     mean = sum(abs(x - y) for i, (x, y) in enumerate(zip(ca, cb)) if i % 4 < 3) / (0.75 * len(ca))
     assert mean < 1.0 / 255.0
+
+
+def test_fields_keep_bounds_true():
+    """A union tree holding a shape whose size a field drives (its box is infinite: never
+    skipped, never stood in for) and one whose blend radius comes folded from a Value node
+    (the margin takes the folded radius, not the socket's own number)."""
+    from sdf_nodes.graph import Link
+    g = Graph()
+    x = expensive(g, "x", (0.0, 0.0, 0.0))
+    y = expensive(g, "y", (2.5, 0.0, 0.0))
+    g.add("pos", "position")
+    g.add("xyz", "separate_xyz", vector=Link("pos"))
+    g.add("wave", "math", operation="sine", a=Link("xyz", "z"))
+    g.add("r", "math", operation="multiply_add", a=Link("wave"), b=0.2, c=0.7)
+    g.add("ball", "sphere", center=[1.2, 1.8, 0.0], radius=Link("r"))
+    w = expensive(g, "w", (1.0, -1.8, 0.0))
+    g.add("held", "union", a=w, b="ball")  # expensive, and its box infinite
+    g.add("u1", "union", a=x, b="held")
+    g.add("k", "value", value=1.5)
+    g.output = g.add("u2", "smooth_union", a="u1", b=y, k=Link("k"))
+    g.nodes["u2"].params["k"] = 0.01  # the socket's own number, which the link overrides
+    exact = Evaluator(g)
+    rng = random.Random(7)
+    pts = [tuple(rng.uniform(-3.0, 5.0) for _ in range(3)) for _ in range(3000)]
+    f = exact.distances(pts)
+    for mode in (True, "boxes", "unions"):
+        fb = Evaluator(g, bounds=mode).distances(pts)
+        bad = [(p, a, b) for p, a, b in zip(pts, f, fb) if not same_side(a, b)]
+        assert not bad, (mode, bad[:3])

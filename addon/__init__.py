@@ -17,12 +17,12 @@ import bpy
 
 from . import compat, handlers, panels, scene_settings, shutdown
 from .console import reset as reset_console
-from .node_tree import (add_menu, catalog_nodes, diagnostics, events, groups, object_transform, output,
+from .node_tree import (add_menu, catalog_nodes, diagnostics, events, groups, mesh_object, object_transform, output,
                         sockets, tree, tree_ops)
 from .operators import bake, demo_scene, export_glsl, preview, scene_files
 from .render import engine
 
-MODULES = (shutdown, sockets, tree, catalog_nodes, output, groups, object_transform, add_menu, diagnostics,
+MODULES = (shutdown, sockets, tree, catalog_nodes, output, groups, object_transform, mesh_object, add_menu, diagnostics,
            scene_settings, panels, tree_ops, scene_files, engine, demo_scene, export_glsl, preview, bake,
            handlers)
 _registered = []

@@ -19,7 +19,12 @@ def sdf_trees():
 
 
 def _followed_objects(tree):
-    return {n.object.name for n in tree.nodes if n.bl_idname == ids.OBJECT_TRANSFORM and n.object is not None}
+    return {n.object.name for n in tree.nodes
+            if n.bl_idname in (ids.OBJECT_TRANSFORM, ids.MESH_OBJECT) and n.object is not None}
+
+
+def _meshes(tree):
+    return {n.object.name for n in tree.nodes if n.bl_idname == ids.MESH_OBJECT and n.object is not None}
 
 
 def _is_animated(tree):
@@ -65,10 +70,13 @@ def on_depsgraph_update_post(scene, depsgraph=None):
             return
         moved = {u.id.original.name for u in depsgraph.updates
                  if isinstance(u.id, bpy.types.Object) and u.is_updated_transform}
-        if not moved:
+        # a Mesh Object's mesh edited (edit mode, a modifier, sculpting): it resamples
+        edited = {u.id.original.name for u in depsgraph.updates
+                  if isinstance(u.id, bpy.types.Object) and u.is_updated_geometry}
+        if not moved and not edited:
             return
         for tree in sdf_trees():
-            if _followed_objects(tree) & moved:
+            if _followed_objects(tree) & moved or _meshes(tree) & edited:
                 events.tree_changed(tree)
     except Exception:
         log_once("depsgraph_update_post handler")

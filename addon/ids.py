@@ -9,6 +9,7 @@ OUTPUT = "SdfOutputNode"
 GROUP = "SdfGroupNode"
 GROUP_INPUT = "SdfGroupInputNode"
 OBJECT_TRANSFORM = "SdfObjectTransformNode"
+MESH_OBJECT = "SdfMeshObjectNode"
 ENGINE = "SDF_RAYMARCH"            # the RenderEngine's bl_idname (scene.render.engine)
 
 # Blender's own node types that may appear in an SDF tree and that conversion understands.

@@ -11,7 +11,7 @@ import platform
 import sys
 import time
 
-from . import (compile_bench, editing, handwritten, heightfield_methods, mesh_bake, relax, repetition,
+from . import (compile_bench, editing, handwritten, heightfield_methods, mesh_bake, mesh_sampling, relax, repetition,
                scale, viewport_frame, viewport_progressive)
 from .scenes import demo_graphs
 
@@ -52,6 +52,7 @@ BENCHES = {
     "viewport_progressive": lambda env: viewport_progressive.run(env.demos, progress=env.progress),
     "heightfield": lambda env: heightfield_methods.run(env.renderer, progress=env.progress),
     "mesh_bake": lambda env: mesh_bake.run(env.renderer, progress=env.progress),
+    "mesh_sampling": lambda env: mesh_sampling.run(env.renderer, progress=env.progress),
 }
 
 

@@ -42,7 +42,7 @@ KIND_GLSL = {
 }
 
 EXACTNESS = ("exact", "bound", "approx")
-CATEGORIES = ("Primitives", "Booleans", "Domain", "Modifiers", "Building", "Heightfield", "Profiles")
+CATEGORIES = ("Primitives", "Booleans", "Domain", "Modifiers", "Building", "Heightfield", "Profiles", "Mesh")
 UNBOUNDED = float("inf")
 
 
@@ -133,6 +133,12 @@ class NodeType:
     # content (not from params), each a {name} in the templates; glsl/heightfield/textures.py fills them.
     samplers: tuple = ()
     texture_uniforms: tuple = ()
+    # The GLSL type of the samplers ("sampler3D": a mesh grid), and the hooks that give the
+    # CPU evaluator the node's data (attach(P, graph, node_id)) and check its file before
+    # anything is read (file_message(value, base_dir) -> message or None); None: a heightfield's.
+    sampler_type: str = "sampler2D"
+    attach: Optional[Callable] = None
+    file_message: Optional[Callable] = None
     # A primitive that can search a ray for its own surface (a heightfield's traversal): a GLSL
     # expression of {ro}, {rd}, {tmax} giving a t before which the ray does not touch it. The
     # marcher calls it once per camera ray (glsl/scene/codegen.py, ray hooks).

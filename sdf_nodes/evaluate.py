@@ -29,8 +29,8 @@ class Evaluator:
         self.types = {n: CATALOG[graph.nodes[n].type] for n in self.program.nodes}
         self.params = {n: self.types[n].resolve(graph.nodes[n].params) for n in self.program.nodes}
         for n in self.program.nodes:
-            if self.types[n].texture_param:  # a heightfield: its grid, from the file or function
-                height_grid.attach(self.params[n], graph, n)
+            if self.types[n].texture_param:  # a heightfield or mesh grid: its data, from the file or function
+                (self.types[n].attach or height_grid.attach)(self.params[n], graph, n)
         # (centre, half size, margin) of every node a BoundBlock tests
         self.boxes = {}
         node_bounds = graph.node_bounds(root)

@@ -339,7 +339,10 @@ class Graph:
         for node_id in self.reachable(root):
             node = self.nodes[node_id]
             t = CATALOG[node.type]
-            boxes[node_id] = t.bounds(t.resolve(node.params), {k: boxes[v] for k, v in node.inputs.items()})
+            P = t.resolve(node.params)
+            if t.texture_param:
+                P.base_dir = self.base_dir  # a mesh grid's box is in its file's header
+            boxes[node_id] = t.bounds(P, {k: boxes[v] for k, v in node.inputs.items()})
         return boxes
 
     def bounds(self, root=None):
@@ -427,6 +430,6 @@ def _node_messages(node, nodes, base_dir=None):
     if not bad and t.texture_param and node.params.get(t.texture_param):
         # Missing and empty files are found here, before anything is rendered; a file that
         # cannot be decoded (truncated, not an image) is reported when it is loaded.
-        m = file_message(node.params[t.texture_param], base_dir)
+        m = (t.file_message or file_message)(node.params[t.texture_param], base_dir)
         if m:
             yield m

@@ -249,8 +249,9 @@ def test_declaration_against_brute_force(case):
 
 # Checked against brute force or closed forms in their own files: the edge combinators in
 # tests/test_operations.py (distances to the surface they make), the 2D profiles, Revolve and
-# Profile Transform in tests/test_profiles.py (outlines, the torus, a turned rectangle).
-ELSEWHERE = set(COMBINERS) | set(PROFILE_SHAPES) | {"revolve", "profile_transform"}
+# Profile Transform in tests/test_profiles.py (outlines, the torus, a turned rectangle); the
+# mesh grid in tests/test_mesh_grid.py (meshes against the analytic sphere, box and torus).
+ELSEWHERE = set(COMBINERS) | set(PROFILE_SHAPES) | {"revolve", "profile_transform", "mesh_grid"}
 
 
 def test_every_exact_or_bound_declaration_is_checked():

@@ -14,7 +14,7 @@ from .dependencies import uses_tree
 
 # Add-on node types by their category, after the catalogue's.
 ADDON_ENTRIES = (
-    (ids.INPUT_CATEGORY, ((ids.OBJECT_TRANSFORM, "Object Transform"), (ids.GROUP_INPUT, "SDF Group Input"))),
+    (ids.INPUT_CATEGORY, ((ids.OBJECT_TRANSFORM, "Object Transform"), (ids.MESH_OBJECT, "Mesh Object"), (ids.GROUP_INPUT, "SDF Group Input"))),
     (ids.GROUP_CATEGORY, ((ids.GROUP, "Group"),)),
     (ids.OUTPUT_CATEGORY, ((ids.OUTPUT, "SDF Output"),)),
     (ids.LAYOUT_CATEGORY, ((ids.FRAME, "Frame"), (ids.REROUTE, "Reroute"))),

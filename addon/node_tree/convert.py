@@ -27,7 +27,7 @@ from ...sdf_nodes.errors import node_name
 from ...sdf_nodes.graph import MAX_NODES
 from .. import compat, ids
 from ..console import log_once
-from . import events, images, object_transform, output, properties
+from . import events, images, mesh_object, object_transform, output, properties
 
 SEPARATOR = "/"       # between a Group node's id and the ids of the nodes it inlines
 STAND_IN = ":"        # between a Group Input's id and the name of the input a stand-in replaces
@@ -35,6 +35,7 @@ STAND_IN_TYPE = "sphere"
 
 _KINDS = {
     ids.OBJECT_TRANSFORM: "object",
+    ids.MESH_OBJECT: "mesh",
     ids.GROUP: "group",
     ids.GROUP_INPUT: "group_input",
     ids.BUILTIN_GROUP_INPUT: "group_input",
@@ -183,12 +184,14 @@ class _Converter:
         for scope in self.scopes:
             for node in scope.tree.nodes:
                 kind = node_kind(node)
-                if kind not in ("catalog", "object") or node.mute:
+                if kind not in ("catalog", "object", "mesh") or node.mute:
                     continue  # a muted node is only a pass-through (see resolve)
                 gid = scope.ids[node.as_pointer()]
                 try:
                     if kind == "catalog":
                         self._emit_catalog(scope, node, gid)
+                    elif kind == "mesh":
+                        self._emit_mesh(scope, node, gid)
                     else:
                         self._emit_object(scope, node, gid)
                 except Exception as e:
@@ -231,6 +234,31 @@ class _Converter:
                                      self._inputs(scope, node, gid, CATALOG[object_transform.TYPE].inputs),
                                      node.label or None)
 
+    def _emit_mesh(self, scope, node, gid):
+        """A Mesh Object node: `transform` (gid, the object's world transform) over a
+        `mesh_grid` (gid/grid, the object's mesh sampled in its local space)."""
+        obj = node.object
+        grid_id = self._unique(gid + SEPARATOR + "grid")
+        self.map[grid_id] = node
+        self.map.top[grid_id] = self.map.top.get(gid, node)
+        params, path = {}, None
+        if obj is None:
+            self.problem(gid, "choose the object whose mesh becomes the field")
+        else:
+            values = object_transform.transform_params(obj)
+            if any(s <= 0.0 for s in values["scale"]):
+                self.problem(gid, f"object '{obj.name}' is mirrored or flattened (scale "
+                                  f"{values['scale']}); a shape cannot follow that")
+            t = CATALOG[object_transform.TYPE]
+            params = {k: v for k, v in values.items() if not properties.is_default(t.param(k), v)}
+            path, problems = mesh_object.grid_path(node, obj)
+            for m in problems:
+                self.problem(gid, m)
+        if path is None:
+            self.map.superseded.setdefault(grid_id, set()).add("no mesh grid file is set")
+        self.graph.nodes[grid_id] = Node(mesh_object.TYPE, {"grid": path} if path else {})
+        self.graph.nodes[gid] = Node(object_transform.TYPE, params, {"shape": grid_id}, node.label or None)
+
     def _inputs(self, scope, node, gid, names):
         out = {}
         for name in names:
@@ -269,7 +297,7 @@ class _Converter:
                 continue
             if socket.bl_idname != ids.SOCKET:
                 return None, f"it is linked from '{node.name}', which gives no SDF shape"
-            if kind in ("catalog", "object"):
+            if kind in ("catalog", "object", "mesh"):
                 return scope.ids[node.as_pointer()], None
             if kind == "group":
                 child = scope.children.get(node.as_pointer())

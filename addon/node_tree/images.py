@@ -70,7 +70,8 @@ def image_params(node_type):
     if not name:
         return ()
     p = node_type.param(name)
-    return (p,) if p.kind == "path" else ()
+    # a mesh grid's file (sampler3D) is data the Mesh Object node makes, not an image
+    return (p,) if p.kind == "path" and getattr(node_type, "sampler_type", "sampler2D") == "sampler2D" else ()
 
 
 def datablock_attr(param):

@@ -11,6 +11,7 @@ from ...glsl.render import renderer as renderer_mod
 from ...glsl.service import client as client_mod
 from ...sdf_nodes import SceneError
 from .. import api, ids
+from ..node_tree import mesh_object
 from ..scene_settings import focus_distance
 from . import gl_context, service, viewport
 
@@ -157,7 +158,8 @@ class SdfRenderEngine(bpy.types.RenderEngine):
 
     def _render_image(self, depsgraph, scene, width, height):
         try:
-            graph = frame_graph(scene, depsgraph)
+            with mesh_object.synchronous(depsgraph):  # a final frame waits for its mesh grids
+                graph = frame_graph(scene, depsgraph)
             if os.environ.get("SDF_RAYMARCH_DEBUG"):
                 print(f"SDF Raymarch: frame {scene.frame_current}: {graph.dumps()}", flush=True)
             if scene.camera is None:

@@ -28,6 +28,7 @@ from .._siblings import sdf_nodes
 from ..scene import library
 
 height_grid = sdf_nodes.height_grid
+mesh_grid = sdf_nodes.mesh_grid
 HeightfieldError = sdf_nodes.HeightfieldError
 CATALOG = sdf_nodes.catalog.CATALOG
 
@@ -216,6 +217,17 @@ class Textures:
             self._grids.move_to_end(grid.key)
         return entry
 
+    def mesh_grid(self, grid):
+        """A mesh grid's R32F 3D texture (texelFetch only: trilinear in the shader), kept by the
+        grid's key with the heightfields' textures."""
+        entry = self._entry(grid)
+        if "grid" not in entry:
+            tex = self.ctx.texture3d(grid.size, 1, data=grid.values.tobytes(), dtype="f4")
+            tex.filter = (self._moderngl.NEAREST, self._moderngl.NEAREST)
+            tex.repeat_x = tex.repeat_y = tex.repeat_z = False
+            entry["grid"] = tex
+        return entry["grid"]
+
     def _texture(self, w, h, data, components=1):
         tex = self.ctx.texture((w, h), components, data=data.tobytes(), dtype="f4")
         tex.filter = (self._moderngl.NEAREST, self._moderngl.NEAREST)
@@ -327,6 +339,13 @@ class Textures:
                 continue
             node = graph.nodes[slot.node]
             P = CATALOG[node.type].resolve(node.params)
+            if node.type == "mesh_grid":  # a mesh grid's 3D texture (glsl/meshfield/textures.py)
+                mgrid = mesh_grid.grid_for(P, graph.base_dir, slot.node)
+                if slot.glsl_type == "vec4":
+                    prog[slot.name].value = tuple(float(x) for x in mgrid.uniforms()[slot.role])
+                else:
+                    bindings.append((slot.name, self.mesh_grid(mgrid)))
+                continue
             grid = height_grid.grid_for(P, graph.base_dir, slot.node)
             if slot.glsl_type == "vec4":
                 prog[slot.name].value = tuple(float(x) for x in grid.info(P.size, P.height))

@@ -51,7 +51,7 @@ class TextureSlot:
     name: str          # GLSL uniform name
     node: str
     role: str          # e.g. "heights", "cones", "hf"
-    glsl_type: str     # "sampler2D" or "vec4"
+    glsl_type: str     # "sampler2D", "sampler3D" (a mesh grid) or "vec4"
 
 
 @dataclass
@@ -183,7 +183,7 @@ class _Generator:
             self.slot += SLOTS[gtype]
             self.uniforms.append(u)
             refs[name] = self._ref(u)
-        for role, gtype in [(r, "sampler2D") for r in t.samplers] + [(r, "vec4") for r in t.texture_uniforms]:
+        for role, gtype in [(r, t.sampler_type) for r in t.samplers] + [(r, "vec4") for r in t.texture_uniforms]:
             slot = TextureSlot(f"u{idx}_{role}", node_id, role, gtype)
             self.textures.append(slot)
             refs[role] = slot.name

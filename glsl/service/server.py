@@ -414,8 +414,37 @@ def export_job(server, m):
                  "files": {k: base64.b64encode(v).decode("ascii") for k, v in result.files.items()}})
 
 
+def mesh_grid_job(server, m):
+    """A mesh sampled into a distance grid (glsl/meshfield/sampler.py) for a Mesh Object node:
+    the triangles come in a file Blender's side wrote (m["mesh"]: addon/node_tree/mesh_object.py),
+    the grid goes to m["out"] (.sdfgrid, written to a temporary name and renamed)."""
+    import numpy as np
+    from ..meshfield import sampler as sampler_mod
+    channel, job = m["channel"], m["job"]
+    yield None
+    with np.load(m["mesh"]) as data:
+        vertices, triangles = data["vertices"], data["triangles"]
+    renderer = server.renderer()
+    sampler = getattr(server, "_mesh_sampler", None)
+    if sampler is None or sampler.ctx is not renderer.ctx:
+        sampler = server._mesh_sampler = sampler_mod.MeshSampler(renderer.current())
+    steps = sampler.steps(vertices, triangles, resolution=int(m["resolution"]), padding=int(m["padding"]),
+                          interior=m.get("interior", "winding"))
+    while True:  # a tile at a time, the other channels' work (the viewport) between
+        renderer.current()
+        try:
+            next(steps)
+        except StopIteration as done:
+            grid = done.value
+            break
+        yield None
+    grid.save(m["out"])
+    server.send({"type": "mesh_grid", "channel": channel, "job": job, "path": m["out"],
+                 "size": list(grid.size), "timing": sampler.last_timing})
+
+
 TASKS = {"view": view_job, "prepare": prepare_job, "render": render_job, "bake": bake_job,
-         "export": export_job}
+         "export": export_job, "mesh_grid": mesh_grid_job}
 
 
 def main(inp=None, out=None):

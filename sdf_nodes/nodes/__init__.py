@@ -1,2 +1,2 @@
 """Importing this package declares every node type in sdf_nodes.catalog.CATALOG."""
-from . import primitives, booleans, domain, building, heightfield, profiles  # noqa: F401
+from . import primitives, booleans, domain, building, heightfield, profiles, meshgrid  # noqa: F401

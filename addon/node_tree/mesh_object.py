@@ -1,0 +1,232 @@
+"""Blender objects as inputs: the Mesh Object node makes an object's mesh a distance field.
+
+It converts to two catalogue nodes: a `mesh_grid` (the object's evaluated mesh, modifiers
+applied, sampled into a .sdfgrid in the object's local space: sdf_nodes/mesh_grid.py,
+glsl/meshfield/) under a `transform` with the object's world transform. So moving, rotating or
+scaling the object changes the transform's uniforms and never resamples; only a new mesh
+(an edit, a modifier, a deforming animation) does.
+
+Sampling runs on the GPU in the render process (glsl/service/server.py, job `mesh_grid`):
+the triangles go to a file in CACHE_FOLDER (numpy .npz), the grid comes back as a file named
+by the hash of what decides it (the vertices, the triangles, resolution, padding, interior),
+so the same mesh never samples twice. While a new grid is sampled the node keeps the last one
+it had (the viewport goes on with the old shape), and a timer refreshes the trees once the
+new one is there. Final renders (F12, `-b -f`, `-b -a`) wait for the grid of their frame
+(`synchronous()`), so a deforming mesh is resampled per frame.
+"""
+import contextlib
+import hashlib
+import os
+import tempfile
+
+import bpy
+
+from .. import ids
+from ...sdf_nodes import mesh_grid
+from . import events
+from .base import SdfNode
+
+TYPE = "mesh_grid"
+CACHE_FOLDER = "sdf_raymarch_mesh_grids"
+GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
+INTERIORS = (("WINDING", "Winding Number", "Inside where the generalised winding number passes 1/2: open "
+              "and self-intersecting meshes get a sensible inside"),
+             ("NONE", "None (Surface)", "Unsigned distance: the mesh as a surface of no thickness"))
+WAIT_S = 600.0           # the longest a final render waits for a grid
+
+_state = {}              # (tree name, node name) -> {"path", "want", "job", "error"}
+_sync = []               # depsgraphs of the final renders under way (synchronous())
+requests = [0]           # grids asked of the render process (tests count resamples)
+
+
+def cache_dir():
+    base = os.path.join(bpy.app.tempdir or tempfile.gettempdir(), CACHE_FOLDER)
+    os.makedirs(base, exist_ok=True)
+    return base
+
+
+@contextlib.contextmanager
+def synchronous(depsgraph=None):
+    """Within: conversions wait for their mesh grids (final renders), meshes read from depsgraph."""
+    _sync.append(depsgraph)
+    try:
+        yield
+    finally:
+        _sync.pop()
+
+
+def _depsgraph():
+    if _sync and _sync[-1] is not None:
+        return _sync[-1]
+    return bpy.context.evaluated_depsgraph_get()
+
+
+def mesh_arrays(obj):
+    """(vertices float32 (n, 3), triangles int32 (m, 3)) of obj's evaluated mesh in its local
+    space, or a problem text."""
+    import numpy as np
+    if obj.type not in GEOMETRY_TYPES:
+        return f"object '{obj.name}' ({obj.type.lower()}) has no geometry: choose a mesh, curve, surface, text or metaball"
+    try:
+        ev = obj.evaluated_get(_depsgraph())
+    except (RuntimeError, ReferenceError):
+        ev = obj
+    try:
+        mesh = ev.to_mesh()
+    except RuntimeError:
+        mesh = None
+    if mesh is None:
+        return f"object '{obj.name}' has no geometry"
+    try:
+        mesh.calc_loop_triangles()
+        co = np.empty(3 * len(mesh.vertices), np.float32)
+        mesh.vertices.foreach_get("co", co)
+        tris = np.empty(3 * len(mesh.loop_triangles), np.int32)
+        mesh.loop_triangles.foreach_get("vertices", tris)
+    finally:
+        ev.to_mesh_clear()
+    if len(tris) == 0:
+        return f"the mesh of '{obj.name}' is empty (no faces)"
+    if not np.all(np.isfinite(co)):
+        return f"the mesh of '{obj.name}' has non-finite vertex coordinates"
+    return co.reshape(-1, 3), tris.reshape(-1, 3)
+
+
+def grid_size(vertices, node):
+    from ...glsl.meshfield import sampler as sampler_mod
+    size, _, _ = sampler_mod.layout(vertices.min(axis=0), vertices.max(axis=0), node.resolution, node.padding)
+    return size
+
+
+def grid_path(node, obj):
+    """(path of the grid file to use or None, [problems]). Starts a background resample when
+    the mesh changed and keeps the old grid meanwhile; waits for it in final renders."""
+    got = mesh_arrays(obj)
+    if isinstance(got, str):
+        return None, [got]
+    vertices, triangles = got
+    size = grid_size(vertices, node)
+    try:
+        mesh_grid.check_size(size, f"the grid of '{obj.name}'")
+    except mesh_grid.MeshGridError as e:
+        return None, [f"{e}; lower the resolution"]
+    interior = node.interior.lower() if node.interior != "WINDING" else "winding"
+    h = hashlib.sha1()
+    for part in (vertices.tobytes(), triangles.tobytes(), f"{node.resolution},{node.padding},{interior}".encode()):
+        h.update(part)
+    digest = h.hexdigest()[:24]
+    out = os.path.join(cache_dir(), digest + mesh_grid.EXTENSION)
+    key = (node.id_data.name, node.name)
+    st = _state.setdefault(key, {"path": None, "want": None, "job": None, "error": None})
+    if os.path.isfile(out):
+        st["path"], st["error"] = out, None
+        return out, []
+    if st["want"] != digest or st["job"] is None:
+        _request(st, digest, out, vertices, triangles, node, interior)
+    if _sync:
+        _wait(st)
+        if os.path.isfile(out):
+            return out, []
+        return None, [st["error"] or f"sampling the mesh of '{obj.name}' did not finish"]
+    if st["error"] and st["want"] == digest:
+        return st["path"], [st["error"]]
+    if st["path"] is None:
+        return None, [f"sampling the mesh of '{obj.name}' ({size[0]}x{size[1]}x{size[2]})…"]
+    return st["path"], []
+
+
+def _request(st, digest, out, vertices, triangles, node, interior):
+    import numpy as np
+    from ..render import service
+    from ...glsl.service import client as client_mod
+    if st["job"] is not None:
+        st["job"].close()
+    src = os.path.join(cache_dir(), digest + ".npz")
+    np.savez(src, vertices=vertices, triangles=triangles)
+    st["want"], st["error"] = digest, None
+    st["job"] = client_mod.Job(service.get(), "mesh_grid", mesh=src, out=out, resolution=int(node.resolution),
+                               padding=int(node.padding), interior=interior)
+    st["src"] = src
+    requests[0] += 1
+    if not bpy.app.timers.is_registered(_poll):
+        bpy.app.timers.register(_poll, first_interval=0.1, persistent=True)
+
+
+def _take(st, evs):
+    done = False
+    for e in evs:
+        if e.get("type") == "mesh_grid":
+            st["path"], done = e["path"], True
+        elif e.get("type") == "error":
+            st["error"], done = f"sampling the mesh failed: {e.get('message')}", True
+    if done:
+        st["job"].close()
+        st["job"] = None
+        try:
+            os.unlink(st.get("src", ""))
+        except OSError:
+            pass
+    return done
+
+
+def _wait(st):
+    import time
+    deadline = time.monotonic() + WAIT_S
+    while st["job"] is not None and time.monotonic() < deadline:
+        _take(st, st["job"].wait(0.5))
+
+
+def _poll():
+    """Timer: take finished grids and refresh the trees that use them; again while any is pending."""
+    changed = False
+    for st in list(_state.values()):
+        if st["job"] is not None:
+            changed |= _take(st, st["job"].events())
+    if changed:
+        for tree in [t for t in bpy.data.node_groups if t.bl_idname == ids.TREE]:
+            events.tree_changed(tree)
+    return 0.2 if any(st["job"] is not None for st in _state.values()) else None
+
+
+def followed(tree):
+    return {n.object.name for n in tree.nodes if n.bl_idname == ids.MESH_OBJECT and n.object is not None}
+
+
+class SdfMeshObjectNode(SdfNode, bpy.types.Node):
+    """A mesh (any object with geometry, modifiers applied) as a signed distance field"""
+    bl_idname = ids.MESH_OBJECT
+    bl_label = "Mesh Object"
+    bl_icon = "MESH_DATA"
+    bl_width_default = 180
+    sdf_category = ids.INPUT_CATEGORY
+
+    object: bpy.props.PointerProperty(name="Object", type=bpy.types.Object, update=events.node_changed,
+                                      description="The object whose evaluated mesh becomes the field")
+    resolution: bpy.props.IntProperty(name="Resolution", default=96, min=8, max=mesh_grid.MAX_SIDE,
+                                      soft_max=384, update=events.node_changed,
+                                      description="Voxels along the longest side of the mesh's bounds")
+    padding: bpy.props.IntProperty(name="Padding", default=3, min=1, max=64, update=events.node_changed,
+                                   description="Voxels of grid beyond the mesh's bounds on every side")
+    interior: bpy.props.EnumProperty(name="Interior", items=INTERIORS, default="WINDING", update=events.node_changed,
+                                     description="What is inside an open mesh")
+
+    def init(self, context):
+        self.outputs.new(ids.SOCKET, "SDF", identifier="sdf")
+        self.apply_tint()
+
+    def draw_label(self):
+        return self.object.name if self.object else "Mesh Object"
+
+    def draw_buttons(self, context, layout):
+        self.draw_problems(layout)
+        layout.prop(self, "object", text="")
+        layout.prop(self, "resolution")
+
+    def draw_buttons_ext(self, context, layout):
+        self.draw_all_problems(layout)
+        for name in ("object", "resolution", "padding", "interior"):
+            layout.prop(self, name)
+
+
+CLASSES = (SdfMeshObjectNode,)
+register, unregister = bpy.utils.register_classes_factory(CLASSES)

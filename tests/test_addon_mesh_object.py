@@ -1,0 +1,137 @@
+"""The Mesh Object node in Blender (bpy): an object's evaluated mesh becomes a mesh grid under
+a transform; moving, rotating and scaling the object never resamples, editing the mesh
+resamples once, in the render process, and the old grid stays in use until the new one is
+there; the problems of the node. The grid is checked against the analytic sphere through the
+CPU evaluator."""
+import math
+import time
+
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from blender_env import add, new_tree, output, pkg, scene  # noqa: E402,F401  (fixtures)
+
+pytestmark = pytest.mark.blender
+
+
+def _mesh_tree(scene, obj, resolution=24):
+    from sdf_raymarch.addon import ids
+    tree = new_tree("Scene")
+    node = tree.nodes.new(ids.MESH_OBJECT)
+    node.name = "Mesh"
+    node.resolution = resolution  # before the object: each edit converts the tree (and samples)
+    node.object = obj
+    output(tree, node)
+    scene.sdf_raymarch.tree = tree
+    return tree, node
+
+
+def _sphere(scene, name="Ball", radius=1.0):
+    import bmesh
+    me = bpy.data.meshes.new(name)
+    bm = bmesh.new()
+    bmesh.ops.create_uvsphere(bm, u_segments=48, v_segments=24, radius=radius)
+    bm.to_mesh(me)
+    bm.free()
+    obj = bpy.data.objects.new(name, me)
+    scene.collection.objects.link(obj)
+    bpy.context.view_layer.update()
+    return obj
+
+
+def _convert(tree):
+    from sdf_raymarch.addon.node_tree import convert
+    return convert.tree_to_graph(tree)
+
+
+def _settle(tree, timeout=120):
+    """Wait for the node's pending grid (the timer's work, done here by hand: no event loop)."""
+    from sdf_raymarch.addon.node_tree import mesh_object
+    deadline = time.monotonic() + timeout
+    while any(st["job"] is not None for st in mesh_object._state.values()) and time.monotonic() < deadline:
+        for st in mesh_object._state.values():
+            if st["job"] is not None:
+                mesh_object._take(st, st["job"].wait(0.5))
+    return _convert(tree)
+
+
+def test_mesh_object_follows_without_resampling(scene):
+    from sdf_raymarch.addon.node_tree import mesh_object
+    from sdf_raymarch.sdf_nodes.evaluate import Evaluator
+    obj = _sphere(scene)
+    before = mesh_object.requests[0]
+    tree, node = _mesh_tree(scene, obj)
+    graph, _ = _convert(tree)
+    assert any("sampling the mesh" in str(p) for p in graph.validate())  # the first grid is on its way
+    assert mesh_object.requests[0] == before + 1
+    graph, _ = _settle(tree)
+    assert not graph.validate(), graph.validate()
+    assert graph.nodes["Mesh"].type == "transform" and graph.nodes["Mesh/grid"].type == "mesh_grid"
+    ev = Evaluator(graph)
+    assert ev.distance((0.0, 0.0, 0.0)) < -0.3
+    assert ev.distance((1.5, 0.0, 0.0)) == pytest.approx(0.5, abs=0.02)
+    grid = graph.nodes["Mesh/grid"].params["grid"]
+    # moved, rotated, scaled: the transform follows, the grid is the same file, no request
+    for change in (lambda: setattr(obj, "location", (2.0, 0.0, 0.0)),
+                   lambda: setattr(obj, "rotation_euler", (0.3, 0.0, 0.5)),
+                   lambda: setattr(obj, "scale", (2.0, 2.0, 2.0))):
+        change()
+        bpy.context.view_layer.update()
+        graph, _ = _convert(tree)
+        assert graph.nodes["Mesh/grid"].params["grid"] == grid
+    assert mesh_object.requests[0] == before + 1
+    ev = Evaluator(graph)
+    assert ev.distance((2.0, 0.0, 0.0)) < -0.6
+    assert ev.distance((4.2, 0.0, 0.0)) == pytest.approx(0.2, abs=0.03)  # radius 2 around (2, 0, 0)
+    # the mesh edited: one resample; the old grid is used until the new one is there
+    for v in obj.data.vertices:
+        v.co *= 0.5
+    obj.data.update()
+    bpy.context.view_layer.update()
+    graph, _ = _convert(tree)
+    assert mesh_object.requests[0] == before + 2
+    assert graph.nodes["Mesh/grid"].params["grid"] == grid and not graph.validate()
+    graph, _ = _convert(tree)   # converted again while it samples: no second request
+    assert mesh_object.requests[0] == before + 2
+    graph, _ = _settle(tree)
+    assert graph.nodes["Mesh/grid"].params["grid"] != grid
+    assert Evaluator(graph).distance((3.2, 0.0, 0.0)) == pytest.approx(0.2, abs=0.03)  # now radius 1
+
+
+def test_final_renders_wait_for_their_grid(scene):
+    from sdf_raymarch.addon.node_tree import mesh_object
+    obj = _sphere(scene, "Sync", 0.7)
+    tree, node = _mesh_tree(scene, obj, resolution=20)
+    with mesh_object.synchronous():
+        graph, _ = _convert(tree)
+    assert not graph.validate(), graph.validate()
+
+
+def test_problems_on_the_node(scene):
+    tree, node = _mesh_tree(scene, None)
+    graph, _ = _convert(tree)
+    msgs = [str(p) for p in graph.validate()]
+    assert any("choose the object" in m for m in msgs)
+    assert not any("no mesh grid file" in m for m in msgs)  # the node's own problem says it
+    empty = bpy.data.objects.new("Empty", None)
+    scene.collection.objects.link(empty)
+    node.object = empty
+    assert any("has no geometry" in str(p) for p in _convert(tree)[0].validate())
+    me = bpy.data.meshes.new("Nothing")
+    obj = bpy.data.objects.new("Nothing", me)
+    scene.collection.objects.link(obj)
+    node.object = obj
+    bpy.context.view_layer.update()
+    assert any("is empty" in str(p) for p in _convert(tree)[0].validate())
+    big = _sphere(scene, "Big")
+    node.object = big
+    node.resolution = 2000
+    assert any("at most" in str(p) and "lower the resolution" in str(p) for p in _convert(tree)[0].validate())
+    bad = _sphere(scene, "Bad")
+    bad.data.vertices[0].co = (math.nan, 0.0, 0.0)
+    bad.data.update()
+    bpy.context.view_layer.update()
+    node.object = bad
+    node.resolution = 16
+    assert any("non-finite" in str(p) for p in _convert(tree)[0].validate())

@@ -113,7 +113,9 @@ def test_problems_on_the_node(scene):
     graph, _ = _convert(tree)
     msgs = [str(p) for p in graph.validate()]
     assert any("choose the object" in m for m in msgs)
-    assert not any("no mesh grid file" in m for m in msgs)  # the node's own problem says it
+    from sdf_raymarch.addon.node_tree import diagnostics
+    diagnostics.refresh(tree)   # what the node shows, in red: its own problem, not the grid's
+    assert "choose the object" in node.diag_message and "no mesh grid file" not in node.diag_message
     empty = bpy.data.objects.new("Empty", None)
     scene.collection.objects.link(empty)
     node.object = empty

@@ -7,7 +7,7 @@ scaling the object changes the transform's uniforms and never resamples; only a 
 (an edit, a modifier, a deforming animation) does.
 
 Sampling runs on the GPU in the render process (glsl/service/server.py, job `mesh_grid`):
-the triangles go to a file in CACHE_FOLDER (numpy .npz), the grid comes back as a file named
+the triangles go to a file in CACHE_FOLDER (glsl/meshfield/sampler.py write_mesh), the grid comes back as a file named
 by the hash of what decides it (the vertices, the triangles, resolution, padding, interior),
 so the same mesh never samples twice. While a new grid is sampled the node keeps the last one
 it had (the viewport goes on with the old shape), and a timer refreshes the trees once the
@@ -16,8 +16,10 @@ new one is there. Final renders (F12, `-b -f`, `-b -a`) wait for the grid of the
 """
 import contextlib
 import hashlib
+import math
 import os
 import tempfile
+from array import array
 
 import bpy
 
@@ -62,9 +64,8 @@ def _depsgraph():
 
 
 def mesh_arrays(obj):
-    """(vertices float32 (n, 3), triangles int32 (m, 3)) of obj's evaluated mesh in its local
+    """(vertices array('f'), triangles array('i'), 3 numbers each) of obj's evaluated mesh in its local
     space, or a problem text."""
-    import numpy as np
     if obj.type not in GEOMETRY_TYPES:
         return f"object '{obj.name}' ({obj.type.lower()}) has no geometry: choose a mesh, curve, surface, text or metaball"
     try:
@@ -79,22 +80,24 @@ def mesh_arrays(obj):
         return f"object '{obj.name}' has no geometry"
     try:
         mesh.calc_loop_triangles()
-        co = np.empty(3 * len(mesh.vertices), np.float32)
+        co = array("f", bytes(12 * len(mesh.vertices)))
         mesh.vertices.foreach_get("co", co)
-        tris = np.empty(3 * len(mesh.loop_triangles), np.int32)
+        tris = array("i", bytes(12 * len(mesh.loop_triangles)))
         mesh.loop_triangles.foreach_get("vertices", tris)
     finally:
         ev.to_mesh_clear()
     if len(tris) == 0:
         return f"the mesh of '{obj.name}' is empty (no faces)"
-    if not np.all(np.isfinite(co)):
+    if not all(map(math.isfinite, co)):
         return f"the mesh of '{obj.name}' has non-finite vertex coordinates"
-    return co.reshape(-1, 3), tris.reshape(-1, 3)
+    return co, tris
 
 
 def grid_size(vertices, node):
     from ...glsl.meshfield import sampler as sampler_mod
-    size, _, _ = sampler_mod.layout(vertices.min(axis=0), vertices.max(axis=0), node.resolution, node.padding)
+    bmin = [min(vertices[a::3]) for a in range(3)]
+    bmax = [max(vertices[a::3]) for a in range(3)]
+    size, _, _ = sampler_mod.layout(bmin, bmax, node.resolution, node.padding)
     return size
 
 
@@ -136,13 +139,13 @@ def grid_path(node, obj):
 
 
 def _request(st, digest, out, vertices, triangles, node, interior):
-    import numpy as np
     from ..render import service
+    from ...glsl.meshfield import sampler as sampler_mod
     from ...glsl.service import client as client_mod
     if st["job"] is not None:
         st["job"].close()
-    src = os.path.join(cache_dir(), digest + ".npz")
-    np.savez(src, vertices=vertices, triangles=triangles)
+    src = os.path.join(cache_dir(), digest + ".mesh")
+    sampler_mod.write_mesh(src, vertices, triangles)
     st["want"], st["error"] = digest, None
     st["job"] = client_mod.Job(service.get(), "mesh_grid", mesh=src, out=out, resolution=int(node.resolution),
                                padding=int(node.padding), interior=interior)

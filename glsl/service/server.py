@@ -416,14 +416,12 @@ def export_job(server, m):
 
 def mesh_grid_job(server, m):
     """A mesh sampled into a distance grid (glsl/meshfield/sampler.py) for a Mesh Object node:
-    the triangles come in a file Blender's side wrote (m["mesh"]: addon/node_tree/mesh_object.py),
+    the triangles come in a file Blender's side wrote (m["mesh"], sampler.write_mesh),
     the grid goes to m["out"] (.sdfgrid, written to a temporary name and renamed)."""
-    import numpy as np
     from ..meshfield import sampler as sampler_mod
     channel, job = m["channel"], m["job"]
     yield None
-    with np.load(m["mesh"]) as data:
-        vertices, triangles = data["vertices"], data["triangles"]
+    vertices, triangles = sampler_mod.read_mesh(m["mesh"])
     renderer = server.renderer()
     sampler = getattr(server, "_mesh_sampler", None)
     if sampler is None or sampler.ctx is not renderer.ctx:

@@ -300,3 +300,15 @@ def test_problems_of_the_mesh(sampler):
         sampler.sample(bad, T)
     with pytest.raises(MeshGridError, match="at most"):
         sampler.sample(V, T, resolution=4000)
+
+
+@pytest.mark.parametrize("fmt", ["shadertoy", "snippet", "webgl", "html"])
+def test_exports_refuse_with_one_line(tmp_path, fmt):
+    from glsl.export import exporters
+    _box_grid(9, 0.25).save(str(tmp_path / "box.sdfgrid"))
+    g = _graph(str(tmp_path / "box.sdfgrid"), wrap={"location": (1.0, 0.0, 0.0)})
+    with pytest.raises(exporters.ExportError) as e:
+        exporters.export(g, fmt)
+    text = str(e.value)
+    assert "\n" not in text and "'mesh'" in text
+    assert ("Shadertoy has no 3D textures" in text) == (fmt == "shadertoy")

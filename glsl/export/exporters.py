@@ -161,9 +161,23 @@ def export_files(graph, fmt, name="scene", **options):
         graph = graph.copy()
         graph.base_dir = base_dir
     graph.check()
+    _refuse_mesh_grids(graph, fmt, options.get("root"))
     if fmt == "shadertoy":
         return shadertoy_files(graph, name=name, **options)
     return Export(_EXPORTERS[fmt](graph, **options))
+
+
+def _refuse_mesh_grids(graph, fmt, root=None):
+    """Mesh grids are 3D textures: Shadertoy has no user 3D textures, and the other exports do
+    not carry them yet (docs/mesh-object.md, "Exports"). One line naming the node."""
+    for node_id in graph.reachable(root):
+        if graph.nodes[node_id].type != "mesh_grid":
+            continue
+        who = f"node {hf_textures.sdf_nodes.errors.node_name(node_id)} (a mesh grid)"
+        if fmt == "shadertoy":
+            raise ExportError(f"{who}: Shadertoy has no 3D textures to give a mesh grid; export it as "
+                              "a scene file (.json with its .sdfgrid) or render it instead")
+        raise ExportError(f"{who}: the {fmt} export does not carry mesh grids (3D textures) yet")
 
 
 # --- the pieces ----------------------------------------------------------------------------------

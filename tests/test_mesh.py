@@ -290,8 +290,9 @@ def test_box_and_boolean_bake_closed(renderer, make, volume):
 
 # Without heightfields: the bake's samples of some (one with max_steps 2, min_step 0.85 and a
 # 0.11-wide grid) differ from the CPU evaluator's by up to 0.2, on main as here; that is for the
-# heightfield's own tests, not for this random mix (issue 23's report).
-NO_HEIGHTFIELD = [n for n in CATALOG if n != "heightfield"]
+# heightfield's own tests, not for this random mix (issue 23's report). Without mesh grids: a
+# mesh grid needs its file (tests/test_mesh_grid.py bakes one).
+NO_HEIGHTFIELD = [n for n in CATALOG if n not in ("heightfield", "mesh_grid")]
 
 
 @pytest.mark.gpu

@@ -312,3 +312,26 @@ def test_exports_refuse_with_one_line(tmp_path, fmt):
     text = str(e.value)
     assert "\n" not in text and "'mesh'" in text
     assert ("Shadertoy has no 3D textures" in text) == (fmt == "shadertoy")
+
+
+@pytest.mark.gpu
+def test_bake_round_trip(sampler, renderer, tmp_path):
+    """A torus mesh sampled into a grid, baked back to a mesh (Object > Bake SDF to Mesh's
+    bake): the symmetric Hausdorff distance between the two, over their vertices, is within a
+    voxel of the grid."""
+    from glsl.mesh import bake as bake_mod
+    V, T = meshes.torus(1.0, 0.35, 96, 32)
+    grid = sampler.sample(V, T, resolution=40, padding=3)
+    grid.save(str(tmp_path / "torus.sdfgrid"))
+    g = _graph(str(tmp_path / "torus.sdfgrid"))
+    mesh = bake_mod.bake(g, 64, renderer=renderer)
+    renderer.current()
+    baked = np.frombuffer(mesh.vertices, np.float32).reshape(-1, 3).astype(float)
+    assert len(baked) > 1000
+    # baked -> original: the original mesh lies within its tessellation of the analytic torus
+    tess = 0.35 * (1 - math.cos(math.pi / 32)) + 1.35 * (1 - math.cos(math.pi / 96))
+    there = np.abs(meshes.torus_distance(baked)).max() + tess
+    # original -> baked: to the nearest baked vertex (an upper bound of the distance to the surface)
+    back = max(np.min(np.linalg.norm(baked[None, :, :] - V[i:i + 256, None, :], axis=2), axis=1).max()
+               for i in range(0, len(V), 256))
+    assert max(there, back) <= grid.voxel, (there, back, grid.voxel)

@@ -22,7 +22,8 @@ def evaluator(name, params):
 
 def test_at_least_fifteen_primitives_and_all_have_oracles():
     assert len(PRIMITIVES) >= 15
-    assert set(PRIMITIVES) - {"plane"} <= set(SHAPES)
+    # the mesh grid has its oracles in test_mesh_grid.py: meshes against analytic shapes
+    assert set(PRIMITIVES) - {"plane", "mesh_grid"} <= set(SHAPES)
 
 
 @pytest.mark.parametrize("name", sorted(SHAPES))

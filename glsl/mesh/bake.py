@@ -420,7 +420,7 @@ class _GpuPasses:
     belong to the renderer's cache."""
 
     def __init__(self, renderer, graph, grid, colors=False):
-        self.r, self.grid = renderer, grid
+        self.r, self.grid, self.graph = renderer, grid, graph
         moderngl = renderer._moderngl
         ctx = renderer.ctx
         # mapMaterial() only when colours are asked for: it doubles the scene code to compile.
@@ -472,6 +472,9 @@ class _GpuPasses:
         self.samples_fbo.use()
         ctx.viewport = (0, 0, w, h)
         self.sample_prog["uLayer0"].value = int(k0)
+        # the scene's textures (heightfields, mesh grids), on units above the samples' 0
+        self.r._bind_textures(self.sample_prog, self.compiled, self.graph)
+        self.samples_fbo.use()
         self.sample_vao.render(vertices=3)
         self.samples_tex.use(location=0)
         self.cells_fbo.use()
@@ -523,6 +526,7 @@ class _GpuPasses:
             fbo = ctx.framebuffer(color_attachments=[target])
             try:
                 points.filter = target.filter = self.nearest
+                self.r._bind_textures(prog, self.compiled, self.graph)
                 points.use(location=0)
                 fbo.use()
                 ctx.viewport = (0, 0, width, height)

@@ -7,7 +7,10 @@ of the analytic sphere (tessellation); the grid's values are exact unsigned dist
 the band (BAND voxels plus half a voxel diagonal, float32 arithmetic); between grid points
 the trilinear interpolation of a distance to a sphere of radius r is off by at most
 3 h^2 / (8 r) plus the tessellation error (the remainder of linear interpolation, |f''| <= 1/d).
-Past the band the grid holds a bound: never more than the true distance, with the right sign.
+Past the band the grid holds the distance to the nearest of the triangles nearest its brick's
+corners (closest-point propagation, as jump flooding), with the right sign: outside the mesh
+less a voxel, so a bound (up to the tessellation); inside at most 2 voxels more in magnitude
+(near the medial axis: a box's interior), which booleans only take for less.
 """
 import math
 import random
@@ -182,7 +185,10 @@ def test_sphere_against_analytic(sampler):
     near = np.abs(exact) < _band(grid) - tess
     # grid points: exact within the band, a bound with the right sign past it
     assert np.abs(vol - exact)[near].max() <= tess + 1e-5
-    assert np.all(np.abs(vol) <= np.abs(exact) + tess + 1e-5)
+    out = exact > 0
+    assert np.all((np.abs(vol) <= np.abs(exact) + tess + 1e-5)[out])
+    assert np.all(np.abs(vol) <= np.abs(exact) + tess + 2 * grid.voxel)
+    assert np.all(np.abs(vol) >= np.abs(exact) - tess - grid.voxel - 1e-5)
     assert np.all(np.sign(vol[np.abs(exact) > tess]) == np.sign(exact[np.abs(exact) > tess]))
     # between grid points (CPU evaluator), everywhere in the padded grid's band
     h = grid.voxel
@@ -193,7 +199,7 @@ def test_sphere_against_analytic(sampler):
     e = np.linalg.norm(q, axis=-1) - 1.0
     band = np.abs(e) < _band(grid) - h * math.sqrt(3)
     assert np.abs(d - e)[band].max() <= tess + interp + 1e-5
-    assert np.all(np.abs(d) <= np.abs(e) + tess + interp + 1e-5)
+    assert np.all((np.abs(d) <= np.abs(e) + tess + interp + 1e-5)[e > 0])
 
 
 @pytest.mark.gpu
@@ -205,7 +211,9 @@ def test_cube_against_box(sampler):
     vol = _volume(grid)
     near = np.abs(exact) < _band(grid)
     assert np.abs(vol - exact)[near].max() <= 1e-5
-    assert np.all(np.abs(vol) <= np.abs(exact) + 1e-5)
+    assert np.all((np.abs(vol) <= np.abs(exact) + 1e-5)[exact > 0])
+    assert np.all(np.abs(vol) <= np.abs(exact) + 2 * grid.voxel + 1e-5)
+    assert np.all(np.abs(vol) >= np.abs(exact) - grid.voxel - 1e-5)
     off = np.abs(exact) > 1e-4
     assert np.all(np.sign(vol[off]) == np.sign(exact[off]))
 
@@ -220,7 +228,8 @@ def test_torus_signs(sampler):
     off = np.abs(exact) > tess
     assert np.all(np.sign(vol[off]) == np.sign(exact[off]))
     # the hole is outside, the tube inside
-    assert 0.2 < grid.sample((0.0, 0.0, 0.0)) <= 0.65 + 1e-5 and -0.35 - 1e-5 <= grid.sample((1.0, 0.0, 0.0)) < -0.1
+    assert 0.65 - grid.voxel - tess - 1e-5 <= grid.sample((0.0, 0.0, 0.0)) <= 0.65 + 1e-5
+    assert grid.sample((1.0, 0.0, 0.0)) == pytest.approx(-0.35, abs=grid.voxel)
 
 
 @pytest.mark.gpu

@@ -59,6 +59,7 @@ void main() {
     vec3 p = uLo + vec3(g) * uBrick;
     float w = 0.0;
     float best = 1e30;  // the exact unsigned distance, clusters culled by their bounding spheres
+    int nearest = 0;    // and the triangle it is to
     for (int k = 0; k < uClusterCount; k++) {
         vec4 cr = texelFetch(uClusters, at(2 * k), 0);
         vec3 d = cr.xyz - p;
@@ -75,11 +76,14 @@ void main() {
                 int t = texelFetch(uClusterTris, at(span.x + j), 0).x;
                 vec3 a = vertex(t, 0), b = vertex(t, 1), c = vertex(t, 2);
                 if (!dipole) w += triWinding(p, a, b, c);
-                if (near) best = min(best, triDistance(p, a, b, c));
+                if (near) {
+                    float e = triDistance(p, a, b, c);
+                    if (e < best) { best = e; nearest = t; }
+                }
             }
         }
     }
-    fragColor = vec4(w, best, 0.0, 0.0);
+    fragColor = vec4(w, best, float(nearest), 0.0);
 }
 #endif
 
@@ -134,8 +138,8 @@ uniform float uVoxel;
 uniform float uBand;              // exact within this distance
 uniform int uSigned;              // 0: unsigned (interior none)
 
-float cornerDistance(ivec3 c) {
-    return texelFetch(uCornerValues, at((c.z * uCorners.y + c.y) * uCorners.x + c.x), 0).y;
+vec4 corner(ivec3 c) {
+    return texelFetch(uCornerValues, at((c.z * uCorners.y + c.y) * uCorners.x + c.x), 0);
 }
 
 void main() {
@@ -163,16 +167,29 @@ void main() {
     w += mix(y.x, y.y, u.x);
     float d = best;
     if (best > uBand) {
-        // past the band a bound: the larger of the band and, at each corner of the brick, the
-        // exact distance there less the way to it (the field is 1-Lipschitz)
+        // Past the band: the distance to the nearest of the triangles nearest the brick's eight
+        // corners (closest-point propagation, as jump flooding does: exact where one of them is
+        // the nearest, more near a medial axis), never below the lower bound that the corners'
+        // exact distances less the way to them give (1-Lipschitz), nor the band. Outside, less
+        // up to a voxel: there an overestimate would let a ray overstep (a union's min), while
+        // inside a larger magnitude only lowers what subtraction and intersection make of it.
+        // The voxel is taken off gradually over the two voxels past the band, where the
+        // candidates are still exact, so the field has no step at the band's edge (ambient
+        // occlusion and smooth unions read it there).
         vec3 o = uLo + vec3(bc * uB) * uVoxel;
         float e = float(uB) * uVoxel;
         float lb = uBand;
+        float ub = best;
         for (int k = 0; k < 8; k++) {
             ivec3 dc = ivec3(k & 1, (k >> 1) & 1, k >> 2);
-            lb = max(lb, cornerDistance(bc + dc) - length(p - o - vec3(dc) * e));
+            vec4 cv = corner(bc + dc);
+            lb = max(lb, cv.y - length(p - o - vec3(dc) * e));
+            int t = int(cv.z);
+            ub = min(ub, triDistance(p, vertex(t, 0), vertex(t, 1), vertex(t, 2)));
         }
-        d = min(best, lb);
+        bool inside = uSigned != 0 && w > 0.5;
+        float slack = inside ? 0.0 : uVoxel * clamp((ub - uBand) / (2.0 * uVoxel), 0.0, 1.0);
+        d = max(min(best, lb), ub - slack);
     }
     fragColor = vec4(uSigned != 0 && w > 0.5 ? -d : d, 0.0, 0.0, 0.0);
 }

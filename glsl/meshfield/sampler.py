@@ -269,7 +269,7 @@ class MeshSampler:
         try:
             tris = tex(tri, 4)
             # pass 1: the winding number and the distance at the bricks' corners
-            cvals, cw, crow = target(ncorner, 2)
+            cvals, cw, crow = target(ncorner, 4)
             prog, vao = self._program("corners")
             units = [tris, tex(clusters, 4), tex(cspan, 2, "i4"), tex(ctris, 1, "i4")]
             self._set(prog, uTris=0, uClusters=1, uClusterSpan=2, uClusterTris=3, uClusterCount=nc,

@@ -95,3 +95,19 @@ def sculpt(radius=1.0, segments=128, rings=64, seed=0):
         r += a * np.exp(-(1.0 - n @ d) / (w * w))
     r += 0.04 * np.sin(7 * n[:, 0]) * np.sin(5 * n[:, 1] + 1.0) * np.cos(6 * n[:, 2])
     return n * (radius * r)[:, None], t
+
+
+def bust(segments=128, rings=64):
+    """A head made in code, facing -Y: an ellipsoid with a nose, brows, eye sockets, cheeks,
+    chin and ears as smooth bumps of its radius (the mesh demo's stand-in for Suzanne)."""
+    v, t = uv_sphere(1.0, segments, rings)
+    n = v / np.linalg.norm(v, axis=1, keepdims=True)
+    r = 1.0 / np.sqrt((n[:, 0] / 0.78) ** 2 + (n[:, 1] / 0.9) ** 2 + (n[:, 2] / 1.1) ** 2)
+    bumps = [((0, -1, 0.0), 0.30, 0.16), ((0, -1, 0.32), 0.10, 0.30), ((0.38, -0.9, 0.22), -0.13, 0.14),
+             ((-0.38, -0.9, 0.22), -0.13, 0.14), ((0.5, -0.8, -0.15), 0.07, 0.3), ((-0.5, -0.8, -0.15), 0.07, 0.3),
+             ((0, -0.72, -0.7), 0.12, 0.25), ((1, 0, 0.05), 0.12, 0.16), ((-1, 0, 0.05), 0.12, 0.16),
+             ((0, -0.93, -0.38), -0.05, 0.12)]
+    for d, a, w in bumps:
+        d = np.array(d, float) / np.linalg.norm(d)
+        r += a * np.exp(-(1.0 - n @ d) / (w * w))
+    return n * r[:, None], t

@@ -137,3 +137,25 @@ def test_problems_on_the_node(scene):
     node.object = bad
     node.resolution = 16
     assert any("non-finite" in str(p) for p in _convert(tree)[0].validate())
+
+
+def test_scene_files_store_the_grid_beside_them(scene, tmp_path):
+    """File > Export > SDF Scene: the grid is written beside the .json, named relative to it;
+    the file reads back anywhere (moved with its grid) and gives the same distances."""
+    import shutil
+    from sdf_raymarch.sdf_nodes import Graph
+    from sdf_raymarch.sdf_nodes.evaluate import Evaluator
+    obj = _sphere(scene, "Exported", 0.8)
+    obj.location = (0.5, 0.0, 0.0)
+    bpy.context.view_layer.update()
+    tree, node = _mesh_tree(scene, obj, resolution=20)
+    out = tmp_path / "a" / "scene.json"
+    out.parent.mkdir()
+    assert bpy.ops.sdf.export_scene(filepath=str(out), tree_name=tree.name) == {"FINISHED"}
+    g = Graph.load(str(out))
+    assert g.nodes["Mesh/grid"].params["grid"] == "scene_Mesh_grid.sdfgrid"
+    moved = tmp_path / "b"
+    shutil.copytree(out.parent, moved)
+    g2 = Graph.load(str(moved / "scene.json"))
+    assert not g2.validate()
+    assert Evaluator(g2).distance((1.4, 0.0, 0.0)) == pytest.approx(0.1, abs=0.03)

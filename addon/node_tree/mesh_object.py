@@ -191,6 +191,29 @@ def _poll():
     return 0.2 if any(st["job"] is not None for st in _state.values()) else None
 
 
+def export_paths(graph, filepath):
+    """Scene files store their mesh grids beside them: each mesh_grid node's file copied next
+    to `filepath` as <stem>_<node>.sdfgrid, its parameter made relative. Returns messages."""
+    import re
+    import shutil
+    folder = os.path.dirname(os.path.abspath(filepath))
+    stem = os.path.splitext(os.path.basename(filepath))[0]
+    messages = []
+    for node_id, node in graph.nodes.items():
+        src = node.params.get("grid") if node.type == TYPE else None
+        if not src:
+            continue
+        name = f"{stem}_{re.sub(r'[^A-Za-z0-9_.-]+', '_', node_id)}{mesh_grid.EXTENSION}"
+        try:
+            shutil.copyfile(src, os.path.join(folder, name))
+        except OSError as e:
+            messages.append(f"node '{node_id}': could not write its grid beside the file ({e.strerror or e})")
+            continue
+        node.params["grid"] = name
+    graph.base_dir = folder
+    return messages
+
+
 def followed(tree):
     return {n.object.name for n in tree.nodes if n.bl_idname == ids.MESH_OBJECT and n.object is not None}
 

@@ -11,7 +11,7 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 from ...sdf_nodes import Graph, SceneError
 from .. import ids, scene_settings
 from ..console import log_once, one_line, summary
-from ..node_tree import convert, images
+from ..node_tree import convert, images, mesh_object
 from ..node_tree import tree_ops
 from ..registration import registration
 from ..node_tree.tree_ops import editor_tree
@@ -97,9 +97,11 @@ class SDF_OT_export_scene(bpy.types.Operator, ExportHelper):
                                    "scene's tree in Render Properties > SDF Raymarch")
             return {"CANCELLED"}
         try:
-            graph, node_map = convert.tree_to_graph(tree)
+            with mesh_object.synchronous():  # the current mesh grids, not the ones still in use
+                graph, node_map = convert.tree_to_graph(tree)
             # Image paths relative to the file; packed, generated and edited images written beside it.
             image_messages = images.export_paths(graph, node_map, self.filepath)
+            image_messages += mesh_object.export_paths(graph, self.filepath)
             if self.use_render_settings:
                 graph.sections["render"] = scene_settings.render_section(context.scene, context.view_layer)
             if self.use_camera:

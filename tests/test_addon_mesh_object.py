@@ -159,3 +159,29 @@ def test_scene_files_store_the_grid_beside_them(scene, tmp_path):
     g2 = Graph.load(str(moved / "scene.json"))
     assert not g2.validate()
     assert Evaluator(g2).distance((1.4, 0.0, 0.0)) == pytest.approx(0.1, abs=0.03)
+
+
+def test_deforming_mesh_resamples_per_frame_in_final_renders(scene):
+    """A mesh deformed by an animated modifier: the engine's frame graph (as F12 and -b -a read
+    it, synchronous) has each frame's grid, from the evaluated mesh of that frame."""
+    from sdf_raymarch.addon import api
+    from sdf_raymarch.addon.node_tree import mesh_object
+    from sdf_raymarch.sdf_nodes.evaluate import Evaluator
+    obj = _sphere(scene, "Breathing", 0.6)
+    mod = obj.modifiers.new("Grow", "DISPLACE")
+    mod.mid_level = 0.0  # no texture: every vertex moves `strength` along its normal
+    for frame, strength in ((1, 0.0), (2, 0.3)):
+        mod.strength = strength
+        mod.keyframe_insert("strength", frame=frame)
+    tree, node = _mesh_tree(scene, obj, resolution=20)
+    grids, far = [], []
+    for frame in (1, 2):
+        scene.frame_set(frame)
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        with mesh_object.synchronous(depsgraph):
+            graph, _ = api.render_graph(scene, depsgraph)
+        assert not graph.validate(), graph.validate()
+        grids.append(graph.nodes["Mesh/grid"].params["grid"])
+        far.append(Evaluator(graph).distance((1.0, 0.0, 0.0)))
+    assert grids[0] != grids[1]
+    assert far[0] == pytest.approx(0.4, abs=0.03) and far[1] == pytest.approx(0.1, abs=0.03)

@@ -82,8 +82,18 @@ def on_depsgraph_update_post(scene, depsgraph=None):
         log_once("depsgraph_update_post handler")
 
 
+@persistent
+def on_save_pre(*_args):
+    try:
+        from .node_tree import mesh_object
+        mesh_object.pack_grids()
+    except Exception:
+        log_once("save_pre handler")
+
+
 HANDLERS = (
     ("load_post", on_load_post),
+    ("save_pre", on_save_pre),
     ("frame_change_post", on_frame_change_post),
     ("depsgraph_update_post", on_depsgraph_update_post),
 )

@@ -185,3 +185,26 @@ def test_deforming_mesh_resamples_per_frame_in_final_renders(scene):
         far.append(Evaluator(graph).distance((1.0, 0.0, 0.0)))
     assert grids[0] != grids[1]
     assert far[0] == pytest.approx(0.4, abs=0.03) and far[1] == pytest.approx(0.1, abs=0.03)
+
+
+def test_blend_files_carry_their_grids(scene, tmp_path):
+    """Saved, the node keeps its grid in the .blend; opened again without the cache, it is used
+    as it is: no resample."""
+    import shutil
+    from sdf_raymarch.addon.node_tree import mesh_object
+    from sdf_raymarch.sdf_nodes.evaluate import Evaluator
+    obj = _sphere(scene, "Kept", 0.8)
+    tree, node = _mesh_tree(scene, obj, resolution=20)
+    graph, _ = _settle(tree)
+    assert not graph.validate()
+    path = str(tmp_path / "kept.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    shutil.rmtree(mesh_object.cache_dir())
+    mesh_object._state.clear()
+    before = mesh_object.requests[0]
+    bpy.ops.wm.open_mainfile(filepath=path)  # its load_post converts the trees too
+    tree = bpy.data.node_groups["Scene"]
+    graph, _ = _convert(tree)
+    assert mesh_object.requests[0] == before
+    assert not graph.validate(), graph.validate()
+    assert Evaluator(graph).distance((0.9, 0.0, 0.0)) == pytest.approx(0.1, abs=0.03)

@@ -35,6 +35,8 @@ INTERIORS = (("WINDING", "Winding Number", "Inside where the generalised winding
               "and self-intersecting meshes get a sensible inside"),
              ("NONE", "None (Surface)", "Unsigned distance: the mesh as a surface of no thickness"))
 WAIT_S = 600.0           # the longest a final render waits for a grid
+DATA_PROP = "sdf_grid_data"      # the node's grid in the .blend (pack_grids) and its hash
+DIGEST_PROP = "sdf_grid_digest"
 
 _state = {}              # (tree name, node name) -> {"path", "want", "job", "error"}
 _sync = []               # depsgraphs of the final renders under way (synchronous())
@@ -121,6 +123,8 @@ def grid_path(node, obj):
     out = os.path.join(cache_dir(), digest + mesh_grid.EXTENSION)
     key = (node.id_data.name, node.name)
     st = _state.setdefault(key, {"path": None, "want": None, "job": None, "error": None})
+    if not os.path.isfile(out) and node.get(DIGEST_PROP) == digest:
+        _unpack(node, out)  # a .blend that carries the grid: no resample on opening it
     if os.path.isfile(out):
         st["path"], st["error"] = out, None
         return out, []
@@ -136,6 +140,39 @@ def grid_path(node, obj):
     if st["path"] is None:
         return None, [f"sampling the mesh of '{obj.name}' ({size[0]}x{size[1]}x{size[2]})…"]
     return st["path"], []
+
+
+def _unpack(node, out):
+    data = node.get(DATA_PROP)
+    if not isinstance(data, bytes):
+        return
+    tmp = f"{out}.tmp{os.getpid()}"
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+        os.replace(tmp, out)
+    except OSError:
+        pass  # then it samples again, as without a cache
+
+
+def pack_grids():
+    """save_pre: every Mesh Object node keeps its current grid in the .blend (a bytes ID
+    property, the .sdfgrid file's content), as packed heightfield images do, so opening the
+    file elsewhere or after Blender's temporary folder is gone does not resample."""
+    for tree in [t for t in bpy.data.node_groups if t.bl_idname == ids.TREE]:
+        for node in tree.nodes:
+            if node.bl_idname != ids.MESH_OBJECT:
+                continue
+            st = _state.get((tree.name, node.name))
+            path = st.get("path") if st else None
+            if not path or not os.path.isfile(path):
+                continue
+            digest = os.path.splitext(os.path.basename(path))[0]
+            if node.get(DIGEST_PROP) == digest:
+                continue
+            with open(path, "rb") as f:
+                node[DATA_PROP] = f.read()
+            node[DIGEST_PROP] = digest
 
 
 def _request(st, digest, out, vertices, triangles, node, interior):

@@ -60,7 +60,8 @@ def random_params(rng, t):
 
 def random_graph(rng, size=8, types=None):
     """A random valid tree of about `size` nodes using every role."""
-    names = types or list(CATALOG)
+    # not the mesh grid: it needs its file (tests/test_mesh_grid.py has its own scenes)
+    names = types or [n for n in CATALOG if n != "mesh_grid"]
     # by what they give: 3 (a shape) or 2 (a profile); combine nodes give what they are given
     prims = {d: [n for n in names if CATALOG[n].role == "primitive" and CATALOG[n].dims == d] for d in (2, 3)}
     ops = {d: [n for n in names if CATALOG[n].role != "primitive" and CATALOG[n].dims in (d, None)] for d in (2, 3)}

@@ -98,7 +98,8 @@ def check_all_formats(g):
 # --- every format compiles ----------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("type_name", sorted(CATALOG))
+# The mesh grid needs its file, and the exports refuse it in one line (tests/test_mesh_grid.py).
+@pytest.mark.parametrize("type_name", sorted(n for n in CATALOG if n != "mesh_grid"))
 def test_every_node_type_exports_valid_glsl(type_name):
     check_all_formats(graph_for(type_name))
 

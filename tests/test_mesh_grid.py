@@ -344,3 +344,18 @@ def test_bake_round_trip(sampler, renderer, tmp_path):
     back = max(np.min(np.linalg.norm(baked[None, :, :] - V[i:i + 256, None, :], axis=2), axis=1).max()
                for i in range(0, len(V), 256))
     assert max(there, back) <= grid.voxel, (there, back, grid.voxel)
+
+
+def test_generated_glsl_passes_glslang(tmp_path):
+    """The shader a mesh grid compiles to (a sampler3D, eight texelFetch) is valid GLSL 3.30,
+    in every parameter mode."""
+    from conftest import validate_glsl
+    from glsl.scene import codegen
+    _box_grid(9, 0.25).save(str(tmp_path / "box.sdfgrid"))
+    g = _graph(str(tmp_path / "box.sdfgrid"), wrap={"location": (1.0, 0.0, 0.0)})
+    for params in ("block", "uniforms", "constants"):
+        src = codegen.generate(g, params=params).source
+        assert "uniform sampler3D" in src
+        ok, log = validate_glsl("#version 330 core\n" + src + "\nout vec4 o;\nvoid main() { o = mapMaterial(vec3(0.0)); }\n",
+                                "frag", tmp_path)
+        assert ok, log

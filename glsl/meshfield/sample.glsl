@@ -2,8 +2,10 @@
 // Triangles: uTris, 3 texels (the vertices, local space) per triangle, TEXW texels a row.
 // MG_CORNERS: the winding number at the corners of the bricks (B x B x B grid points), one
 // fragment per corner, hierarchically: each cluster of triangles (those whose centroid lies in
-// one brick) counts as its dipole when the corner is farther than BETA times its radius from
-// its centre, else triangle by triangle (Barill et al. 2018, first order).
+// one brick), and each group of the clusters of 2 x 2 x 2 bricks, counts as its dipole when the
+// corner is farther than BETA times its radius from its centre, else cluster by cluster and
+// triangle by triangle (Barill et al. 2018, first order); and the exact distance there, with
+// the triangle it is to, groups and clusters culled by their bounding spheres.
 // MG_VOXELS: one fragment per grid point of a 2D atlas of z slices: the exact unsigned
 // distance to the triangles near its brick, the winding number (those triangles exactly, the
 // rest trilinear from the brick's corners), and past the band a bound.
@@ -43,45 +45,77 @@ float triWinding(vec3 p, vec3 a, vec3 b, vec3 c) {
 out vec4 fragColor;
 
 #ifdef MG_CORNERS
-uniform sampler2D uClusters;   // 2 texels per cluster: (centre, radius), (area normal, 0)
+uniform sampler2D uClusters;      // 2 texels per cluster: (centre, radius), (area normal, 0)
 uniform isampler2D uClusterSpan;  // per cluster (first, count) into uClusterTris
 uniform isampler2D uClusterTris;
-uniform int uClusterCount;
-uniform ivec3 uCorners;        // corners per axis
+uniform sampler2D uSupers;        // 2 texels per group of clusters (2^3 bricks): as a cluster's
+uniform isampler2D uSuperSpan;    // per group (first, count) of its clusters (in group order)
+uniform int uSuperCount;
+uniform ivec3 uCorners;           // corners per axis
 uniform vec3 uLo;
-uniform float uBrick;          // brick edge length
+uniform float uBrick;             // brick edge length
 uniform float uBeta;
+uniform float uBetaGroup;         // the same for the groups (larger: their dipoles are coarser)
+
+// Distance search in cluster k: nearer triangles than best update best and nearest.
+void clusterDistance(int k, vec3 p, inout float best, inout int nearest) {
+    vec4 cr = texelFetch(uClusters, at(2 * k), 0);
+    if (length(cr.xyz - p) - cr.w >= best) return;
+    ivec2 span = texelFetch(uClusterSpan, at(k), 0).xy;
+    for (int j = 0; j < span.y; j++) {
+        int t = texelFetch(uClusterTris, at(span.x + j), 0).x;
+        float e = triDistance(p, vertex(t, 0), vertex(t, 1), vertex(t, 2));
+        if (e < best) { best = e; nearest = t; }
+    }
+}
 
 void main() {
     int id = int(gl_FragCoord.y) * TEXW + int(gl_FragCoord.x);
     if (id >= uCorners.x * uCorners.y * uCorners.z) { fragColor = vec4(0.0); return; }
     ivec3 g = ivec3(id % uCorners.x, (id / uCorners.x) % uCorners.y, id / (uCorners.x * uCorners.y));
     vec3 p = uLo + vec3(g) * uBrick;
+    // The winding number, two levels: a far group as its dipole, else its clusters, a far
+    // cluster as its dipole, else its triangles.
     float w = 0.0;
-    float best = 1e30;  // the exact unsigned distance, clusters culled by their bounding spheres
-    int nearest = 0;    // and the triangle it is to
-    for (int k = 0; k < uClusterCount; k++) {
-        vec4 cr = texelFetch(uClusters, at(2 * k), 0);
-        vec3 d = cr.xyz - p;
+    int first = 0;        // the group whose bounding sphere comes nearest, searched first
+    float firstGap = 1e30;
+    for (int s = 0; s < uSuperCount; s++) {
+        vec4 sr = texelFetch(uSupers, at(2 * s), 0);
+        vec3 d = sr.xyz - p;
         float r = length(d);
-        bool dipole = r > uBeta * cr.w;
-        if (dipole) {
-            vec3 n = texelFetch(uClusters, at(2 * k + 1), 0).xyz;
-            w += dot(n, d) / (PI4 * r * r * r);
+        if (r - sr.w < firstGap) { firstGap = r - sr.w; first = s; }
+        if (r > uBetaGroup * sr.w) {
+            w += dot(texelFetch(uSupers, at(2 * s + 1), 0).xyz, d) / (PI4 * r * r * r);
+            continue;
         }
-        bool near = r - cr.w < best;
-        if (!dipole || near) {
-            ivec2 span = texelFetch(uClusterSpan, at(k), 0).xy;
-            for (int j = 0; j < span.y; j++) {
-                int t = texelFetch(uClusterTris, at(span.x + j), 0).x;
-                vec3 a = vertex(t, 0), b = vertex(t, 1), c = vertex(t, 2);
-                if (!dipole) w += triWinding(p, a, b, c);
-                if (near) {
-                    float e = triDistance(p, a, b, c);
-                    if (e < best) { best = e; nearest = t; }
+        ivec2 kids = texelFetch(uSuperSpan, at(s), 0).xy;
+        for (int i = 0; i < kids.y; i++) {
+            int k = kids.x + i;
+            vec4 cr = texelFetch(uClusters, at(2 * k), 0);
+            vec3 dk = cr.xyz - p;
+            float rk = length(dk);
+            if (rk > uBeta * cr.w) {
+                w += dot(texelFetch(uClusters, at(2 * k + 1), 0).xyz, dk) / (PI4 * rk * rk * rk);
+            } else {
+                ivec2 span = texelFetch(uClusterSpan, at(k), 0).xy;
+                for (int j = 0; j < span.y; j++) {
+                    int t = texelFetch(uClusterTris, at(span.x + j), 0).x;
+                    w += triWinding(p, vertex(t, 0), vertex(t, 1), vertex(t, 2));
                 }
             }
         }
+    }
+    // The exact unsigned distance and its triangle: the nearest group first, then every group
+    // whose bounding sphere comes nearer than the best so far.
+    float best = 1e30;
+    int nearest = 0;
+    ivec2 kids = texelFetch(uSuperSpan, at(first), 0).xy;
+    for (int i = 0; i < kids.y; i++) clusterDistance(kids.x + i, p, best, nearest);
+    for (int s = 0; s < uSuperCount; s++) {
+        vec4 sr = texelFetch(uSupers, at(2 * s), 0);
+        if (s == first || length(sr.xyz - p) - sr.w >= best) continue;
+        kids = texelFetch(uSuperSpan, at(s), 0).xy;
+        for (int i = 0; i < kids.y; i++) clusterDistance(kids.x + i, p, best, nearest);
     }
     fragColor = vec4(w, best, float(nearest), 0.0);
 }

@@ -42,6 +42,7 @@ DENSE_B = 4
 DENSE = 24.0        # triangles per (brick edge)^2 of surface past which bricks are DENSE_B
 BAND = 2.0          # exact distances within this many voxels (plus half a voxel diagonal)
 BETA = 2.0          # a cluster counts as its dipole farther than BETA radii from its centre
+BETA_GROUP = 3.0    # a group of 2^3 clusters, farther than BETA_GROUP radii
 TILE = 512          # tiles drawn one at a time (GPU watchdogs; the render process's other work between)
 INTERIORS = ("winding", "none")
 MAX_ATLAS = 16384
@@ -234,21 +235,39 @@ class MeshSampler:
         clusters = array("f")
         cspan = array("i")
         ctris = array("i")
-        for ts in members.values():
-            wsum = sum(math.sqrt(sum(x * x for x in norms[t])) for t in ts)
-            if wsum > 0.0:
-                cc = [sum(math.sqrt(sum(x * x for x in norms[t])) * cens[t][a] for t in ts) / wsum for a in range(3)]
-            else:
-                cc = [sum(cens[t][a] for t in ts) / len(ts) for a in range(3)]
-            rad = 0.0
-            for t in ts:
-                for v in range(3):
-                    q = tri[12 * t + 4 * v:12 * t + 4 * v + 3]
-                    rad = max(rad, math.sqrt(sum((q[a] - cc[a]) ** 2 for a in range(3))))
-            nsum = [sum(norms[t][a] for t in ts) for a in range(3)]
-            clusters.extend(cc + [rad] + nsum + [0.0])
-            cspan.extend((len(ctris), len(ts)))
-            ctris.extend(ts)
+        supers = array("f")
+        sspan = array("i")
+        groups = {}
+        for bi in members:
+            bx, by, bz = bi % nb[0], (bi // nb[0]) % nb[1], bi // (nb[0] * nb[1])
+            groups.setdefault((bx // 2, by // 2, bz // 2), []).append(bi)
+        for kids in groups.values():
+            first_kid = len(cspan) // 2
+            stats = []
+            for bi in kids:
+                ts = members[bi]
+                wts = [math.sqrt(sum(x * x for x in norms[t])) for t in ts]
+                wsum = sum(wts)
+                if wsum > 0.0:
+                    cc = [sum(wt * cens[t][a] for wt, t in zip(wts, ts)) / wsum for a in range(3)]
+                else:
+                    cc = [sum(cens[t][a] for t in ts) / len(ts) for a in range(3)]
+                rad = 0.0
+                for t in ts:
+                    for v in range(3):
+                        q = tri[12 * t + 4 * v:12 * t + 4 * v + 3]
+                        rad = max(rad, math.sqrt(sum((q[a] - cc[a]) ** 2 for a in range(3))))
+                nsum = [sum(norms[t][a] for t in ts) for a in range(3)]
+                clusters.extend(cc + [rad] + nsum + [0.0])
+                cspan.extend((len(ctris), len(ts)))
+                ctris.extend(ts)
+                stats.append((cc, rad, nsum, max(wsum, 1e-30)))
+            total = sum(st[3] for st in stats)
+            sc = [sum(st[3] * st[0][a] for st in stats) / total for a in range(3)]
+            srad = max(math.sqrt(sum((st[0][a] - sc[a]) ** 2 for a in range(3))) + st[1] for st in stats)
+            supers.extend(sc + [srad] + [sum(st[2][a] for st in stats) for a in range(3)] + [0.0])
+            sspan.extend((first_kid, len(kids)))
+        nsuper = len(groups)
         nc = len(members)
         del members, boxes, cens, norms
         t_prep = time.perf_counter()
@@ -271,9 +290,11 @@ class MeshSampler:
             # pass 1: the winding number and the distance at the bricks' corners
             cvals, cw, crow = target(ncorner, 4)
             prog, vao = self._program("corners")
-            units = [tris, tex(clusters, 4), tex(cspan, 2, "i4"), tex(ctris, 1, "i4")]
-            self._set(prog, uTris=0, uClusters=1, uClusterSpan=2, uClusterTris=3, uClusterCount=nc,
-                      uCorners=corners, uLo=lo, uBrick=edge, uBeta=BETA)
+            units = [tris, tex(clusters, 4), tex(cspan, 2, "i4"), tex(ctris, 1, "i4"), tex(supers, 4),
+                     tex(sspan, 2, "i4")]
+            self._set(prog, uTris=0, uClusters=1, uClusterSpan=2, uClusterTris=3, uSupers=4, uSuperSpan=5,
+                      uSuperCount=nsuper,
+                      uCorners=corners, uLo=lo, uBrick=edge, uBeta=BETA, uBetaGroup=BETA_GROUP)
             yield from self._draw(cvals, prog, vao, cw, crow, units)
             t_corners = time.perf_counter()
             # pass 2: the rest of the winding number at each brick's corners
@@ -320,7 +341,7 @@ class MeshSampler:
         self.last_timing = {"prepare_s": t_prep - t0, "corners_s": t_corners - t_prep, "far_s": t_far - t_corners,
                             "voxels_s": t_voxels - t_far, "total_s": t_end - t0, "triangles": nt,
                             "size": size, "grid_bytes": 4 * len(values), "clusters": nc,
-                            "brick_entries": len(brick_tris), "brick": bs}
+                            "brick_entries": len(brick_tris), "brick": bs, "groups": nsuper}
         if key is None:
             key = ("mesh", id(values), self.samples)
         return mesh_grid.MeshGrid(size, lo, h, values, key,

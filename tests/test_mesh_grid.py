@@ -311,7 +311,7 @@ def test_problems_of_the_mesh(sampler):
         sampler.sample(V, T, resolution=4000)
 
 
-@pytest.mark.parametrize("fmt", ["shadertoy", "snippet", "webgl", "html"])
+@pytest.mark.parametrize("fmt", ["shadertoy", "webgl", "html"])
 def test_exports_refuse_with_one_line(tmp_path, fmt):
     from glsl.export import exporters
     _box_grid(9, 0.25).save(str(tmp_path / "box.sdfgrid"))
@@ -359,3 +359,24 @@ def test_generated_glsl_passes_glslang(tmp_path):
         ok, log = validate_glsl("#version 330 core\n" + src + "\nout vec4 o;\nvoid main() { o = mapMaterial(vec3(0.0)); }\n",
                                 "frag", tmp_path)
         assert ok, log
+
+
+@pytest.mark.parametrize("params", ["uniforms", "constants"])
+def test_snippet_says_what_to_bind(tmp_path, params):
+    """The snippet keeps the grid's sampler3D and says what to bind to it (and the vec4s, or
+    folds them into constants); the text compiles."""
+    from conftest import validate_glsl
+    from glsl.export import exporters
+    grid = _box_grid(9, 0.25)
+    grid.save(str(tmp_path / "box.sdfgrid"))
+    g = _graph(str(tmp_path / "box.sdfgrid"), wrap={"location": (1.0, 0.0, 0.0)})
+    text = exporters.export(g, "snippet", params=params)
+    assert "R32F 3D texture of 9x9x9" in text and "uniform sampler3D" in text
+    lo = grid.uniforms()["mg_lo"]
+    if params == "uniforms":
+        assert f"vec4({lo[0]:.9g}, {lo[1]:.9g}, {lo[2]:.9g}, {lo[3]:.9g})" in text
+    else:
+        assert "const vec4" in text and "uniform vec4" not in text
+    ok, log = validate_glsl("#version 330 core\n" + text + "\nout vec4 o;\nvoid main() { o = mapMaterial(vec3(0.0)); }\n",
+                            "frag", tmp_path)
+    assert ok, log

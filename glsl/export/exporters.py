@@ -177,6 +177,8 @@ def _refuse_mesh_grids(graph, fmt, root=None):
         if fmt == "shadertoy":
             raise ExportError(f"{who}: Shadertoy has no 3D textures to give a mesh grid; export it as "
                               "a scene file (.json with its .sdfgrid) or render it instead")
+        if fmt == "snippet":
+            continue  # the snippet says what to bind (_mesh_grid_lines)
         raise ExportError(f"{who}: the {fmt} export does not carry mesh grids (3D textures) yet")
 
 
@@ -314,12 +316,44 @@ def heightfields(graph, compiled):
     out = []
     for node_id, slots in by_node.items():
         node = graph.nodes[node_id]
+        if node.type == "mesh_grid":
+            continue  # its 3D texture: _mesh_grid_lines (the snippet; the others refuse it)
         if node.type != "heightfield":
             raise ExportError(f"node {comment_text(node_id, 24)}: the exports do not know the "
                               f"textures of node type {node.type}")
         P = CATALOG[node.type].resolve(node.params)
         out.append(Heightfield(node_id, P, height_grid.grid_for(P, graph.base_dir, node_id), slots))
     return out
+
+
+def _mesh_grids(graph, compiled):
+    """(node id, MeshGrid, {role: TextureSlot}) of every mesh grid the compiled code samples."""
+    by_node = {}
+    for slot in compiled.textures:
+        if graph.nodes[slot.node].type == "mesh_grid":
+            by_node.setdefault(slot.node, {})[slot.role] = slot
+    out = []
+    for node_id, slots in by_node.items():
+        P = CATALOG["mesh_grid"].resolve(graph.nodes[node_id].params)
+        out.append((node_id, hf_textures.mesh_grid.grid_for(P, graph.base_dir, node_id), slots, P.grid))
+    return out
+
+
+def _mesh_grid_lines(grids, folded):
+    """What the snippet's reader binds for each mesh grid (docs/mesh-object.md)."""
+    lines = []
+    for node_id, grid, slots, path in grids:
+        nx, ny, nz = grid.size
+        lines.append(f"// Node {comment_text(node_id, 24)} (mesh grid): bind {slots['grid'].name} to an R32F "
+                     f"3D texture of {nx}x{ny}x{nz}")
+        lines.append(f"//   floats from {comment_text(path, 60)} (.sdfgrid: x fastest, then y, then z, after "
+                     "12 bytes and the JSON header; docs/mesh-object.md);")
+        lines.append("//   read with texelFetch only (trilinear in the code), so no filtering is needed"
+                     " (GLSL ES: `precision highp sampler3D;`).")
+        if not folded:
+            for role, value in grid.uniforms().items():
+                lines.append(f"//   {slots[role].name} = vec4({', '.join(f'{v:.9g}' for v in value)})")
+    return lines
 
 
 def _source_text(h, limit=60):
@@ -491,9 +525,12 @@ def _channel_for(grid, index, file):
 def snippet(graph, params="uniforms", material=True, root=None):
     compiled = _scene_code(graph, root, params, material)
     hfs = heightfields(graph, compiled)
+    grids = _mesh_grids(graph, compiled)
     source = compiled.source
     if params == "constants":
         source = _fold_vec4(source, {h.slots["hf"].name: h.info for h in hfs})
+        source = _fold_vec4(source, {slots[role].name: value for _, grid, slots, _ in grids
+                                     for role, value in grid.uniforms().items()})
     funcs = "float map(vec3 p)" + (" and vec4 mapMaterial(vec3 p)" if material else "")
     head = [
         f"// SDF Raymarch scene as a GLSL library snippet: {funcs}.",
@@ -511,6 +548,7 @@ def snippet(graph, params="uniforms", material=True, root=None):
     elif params == "constants":
         head.append("// The scene's parameters are folded into the code as constants.")
     head.extend(_texture_lines(hfs, params == "constants"))
+    head.extend(_mesh_grid_lines(grids, params == "constants"))
     head.extend(_ray_hook_lines(compiled))
     return "\n".join(head) + "\n\n" + source
 

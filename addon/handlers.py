@@ -22,8 +22,12 @@ def sdf_trees():
 
 def _followed_objects(tree):
     return {n.object.name for n in tree.nodes
-            if (n.bl_idname == ids.OBJECT_TRANSFORM or getattr(n, "sdf_type", "") == "object_info")
+            if (n.bl_idname in (ids.OBJECT_TRANSFORM, ids.MESH_OBJECT) or getattr(n, "sdf_type", "") == "object_info")
             and n.object is not None}
+
+
+def _meshes(tree):
+    return {n.object.name for n in tree.nodes if n.bl_idname == ids.MESH_OBJECT and n.object is not None}
 
 
 def _uses_time(tree):
@@ -90,18 +94,31 @@ def on_depsgraph_update_post(scene, depsgraph=None):
         moved = {u.id.original.name for u in depsgraph.updates
                  if isinstance(u.id, bpy.types.Object) and u.is_updated_transform}
         trees = sdf_trees()
-        reshaped = _reshaped(depsgraph) if any(curves.followed_objects(t) for t in trees) else set()
+        # A curve reshaped or its text typed (Curve Object) re-reads it; a Mesh Object's mesh
+        # edited (edit mode, a modifier, sculpting) resamples.
+        watched = any(curves.followed_objects(t) or _meshes(t) for t in trees)
+        reshaped = _reshaped(depsgraph) if watched else set()
         if not moved and not reshaped:
             return
         for tree in trees:
-            if _followed_objects(tree) & moved or curves.followed_objects(tree) & reshaped:
+            if _followed_objects(tree) & moved or (curves.followed_objects(tree) | _meshes(tree)) & reshaped:
                 events.tree_changed(tree)
     except Exception:
         log_once("depsgraph_update_post handler")
 
 
+@persistent
+def on_save_pre(*_args):
+    try:
+        from .node_tree import mesh_object
+        mesh_object.pack_grids()
+    except Exception:
+        log_once("save_pre handler")
+
+
 HANDLERS = (
     ("load_post", on_load_post),
+    ("save_pre", on_save_pre),
     ("frame_change_post", on_frame_change_post),
     ("depsgraph_update_post", on_depsgraph_update_post),
 )

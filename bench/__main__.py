@@ -11,8 +11,8 @@ import platform
 import sys
 import time
 
-from . import (bounds, compile_bench, editing, handwritten, heightfield_methods, mesh_bake, relax, repetition,
-               scale, viewport_frame, viewport_progressive)
+from . import (bounds, compile_bench, editing, handwritten, heightfield_methods, mesh_bake, mesh_sampling, relax,
+               repetition, scale, viewport_frame, viewport_progressive)
 from .scenes import demo_graphs
 
 
@@ -53,6 +53,7 @@ BENCHES = {
     "viewport_progressive": lambda env: viewport_progressive.run(env.demos, progress=env.progress),
     "heightfield": lambda env: heightfield_methods.run(env.renderer, progress=env.progress),
     "mesh_bake": lambda env: mesh_bake.run(env.renderer, progress=env.progress),
+    "mesh_sampling": lambda env: mesh_sampling.run(env.renderer, progress=env.progress),
 }
 
 

@@ -37,8 +37,8 @@ class Evaluator:
         self.scale = {n: analysis.step_factor(n) for n in self.program.nodes}
         self.ctx = analysis.ctx
         for n in self.program.nodes:
-            if self.types[n].texture_param:  # a heightfield: its grid, from the file or function
-                height_grid.attach(self.params[n], graph, n)
+            if self.types[n].texture_param:  # a heightfield or mesh grid: its data, from the file or function
+                (self.types[n].attach or height_grid.attach)(self.params[n], graph, n)
         # (centre, half size, margin) of every node a BoundBlock tests: the margin is the box's
         # own and the slack of the operations above it (sdf_nodes.program.bound_slacks)
         self.boxes = {}

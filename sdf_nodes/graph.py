@@ -395,6 +395,8 @@ class Graph:
             node = self.nodes[node_id]
             t = CATALOG[node.type]
             P = t.resolve(analysis.params.get(node_id, node.params))
+            if t.texture_param:
+                P.base_dir = self.base_dir  # a mesh grid's box is in its file's header
             boxes[node_id] = analysis.bounds_of(node_id, P, {k: boxes[v] for k, v in node.inputs.items()})
         return boxes
 
@@ -487,6 +489,6 @@ def _node_messages(node, nodes, base_dir=None):
     if not bad and t.texture_param and node.params.get(t.texture_param):
         # Missing and empty files are found here, before anything is rendered; a file that
         # cannot be decoded (truncated, not an image) is reported when it is loaded.
-        m = file_message(node.params[t.texture_param], base_dir)
+        m = (t.file_message or file_message)(node.params[t.texture_param], base_dir)
         if m:
             yield m

@@ -52,7 +52,7 @@ class TextureSlot:
     name: str          # GLSL uniform name
     node: str
     role: str          # e.g. "heights", "cones", "hf"
-    glsl_type: str     # "sampler2D" or "vec4"
+    glsl_type: str     # "sampler2D", "sampler3D" (a mesh grid) or "vec4"
 
 
 @dataclass
@@ -204,7 +204,7 @@ class _Generator:
         for p in t.params:
             if p.array:
                 refs[p.name] = self._polylines(idx, node_id, p.name, getattr(P, p.name))
-        for role, gtype in [(r, "sampler2D") for r in t.samplers] + [(r, "vec4") for r in t.texture_uniforms]:
+        for role, gtype in [(r, t.sampler_type) for r in t.samplers] + [(r, "vec4") for r in t.texture_uniforms]:
             slot = TextureSlot(f"u{idx}_{role}", node_id, role, gtype)
             self.textures.append(slot)
             refs[role] = slot.name

@@ -208,3 +208,19 @@ def test_blend_files_carry_their_grids(scene, tmp_path):
     assert mesh_object.requests[0] == before
     assert not graph.validate(), graph.validate()
     assert Evaluator(graph).distance((0.9, 0.0, 0.0)) == pytest.approx(0.1, abs=0.03)
+
+
+def test_unregistering_while_a_grid_is_sampled_leaves_no_timer_or_job(pkg, scene):
+    from sdf_raymarch.addon.node_tree import mesh_object
+    obj = _sphere(scene, "Pending")
+    tree, node = _mesh_tree(scene, obj, resolution=40)
+    _convert(tree)
+    assert bpy.app.timers.is_registered(mesh_object._poll)
+    jobs = [st["job"] for st in mesh_object._state.values() if st["job"] is not None]
+    assert jobs
+    pkg.unregister()
+    try:
+        assert not bpy.app.timers.is_registered(mesh_object._poll)
+        assert not mesh_object._state
+    finally:
+        pkg.register()

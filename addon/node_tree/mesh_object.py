@@ -292,4 +292,20 @@ class SdfMeshObjectNode(SdfNode, bpy.types.Node):
 
 
 CLASSES = (SdfMeshObjectNode,)
-register, unregister = bpy.utils.register_classes_factory(CLASSES)
+register, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
+
+
+def unregister():
+    """Stop waiting for grids: the poll timer would call into a module that is gone, and a
+    job still sampling is closed (the render process drops its result)."""
+    if bpy.app.timers.is_registered(_poll):
+        bpy.app.timers.unregister(_poll)
+    for st in _state.values():
+        if st["job"] is not None:
+            try:
+                st["job"].close()
+            except Exception:
+                pass
+            st["job"] = None
+    _state.clear()
+    _unregister_classes()

@@ -311,16 +311,75 @@ def test_problems_of_the_mesh(sampler):
         sampler.sample(V, T, resolution=4000)
 
 
-@pytest.mark.parametrize("fmt", ["shadertoy", "webgl", "html"])
-def test_exports_refuse_with_one_line(tmp_path, fmt):
+def test_shadertoy_refuses_with_one_line(tmp_path):
     from glsl.export import exporters
     _box_grid(9, 0.25).save(str(tmp_path / "box.sdfgrid"))
     g = _graph(str(tmp_path / "box.sdfgrid"), wrap={"location": (1.0, 0.0, 0.0)})
     with pytest.raises(exporters.ExportError) as e:
-        exporters.export(g, fmt)
+        exporters.export(g, "shadertoy")
     text = str(e.value)
-    assert "\n" not in text and "'mesh'" in text
-    assert ("Shadertoy has no 3D textures" in text) == (fmt == "shadertoy")
+    assert "\n" not in text and "'mesh'" in text and "Shadertoy has no 3D textures" in text
+
+
+def _grid_scene(sampler, tmp_path):
+    """A torus mesh's grid, turned and placed on a floor, with a camera on it."""
+    V, T = meshes.torus(1.0, 0.35, 48, 18)
+    sampler.sample(V, T, resolution=32, padding=3).save(str(tmp_path / "torus.sdfgrid"))
+    g = Graph()
+    g.add("mesh", "mesh_grid", grid="torus.sdfgrid", color=[0.8, 0.5, 0.3])
+    g.add("t", "transform", shape="mesh", location=(0.0, 0.0, 0.6), rotation=(0.9, 0.0, 0.3))
+    g.add("floor", "plane", color=[0.6, 0.6, 0.55])
+    g.output = g.add("u", "union", a="t", b="floor")
+    g.sections["camera"] = {"location": [0.5, -4.0, 2.2], "look_at": [0.0, 0.0, 0.5], "lens": 40.0}
+    g.base_dir = str(tmp_path)
+    return g
+
+
+@pytest.mark.gpu
+@pytest.mark.parametrize("params", ["uniforms", "constants"])
+def test_webgl_export_carries_the_grid_and_draws_the_renderers_picture(sampler, renderer, tmp_path, params):
+    """The WebGL 2 shader with the 3D texture the HTML page embeds (the grid's own values)
+    draws what the renderer draws."""
+    from glsl.export import exporters
+    from test_export import _active_uniforms, compare, draw_es
+    g = _grid_scene(sampler, tmp_path)
+    w, h = 96, 72
+    source, table, (compiled, _) = exporters.webgl_program(g, params=params, width=w, height=h)
+    maps = exporters.texture_maps(g, renderer=renderer, compiled=compiled)
+    assert [(m.components, m.depth > 0) for m in maps] == [(1, True)]
+    m = maps[0]
+    tex = renderer.ctx.texture3d((m.width, m.height, m.depth), 1, data=m.data.tobytes(), dtype="f4")
+    try:
+        uniforms = {name: (value[0] if len(value) == 1 else tuple(value)) for name, _, value in table}
+        uniforms.update({"uResolution": (float(w), float(h)), "uDrag": (0.0, 0.0)})
+        got, _ = draw_es(renderer.ctx, source, (w, h), uniforms, [(m.names, tex)])
+    finally:
+        tex.release()
+    mean, within = compare(got, 4, renderer.render(g, w, h))
+    assert mean < 1.0 and within >= 0.99, (mean, within)
+    # the page sets every uniform the shader uses: the table, its own two and the sampler
+    assert _active_uniforms(renderer.ctx, source) - {n for n, _, _ in table} == {"uResolution", "uDrag", *m.names}
+
+
+@pytest.mark.gpu
+@pytest.mark.slow
+def test_html_export_draws_the_grid_in_chromium(sampler, renderer, tmp_path):
+    from glsl.export import exporters
+    from glsl.render.image_io import read_pixels
+    from test_export import chromium, chromium_run, compare
+    exe = chromium()
+    g = _grid_scene(sampler, tmp_path)
+    w, h = 640, 480  # headless Chromium's window is no narrower than about 500 pixels
+    page = tmp_path / "torus.html"
+    page.write_text(str(exporters.export(g, "html", width=w, height=h, renderer=renderer)), encoding="utf-8")
+    dom = chromium_run(exe, page, w, h, "--dump-dom")
+    assert 'data-state="drawn"' in dom.stdout, (dom.stdout[-2000:], dom.stderr[-2000:])
+    shot = tmp_path / "shot.png"
+    chromium_run(exe, page, w, h, f"--screenshot={shot}")
+    sw, sh, channels, pixels = read_pixels(shot)
+    assert (sw, sh) == (w, h)
+    mean, within = compare(pixels, channels, renderer.render(g, w, h))
+    assert mean < 2.0 and within >= 0.99, (mean, within, str(shot))
 
 
 @pytest.mark.gpu

@@ -40,6 +40,11 @@ them; docs/heightfield.md ("Exports") says why:
              map), cone methods fall back to `sphere`, and the grid's numbers (the Lipschitz
              scale, lowest and highest value) are folded in as constants. More than four grids
              is an ExportError.
+
+Mesh grids (a sampler3D `grid` and two vec4s per node, docs/mesh-object.md) go the same way:
+the snippet and the WebGL shader say what to bind, texture_maps() gives the grid's own floats
+as a 3D TextureMap, the HTML page uploads it as an R32F TEXTURE_3D, and Shadertoy, which has no
+user 3D textures, refuses them in one line.
 """
 import base64
 import html as htmllib
@@ -120,12 +125,14 @@ class Heightfield:
 @dataclass
 class TextureMap:
     """A float texture the exported shader samples, as the renderer uploads it: rows bottom
-    first, `components` floats per texel (1 R32F, 2 RG32F, 4 RGBA32F)."""
+    first, `components` floats per texel (1 R32F, 2 RG32F, 4 RGBA32F), and for a 3D texture
+    its slices one after the other."""
     names: list         # the sampler uniforms that read it
     width: int
     height: int
     components: int
-    data: array         # array('f'), width * height * components
+    data: array         # array('f'), width * height * depth * components
+    depth: int = 0      # a 3D texture's (a mesh grid's, x fastest, then y, then z); 0: a 2D one
 
 
 def export(graph, fmt, **options):
@@ -168,8 +175,8 @@ def export_files(graph, fmt, name="scene", **options):
 
 
 def _refuse_mesh_grids(graph, fmt, root=None):
-    """Mesh grids are 3D textures: Shadertoy has no user 3D textures, and the other exports do
-    not carry them yet (docs/mesh-object.md, "Exports"). One line naming the node."""
+    """Mesh grids are 3D textures, which Shadertoy does not give its users (docs/mesh-object.md,
+    "Exports"): one line naming the node."""
     for node_id in graph.reachable(root):
         if graph.nodes[node_id].type != "mesh_grid":
             continue
@@ -177,9 +184,7 @@ def _refuse_mesh_grids(graph, fmt, root=None):
         if fmt == "shadertoy":
             raise ExportError(f"{who}: Shadertoy has no 3D textures to give a mesh grid; export it as "
                               "a scene file (.json with its .sdfgrid) or render it instead")
-        if fmt == "snippet":
-            continue  # the snippet says what to bind (_mesh_grid_lines)
-        raise ExportError(f"{who}: the {fmt} export does not carry mesh grids (3D textures) yet")
+        # the snippet says what to bind (_mesh_grid_lines); WebGL 2 and the page carry it
 
 
 # --- the pieces ----------------------------------------------------------------------------------
@@ -433,8 +438,11 @@ def texture_maps(graph, root=None, renderer=None, compiled=None):
     as the renderer binds it."""
     compiled = compiled or codegen.generate(graph, root, params="constants")
     hfs = heightfields(graph, compiled)
+    # Mesh grids go as they are: a 3D texture of the grid's own values (no GPU pass).
+    grids = [TextureMap([slots["grid"].name], *grid.size[:2], 1, array("f", grid.values), grid.size[2])
+             for _, grid, slots, _ in _mesh_grids(graph, compiled)]
     if not hfs:
-        return []
+        return grids
     own = None
     if renderer is None:
         try:
@@ -469,7 +477,7 @@ def texture_maps(graph, root=None, renderer=None, compiled=None):
         textures.release()
         if own is not None:
             own.release()
-    return list(maps.values())
+    return list(maps.values()) + grids
 
 
 def _read_floats(tex):
@@ -651,20 +659,25 @@ def webgl_program(graph, params="uniforms", root=None, width=None, height=None):
         head.append("// Scene parameters (uniforms, with the scene's values):")
         head.extend(_uniform_lines(compiled))
     head.extend(_texture_lines(hfs, params == "constants"))
+    grids = _mesh_grids(graph, compiled)
+    head.extend(_mesh_grid_lines(grids, params == "constants"))
     settings = renderer_mod.settings_source()
     cam = library.read("export/camera.glsl")
     head.append("// Settings and camera uniforms, with the scene's values:")
     for name, gtype in _declarations(settings + cam):
         head.append(f"//   {gtype} {name} = {glsl_literal(gtype, values[name])};")
     source = compiled.source
+    grid_uniforms = {slots[role].name: value for _, grid, slots, _ in grids for role, value in grid.uniforms().items()}
     if params == "constants":
         source = _fold_vec4(source, {h.slots["hf"].name: h.info for h in hfs})
+        source = _fold_vec4(source, grid_uniforms)
     parts = ["\n".join(head), library.read("export/es_precision.glsl"), source, settings,
              library.read("render/raymarch.glsl"), cam, library.read("export/main_webgl.glsl")]
     source = "\n\n".join(p.strip("\n") for p in parts) + "\n"
     table = [(u.name, u.glsl_type, list(u.value)) for u in compiled.uniforms] if params == "uniforms" else []
     if params == "uniforms":
         table += [(h.slots["hf"].name, "vec4", list(h.info)) for h in hfs]
+        table += [(name, "vec4", [float(x) for x in value]) for name, value in grid_uniforms.items()]
     for name, gtype in _declarations(settings + cam):
         v = values[name]
         table.append((name, gtype, list(v) if isinstance(v, tuple) else [v]))
@@ -680,7 +693,7 @@ def html(graph, params="constants", root=None, width=None, height=None, title=No
     # could pass the 224 vectors WebGL 2 promises a fragment shader (the renderer uses a
     # uniform block for this reason).
     source, table, (compiled, _) = webgl_program(graph, params, root, width, height)
-    textures = [{"names": m.names, "width": m.width, "height": m.height, "components": m.components,
+    textures = [{"names": m.names, "width": m.width, "height": m.height, "depth": m.depth, "components": m.components,
                  "data": base64.b64encode(zlib.compress(_float_bytes(m.data), DEFLATE_LEVEL)).decode("ascii")}
                 for m in texture_maps(graph, root, renderer, compiled)]
     scene = {"vertex": library.read("export/vertex_webgl.glsl"), "fragment": source,

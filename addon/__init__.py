@@ -6,6 +6,8 @@
     render/     the render engine (F12, `blender -b`) and the live viewport, with their GL contexts
     operators/  what the user runs: demo scenes, scene files, GLSL export, preview, mesh bake
     api.py      a Blender scene read into a Graph, for the engine, the operators and scripts
+    sdf_objects.py  SDF objects: Empties carrying a tree, whose union (placed by their
+                transforms) is the scene's SDF
 
 Every module that adds something to Blender has register() and unregister(); register() calls
 them in the order of MODULES (the exit hook first, sockets before the nodes that use them, the
@@ -15,15 +17,15 @@ what differs between the Blender lines (4.2's depsgraphs that outlive unregister
 """
 import bpy
 
-from . import compat, handlers, panels, scene_settings, shutdown
+from . import compat, handlers, panels, scene_settings, sdf_objects, shutdown
 from .console import reset as reset_console
 from .node_tree import (add_menu, catalog_nodes, diagnostics, events, groups, object_transform, output,
                         sockets, tree, tree_ops)
-from .operators import bake, demo_scene, export_glsl, preview, scene_files
+from .operators import bake, demo_scene, export_glsl, preview, scene_files, sdf_object
 from .render import engine
 
 MODULES = (shutdown, sockets, tree, catalog_nodes, output, groups, object_transform, add_menu, diagnostics,
-           scene_settings, panels, tree_ops, scene_files, engine, demo_scene, export_glsl, preview, bake,
+           scene_settings, sdf_objects, panels, tree_ops, sdf_object, scene_files, engine, demo_scene, export_glsl, preview, bake,
            handlers)
 _registered = []
 
@@ -39,7 +41,7 @@ def register():
         # Bring trees already in the file up to date. While Blender starts, add-ons register
         # before any file is loaded and bpy.data is restricted; load_post runs for it later.
         if hasattr(bpy.data, "node_groups"):
-            handlers.on_load_post()
+            handlers.refresh_trees()
     except Exception:
         unregister()
         raise

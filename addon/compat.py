@@ -64,19 +64,24 @@ def problem(tree):
 
 
 
+def _holders():
+    """Every scene and object that may point at an SDF tree (scene-level tree, SDF objects)."""
+    return list(bpy.data.scenes) + [o for o in getattr(bpy.data, "objects", ()) if o.type == "EMPTY"]
+
+
 def release_evaluated_trees():
     """Before unregister takes the node types away: no depsgraph keeps a copy of an SDF tree.
-    The scenes stop pointing at their trees (what puts the trees in the depsgraphs), adding and
-    removing a datablock makes the depsgraphs rebuild, each view layer is evaluated. Returns
-    [(scene, tree)] for restore_scene_trees."""
+    The scenes and SDF objects stop pointing at their trees (what puts the trees in the
+    depsgraphs), adding and removing a datablock makes the depsgraphs rebuild, each view layer
+    is evaluated. Returns [(scene or object, tree)] for restore_scene_trees."""
     if not EVALUATED_COPIES_KEEP_TYPES or not hasattr(bpy.data, "scenes"):
         return []  # newer Blender, or Blender starting up (bpy.data is not there yet)
     saved = []
-    for scene in bpy.data.scenes:
-        settings = getattr(scene, "sdf_raymarch", None)
+    for holder in _holders():
+        settings = getattr(holder, "sdf_raymarch", None)
         tree = getattr(settings, "tree", None)
         if tree is not None:
-            saved.append((scene, tree))
+            saved.append((holder, tree))
             settings.tree = None
     if saved:
         bpy.data.node_groups.remove(bpy.data.node_groups.new(".sdf-relations", "ShaderNodeTree"))
@@ -87,13 +92,13 @@ def release_evaluated_trees():
 
 
 def restore_scene_trees(saved):
-    """After unregister: each scene points at its tree again, as stored data (the property is
-    gone with the add-on, and comes back with it)."""
-    for scene, tree in saved:
+    """After unregister: each scene and SDF object points at its tree again, as stored data
+    (the property is gone with the add-on, and comes back with it)."""
+    for holder, tree in saved:
         try:
-            if "sdf_raymarch" in scene.keys():
-                scene["sdf_raymarch"]["tree"] = tree
+            if "sdf_raymarch" in holder.keys():
+                holder["sdf_raymarch"]["tree"] = tree
             else:
-                scene["sdf_raymarch"] = {"tree": tree}
+                holder["sdf_raymarch"] = {"tree": tree}
         except (KeyError, TypeError, ReferenceError) as e:
-            print(f"SDF Raymarch: could not give scene '{scene.name}' its tree back: {e}", flush=True)
+            print(f"SDF Raymarch: could not give '{holder.name}' its tree back: {e}", flush=True)

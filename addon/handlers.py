@@ -1,6 +1,8 @@
 """App handlers: changes that reach no update callback.
 
-- load_post: a file opened; refresh every SDF tree (sockets, dependency lists, problems).
+- load_post: a file opened; a scene-level tree of add-on 0.1.0 becomes an SDF object
+  (sdf_objects.version_file), then every SDF tree is refreshed (sockets, dependency lists,
+  problems).
 - frame_change_post: animated or driven parameters and animated objects have new values.
 - depsgraph_update_post: an object moved (gizmo, Python); trees with Object Transform nodes
   following it are refreshed.
@@ -9,7 +11,7 @@ All persistent (they outlive file loads) and removed by unregister.
 import bpy
 from bpy.app.handlers import persistent
 
-from . import compat, ids
+from . import compat, ids, sdf_objects
 from .console import log_once
 from .node_tree import events
 
@@ -27,14 +29,23 @@ def _is_animated(tree):
     return ad is not None and (ad.action is not None or len(ad.drivers) > 0)
 
 
+def refresh_trees():
+    """Every SDF tree of the file brought up to date (register() runs this for the open file)."""
+    try:
+        for tree in sdf_trees():
+            events.tree_changed(tree)
+    except Exception:
+        log_once("refreshing the SDF trees")
+
+
 @persistent
 def on_load_post(*_args):
     try:
         compat.note_loaded_file()
-        for tree in sdf_trees():
-            events.tree_changed(tree)
+        sdf_objects.version_file()
     except Exception:
         log_once("load_post handler")
+    refresh_trees()
 
 
 def _rendering():

@@ -1,9 +1,9 @@
-"""Panels: the raymarch settings in Properties > Render, and the tree's problems in the node
-editor's sidebar (tab "SDF"). Node parameters themselves show in the sidebar's Node tab, drawn by
+"""Panels: the raymarch settings in Properties > Render, an SDF object's tree and blend in
+Properties > Object, and the tree's problems in the node editor's sidebar (tab "SDF"). Node parameters themselves show in the sidebar's Node tab, drawn by
 each node's draw_buttons_ext."""
 import bpy
 
-from . import ids, scene_settings
+from . import ids, scene_settings, sdf_objects
 
 
 class SDF_PT_render_settings(bpy.types.Panel):
@@ -25,12 +25,13 @@ class SDF_PT_render_settings(bpy.types.Panel):
         layout.use_property_decorate = True
         scene = context.scene
         s = scene.sdf_raymarch
-        layout.prop(s, "tree")
-        if s.tree is not None and s.tree.diag_message:
-            col = layout.column(align=True)
-            col.alert = True
-            for line in s.tree.diag_message.split("\n"):
-                col.label(text=line, icon="ERROR")
+        if s.tree is not None:  # a scene-level tree (add-on 0.1.0, or set by a script)
+            layout.prop(s, "tree", text="Scene Tree")
+            layout.operator("sdf.scene_tree_to_object", icon="OBJECT_DATA")
+            _problems(layout, s.tree)
+        else:
+            n = len(sdf_objects.sdf_objects(scene))
+            layout.label(text=f"{n} SDF object{'s' if n != 1 else ''} (Add > SDF Object)", icon="META_BALL")
         layout.prop(s, "use_scene_lighting")
         sun = scene_settings.find_sun(scene, context.view_layer) if s.use_scene_lighting else None
         sky = scene_settings.world_light(scene.world) if s.use_scene_lighting else None
@@ -47,6 +48,44 @@ class SDF_PT_render_settings(bpy.types.Panel):
             layout.label(text="Sky light from the world", icon="WORLD")
         for name, where in scene_settings.FROM_BLENDER.items():
             layout.label(text=f"{name.title()}: {where}", icon="INFO")
+
+
+def _problems(layout, tree):
+    if tree is not None and tree.diag_message:
+        col = layout.column(align=True)
+        col.alert = True
+        for line in tree.diag_message.split("\n"):
+            col.label(text=line, icon="ERROR")
+
+
+class SDF_PT_object(bpy.types.Panel):
+    """Properties > Object of an empty: the SDF tree it carries and how it joins the others"""
+    bl_idname = "SDF_PT_object"
+    bl_label = "SDF Object"
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "object"
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == "EMPTY"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = True
+        s = context.object.sdf_raymarch
+        row = layout.row(align=True)
+        row.prop(s, "tree")
+        if s.tree is None:
+            row.operator("sdf.new_object_tree", text="", icon="ADD")
+            return
+        layout.prop(s, "blend")
+        row = layout.row()
+        row.active = s.blend in ("SMOOTH_UNION", "SMOOTH_SUBTRACT")
+        row.prop(s, "radius")
+        _problems(layout, s.tree)
 
 
 class SDF_PT_viewport_settings(bpy.types.Panel):
@@ -85,11 +124,18 @@ class SDF_PT_tree(bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         tree = context.space_data.edit_tree
-        scene = context.scene
-        if scene.sdf_raymarch.tree != tree:
-            layout.operator("sdf.use_tree", icon="SCENE_DATA")
+        obj = sdf_objects.active_sdf_object(context)
+        users = [o.name for o in sdf_objects.sdf_objects(context.scene) if o.sdf_raymarch.tree == tree]
+        if context.scene.sdf_raymarch.tree == tree:
+            layout.label(text="The scene's tree", icon="SCENE_DATA")
+        if obj is not None and obj.sdf_raymarch.tree == tree:
+            layout.label(text=f"Carried by '{obj.name}'" + (f" and {len(users) - 1} more" if len(users) > 1 else ""),
+                         icon="CHECKMARK")
         else:
-            layout.label(text="The scene renders this tree", icon="CHECKMARK")
+            if users:
+                layout.label(text=f"Carried by '{users[0]}'" + (f" and {len(users) - 1} more" if len(users) > 1 else ""),
+                             icon="OBJECT_DATA")
+            layout.operator("sdf.use_tree", icon="META_BALL")
         row = layout.row(align=True)
         row.operator("sdf.import_scene", icon="IMPORT")
         row.operator("sdf.export_scene", icon="EXPORT")
@@ -107,5 +153,5 @@ class SDF_PT_tree(bpy.types.Panel):
                 box.label(text=line, icon="ERROR")
 
 
-CLASSES = (SDF_PT_render_settings, SDF_PT_viewport_settings, SDF_PT_tree)
+CLASSES = (SDF_PT_render_settings, SDF_PT_viewport_settings, SDF_PT_object, SDF_PT_tree)
 register, unregister = bpy.utils.register_classes_factory(CLASSES)

@@ -61,7 +61,9 @@ def test_blend_file_keeps_trees_links_params_and_settings(scene, tmp_path):
     assert tuple(tree.nodes["Ball"].color) == pytest.approx((0.9, 0.1, 0.5))
     sc = bpy.context.scene
     s = sc.sdf_raymarch
-    assert s.tree == tree
+    # the scene-level tree came back as an SDF object carrying it (addon/sdf_objects.py)
+    from sdf_raymarch.addon import sdf_objects
+    assert s.tree is None and [o.sdf_raymarch.tree for o in sdf_objects.sdf_objects(sc)] == [tree]
     assert (s.max_steps, s.shadows, s.view, s.ao, s.use_scene_lighting) == (123, "hard", "normal", False, False)
     assert s.epsilon == pytest.approx(0.002)
     assert tuple(s.background) == pytest.approx((0.2, 0.3, 0.4))
@@ -92,7 +94,8 @@ def test_json_export_import_round_trip(scene, tmp_path):
     scene.sdf_raymarch.max_steps = 5
     assert bpy.ops.sdf.import_scene(filepath=str(first)) == {"FINISHED"}
     imported = bpy.data.node_groups["first"]
-    assert scene.sdf_raymarch.tree == imported
+    from sdf_raymarch.addon import sdf_objects
+    assert [o.sdf_raymarch.tree for o in sdf_objects.sdf_objects(scene)] == [imported]  # an SDF object carries it
     assert scene.sdf_raymarch.max_steps == 77  # the file's render section taken in
     assert convert.tree_to_graph(imported)[0].to_dict() == blender_env.REFERENCE_GRAPH
     second = tmp_path / "second.json"

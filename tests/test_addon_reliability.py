@@ -53,10 +53,13 @@ def test_blend_file_from_add_on_0_1_0_opens_with_its_tree(pkg):
     bpy.ops.wm.open_mainfile(filepath=os.path.join(FIXTURES, "addon-0.1.0.blend"))
     # Saved by the oldest supported Blender (tools/make_fixtures.py), so every version reads it.
     assert tuple(bpy.data.version[:2]) == (4, 2)
-    from sdf_raymarch.addon import api
+    from sdf_raymarch.addon import api, sdf_objects
     from sdf_raymarch.sdf_nodes import Graph
     scene = bpy.context.scene
-    tree = scene.sdf_raymarch.tree
+    # its scene-level tree is carried by an SDF object now (tests/test_addon_sdf_objects.py)
+    trees = [o.sdf_raymarch.tree for o in sdf_objects.sdf_objects(scene)]
+    assert scene.sdf_raymarch.tree is None and len(trees) == 1
+    tree = trees[0]
     assert tree is not None and tree.name == "Fixture v0.1.0"
     assert scene.sdf_raymarch.max_steps == 321
     graph, _ = api.scene_graph(scene)

@@ -130,12 +130,21 @@ def test_error_rows_are_drawn(scene):
 
 
 def test_panels_draw(scene):
-    from sdf_raymarch.addon import panels, scene_settings
+    from sdf_raymarch.addon import panels, scene_settings, sdf_objects
     tree = blender_env.build_reference_scene(scene)
     sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
     scene.collection.objects.link(sun)
     ctx = context_for(scene, tree)
     tree.nodes.active = tree.nodes["Crate"]
+    # a scene-level tree (add-on 0.1.0, a script): shown with the button that makes it an object
+    layout = Layout()
+    panels.SDF_PT_render_settings.draw(SimpleNamespace(layout=layout), ctx)
+    props = [name for kind, name in layout.log if kind == "prop"]
+    assert props == ["tree", "use_scene_lighting"] + [p.name for p in scene_settings.settings_params()]
+    assert ("operator", "sdf.scene_tree_to_object") in layout.log
+    assert ("label", "Sun from lamp 'Sun'") in layout.log
+    obj = sdf_objects.version_scene_tree(scene)
+    ctx.object = ctx.active_object = obj
     for cls in panels.CLASSES:
         assert cls.poll(ctx)
         layout = Layout()
@@ -144,8 +153,14 @@ def test_panels_draw(scene):
     layout = Layout()
     panels.SDF_PT_render_settings.draw(SimpleNamespace(layout=layout), ctx)
     props = [name for kind, name in layout.log if kind == "prop"]
-    assert props == ["tree", "use_scene_lighting"] + [p.name for p in scene_settings.settings_params()]
-    assert ("label", "Sun from lamp 'Sun'") in layout.log
+    assert props == ["use_scene_lighting"] + [p.name for p in scene_settings.settings_params()]
+    assert ("label", "1 SDF object (Add > SDF Object)") in layout.log
+    layout = Layout()
+    panels.SDF_PT_object.draw(SimpleNamespace(layout=layout), ctx)
+    assert [name for kind, name in layout.log if kind == "prop"] == ["tree", "blend", "radius"]
+    layout = Layout()
+    panels.SDF_PT_tree.draw(SimpleNamespace(layout=layout), ctx)
+    assert ("label", "Carried by 'Scene'") in layout.log
 
 
 def test_add_menu_lists_categories_and_nodes_in_sdf_trees_only(scene):

@@ -23,7 +23,7 @@ def steps():
     scene.render.resolution_x, scene.render.resolution_y = 64, 36
     scene.render.resolution_percentage = 100
     scene.frame_start, scene.frame_end = 1, 3
-    tree = scene.sdf_raymarch.tree
+    tree = next(o.sdf_raymarch.tree for o in scene.objects if o.type == "EMPTY" and o.sdf_raymarch.tree)  # the demo's SDF object
     ball = next(n for n in tree.nodes if getattr(n, "sdf_type", "") == "sphere")
     ball.sdf_radius = 0.9
     ball.keyframe_insert("sdf_radius", frame=1)

@@ -166,7 +166,7 @@ def steps():
     print("SDF-TEST idle start", flush=True)
     yield 3.0           # nothing changes: nothing may render
     print("SDF-TEST idle end", flush=True)
-    tree = scene.sdf_raymarch.tree
+    tree = next(o.sdf_raymarch.tree for o in scene.objects if o.type == "EMPTY" and o.sdf_raymarch.tree)  # the demo's SDF object
     ball = next(n for n in tree.nodes if getattr(n, "sdf_type", "") == "sphere")
     g.record("radius_before", ball.sdf_radius)
     ball.sdf_radius = ball.sdf_radius * 0.6
@@ -664,7 +664,7 @@ def steps():
         scene = window.scene
         area = g.area("VIEW_3D")
         space = area.spaces.active
-        tree = scene.sdf_raymarch.tree
+        tree = next(o.sdf_raymarch.tree for o in scene.objects if o.type == "EMPTY" and o.sdf_raymarch.tree)  # the demo's SDF object
         kind = rng.choice(["edit"] * 5 + ["view"] * 4 + ["undo", "redo", "shading", "add", "delete", "reload"])
         heavy = False
         if kind == "edit":

@@ -1,4 +1,4 @@
-"""Operators of the node editor: which tree the scene renders, entering groups (Tab, as in
+"""Operators of the node editor: which object carries the tree, entering groups (Tab, as in
 Blender's own groups), adding a group input."""
 import bpy
 
@@ -43,9 +43,9 @@ def _frame(window, areas):
 
 
 class SDF_OT_use_tree(bpy.types.Operator):
-    """Make the tree in this editor the one the scene renders"""
+    """Give the tree in this editor to the active empty (an SDF object), or to a new SDF object at the origin"""
     bl_idname = "sdf.use_tree"
-    bl_label = "Render This Tree"
+    bl_label = "Show This Tree"
     bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
@@ -53,7 +53,17 @@ class SDF_OT_use_tree(bpy.types.Operator):
         return editor_tree(context) is not None
 
     def execute(self, context):
-        context.scene.sdf_raymarch.tree = editor_tree(context)
+        from .. import sdf_objects  # here: sdf_objects reads trees through node_tree
+        tree = editor_tree(context)
+        obj = getattr(context, "active_object", None)
+        if obj is not None and obj.type == "EMPTY":
+            obj.sdf_raymarch.tree = tree
+            sdf_objects.fit_display(obj)
+        else:
+            obj = sdf_objects.new_sdf_object(context.scene, tree, name=tree.name)
+            view_layer = getattr(context, "view_layer", None)
+            if view_layer is not None:
+                view_layer.objects.active = obj
         return {"FINISHED"}
 
 

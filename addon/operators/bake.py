@@ -29,9 +29,15 @@ READABLE = (SceneError, mesh_mod.MeshError, RenderError)  # errors whose str() i
 
 
 def scene_graph(context):
-    """The checked Graph of the scene's chosen SDF tree. Raises SceneError with a readable line
-    (also when the scene has no tree)."""
+    """The checked Graph of the scene's SDF (the union of its visible SDF objects). Raises
+    SceneError with a readable line (also when the scene shows no SDF)."""
     graph, _ = api.scene_graph(context.scene)
+    return graph.check()
+
+
+def active_graph(context):
+    """The checked Graph of the active SDF object alone, placed as in the scene."""
+    graph, _ = api.source_graph(context, "ACTIVE")
     return graph.check()
 
 
@@ -325,6 +331,8 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
         name="Quads", default=False,
         description="Join triangle pairs into quads where the extraction made quads (dual contouring)")
     name: StringProperty(name="Name", default="SDF Bake")
+    source: EnumProperty(name="Bake", items=api.SOURCE_ITEMS, default="SCENE",
+                         description="What to bake: the scene's SDF objects together, or the active one")
 
     _job = None
     _timer = None
@@ -332,6 +340,7 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
     def draw(self, context):
         layout = self.layout
         layout.use_property_split = True
+        layout.prop(self, "source")
         layout.prop(self, "sizing")
         layout.prop(self, "resolution" if self.sizing == "COUNT" else "voxel_size")
         layout.prop(self, "method")
@@ -366,7 +375,7 @@ class SDF_OT_bake_mesh(bpy.types.Operator):
 
     def _start(self, context):
         try:
-            graph = graph_source(context)
+            graph = graph_source(context) if self.source == "SCENE" else active_graph(context)
             bounds = self._bounds()
             resolution = self.resolution
             if self.sizing == "VOXEL":

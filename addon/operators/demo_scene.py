@@ -1,12 +1,12 @@
-"""Add Demo Scene: a demo (sdf_nodes/demos.py) as a Blender scene — its node tree rendered by
-the scene, its camera as the scene camera, its sun and sky as a sun lamp and the world colour,
+"""Add Demo Scene: a demo (sdf_nodes/demos.py) as a Blender scene — its node tree carried by a
+new SDF object at the origin (addon/sdf_objects.py), its camera as the scene camera, its sun and sky as a sun lamp and the world colour,
 its render settings in the SDF Raymarch panel. `make demo` builds the city this way."""
 import bpy
 from mathutils import Matrix, Vector
 
 from ...glsl.render import camera as camera_mod
 from ...sdf_nodes import SceneError, demos, settings
-from .. import ids, scene_settings
+from .. import ids, scene_settings, sdf_objects
 from ..registration import registration
 from ..node_tree import convert, tree_ops
 
@@ -101,12 +101,24 @@ def add_demo(scene, name):
     tree, messages = convert.graph_to_tree(graph, name=demos.by_name(name).title, collapse_rows=DEMO_COLLAPSE_ROWS)
     render = graph.sections.get("render") or {}
     messages += scene_settings.apply_render_section(scene, render)
-    scene.sdf_raymarch.tree = tree
+    obj = sdf_objects.new_sdf_object(scene, tree, name=tree.name)
+    _make_active(scene, obj)
     scene.render.engine = ids.ENGINE
     res = settings.resolve("render", render)["resolution"]
     set_camera(scene, graph.sections.get("camera"), int(res[0]), int(res[1]), graph.focus_bounds())
     set_light(scene, render)
     return tree, messages
+
+
+def _make_active(scene, obj):
+    """The new object selected and active in the window's view layer (when it is this scene's)."""
+    view_layer = getattr(bpy.context, "view_layer", None)
+    if view_layer is None or view_layer not in scene.view_layers[:]:
+        return
+    for o in view_layer.objects.selected:
+        o.select_set(False, view_layer=view_layer)
+    obj.select_set(True, view_layer=view_layer)
+    view_layer.objects.active = obj
 
 
 class SDF_OT_add_demo_scene(bpy.types.Operator):

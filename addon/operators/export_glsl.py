@@ -10,7 +10,7 @@ from bpy_extras.io_utils import ExportHelper
 from ...glsl.export import exporters as export_mod
 from ...glsl.service import client as client_mod
 from ...sdf_nodes import SceneError
-from .. import api
+from .. import api, sdf_objects
 from ..render import service
 from ..console import one_line
 from ..registration import registration
@@ -24,17 +24,20 @@ FORMATS = (
 EXTENSION = {f[0]: f[3] for f in FORMATS}
 
 
-def export_result(context, fmt, params=None, name="scene"):
-    """The export of the scene's tree, with the scene's camera and light, as an
-    export_mod.Export: the text and the files that go beside it (Shadertoy channel images,
-    named after `name`). Relative image paths start from the blend file's folder."""
+def export_result(context, fmt, params=None, name="scene", source="SCENE"):
+    """The export of the scene's SDF (or with source "ACTIVE", the active SDF object's), with
+    the scene's camera and light, as an export_mod.Export: the text and the files that go
+    beside it (Shadertoy channel images, named after `name`). Relative image paths start from
+    the blend file's folder."""
     scene = context.scene
-    graph, _ = api.scene_graph(scene)
+    graph, _ = api.source_graph(context, source)
     options = {"base_dir": bpy.path.abspath("//") or os.getcwd()}
     if params and fmt in ("snippet", "webgl", "html"):
         options["params"] = params
     if fmt == "html":
-        options["title"] = scene.sdf_raymarch.tree.name
+        obj = sdf_objects.active_sdf_object(context) if source == "ACTIVE" else None
+        tree = obj.sdf_raymarch.tree if obj is not None else scene.sdf_raymarch.tree
+        options["title"] = tree.name if tree is not None else scene.name
     try:
         return _in_render_process(graph, fmt, name, options)
     except service.ServiceError as e:
@@ -91,10 +94,12 @@ class _ExportOptions:
         name="Parameters", default="constants",
         items=(("constants", "Constants", "Fold the values into the code"),
                ("uniforms", "Uniforms", "Keep them as named uniforms (snippet and WebGL)")))
+    source: bpy.props.EnumProperty(name="Export", items=api.SOURCE_ITEMS, default="SCENE",
+                                   description="What to export: the scene's SDF objects together, or the active one")
 
 
 class SDF_OT_export_glsl(bpy.types.Operator, ExportHelper, _ExportOptions):
-    """Export the scene's SDF tree as GLSL (snippet, Shadertoy, WebGL) or an HTML viewer"""
+    """Export the scene's SDF objects (or the active one) as GLSL (snippet, Shadertoy, WebGL) or an HTML viewer"""
     bl_idname = "sdf.export_glsl"
     bl_label = "Export GLSL"
     filename_ext = ".glsl"
@@ -114,7 +119,7 @@ class SDF_OT_export_glsl(bpy.types.Operator, ExportHelper, _ExportOptions):
         self.check(context)
         try:
             stem = os.path.splitext(os.path.basename(self.filepath))[0]
-            result = export_result(context, self.format, self.params, stem)
+            result = export_result(context, self.format, self.params, stem, self.source)
             with open(self.filepath, "w", encoding="utf-8") as f:
                 f.write(result.text)
             for name, data in result.files.items():  # beside the shader, as its comments say
@@ -129,13 +134,13 @@ class SDF_OT_export_glsl(bpy.types.Operator, ExportHelper, _ExportOptions):
 
 
 class SDF_OT_copy_glsl(bpy.types.Operator, _ExportOptions):
-    """Copy the scene's SDF tree as GLSL to the clipboard"""
+    """Copy the scene's SDF objects (or the active one) as GLSL to the clipboard"""
     bl_idname = "sdf.copy_glsl"
     bl_label = "Copy GLSL"
 
     def execute(self, context):
         try:
-            result = export_result(context, self.format, self.params)
+            result = export_result(context, self.format, self.params, source=self.source)
         except (SceneError, export_mod.ExportError) as e:
             self.report({"ERROR"}, f"Copy GLSL: {one_line(e)}")
             return {"CANCELLED"}

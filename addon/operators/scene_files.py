@@ -9,7 +9,7 @@ import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ...sdf_nodes import Graph, SceneError
-from .. import ids, scene_settings
+from .. import ids, scene_settings, sdf_objects
 from ..console import log_once, one_line, summary
 from ..node_tree import convert, images
 from ..node_tree import tree_ops
@@ -26,7 +26,8 @@ class SDF_OT_import_scene(bpy.types.Operator, ImportHelper):
     filename_ext = ".json"
     filter_glob: bpy.props.StringProperty(default="*.json", options={"HIDDEN"})
     use_as_scene_tree: bpy.props.BoolProperty(
-        name="Render This Tree", default=True, description="Make the imported tree the one the scene renders")
+        name="As SDF Object", default=True,
+        description="Add an SDF object at the origin carrying the imported tree (the file's scene in world space)")
     use_render_settings: bpy.props.BoolProperty(
         name="Render Settings", default=True, description="Take the file's render section into the scene settings")
 
@@ -43,7 +44,10 @@ class SDF_OT_import_scene(bpy.types.Operator, ImportHelper):
             if self.use_render_settings and isinstance(render, dict):
                 messages += scene_settings.apply_render_section(context.scene, render)
             if self.use_as_scene_tree:
-                context.scene.sdf_raymarch.tree = tree
+                obj = sdf_objects.new_sdf_object(context.scene, tree, name=tree.name,
+                                                 collection=getattr(context, "collection", None))
+                if context.view_layer is not None and obj.name in context.view_layer.objects:
+                    context.view_layer.objects.active = obj
             space = context.space_data
             if space is not None and getattr(space, "tree_type", None) == ids.TREE:
                 space.node_tree = tree
@@ -63,7 +67,7 @@ class SDF_OT_import_scene(bpy.types.Operator, ImportHelper):
 
 
 class SDF_OT_export_scene(bpy.types.Operator, ExportHelper):
-    """Write the SDF tree (the node editor's, else the scene's) as a scene file (.json), packed images beside it"""
+    """Write the SDF tree (the node editor's, else the active SDF object's) as a scene file (.json), packed images beside it"""
     bl_idname = "sdf.export_scene"
     bl_label = "Export SDF Scene (.json)"
 
@@ -73,14 +77,20 @@ class SDF_OT_export_scene(bpy.types.Operator, ExportHelper):
         name="Render Settings", default=True, description="Write the scene's render section")
     use_camera: bpy.props.BoolProperty(
         name="Camera", default=True, description="Write the scene camera as the camera section")
+    source: bpy.props.EnumProperty(
+        name="Export", default="TREE",
+        items=(("TREE", "Tree", "The node editor's tree (else the active SDF object's), in its own space"),
+               ("SCENE", "Scene", "The union of the scene's visible SDF objects, in world space")))
     tree_name: bpy.props.StringProperty(
         name="Tree", default="", options={"HIDDEN", "SKIP_SAVE"},
-        description="Name of the SDF tree to export (default: the node editor's, else the scene's)")
+        description="Name of the SDF tree to export (default: the node editor's, else the active SDF object's)")
 
     def _tree(self, context):
         if self.tree_name:
             return bpy.data.node_groups.get(self.tree_name)
-        return editor_tree(context) or context.scene.sdf_raymarch.tree
+        obj = sdf_objects.active_sdf_object(context)
+        return editor_tree(context) or (obj.sdf_raymarch.tree if obj is not None else None) or \
+            context.scene.sdf_raymarch.tree
 
     def invoke(self, context, event):
         tree = self._tree(context)
@@ -92,9 +102,11 @@ class SDF_OT_export_scene(bpy.types.Operator, ExportHelper):
 
     def execute(self, context):
         tree = self._tree(context)
+        if self.source == "SCENE":
+            return self._export_scene(context)
         if tree is None or tree.bl_idname != ids.TREE:
-            self.report({"ERROR"}, "No SDF tree to export: open one in the node editor or choose the "
-                                   "scene's tree in Render Properties > SDF Raymarch")
+            self.report({"ERROR"}, "No SDF tree to export: open one in the node editor or make an SDF "
+                                   "object active")
             return {"CANCELLED"}
         try:
             graph, node_map = convert.tree_to_graph(tree)
@@ -119,6 +131,32 @@ class SDF_OT_export_scene(bpy.types.Operator, ExportHelper):
             self.report({"WARNING"}, summary(f"Exported '{tree.name}', which has {len(problems)} problem(s)", problems))
         else:
             self.report({"INFO"}, f"Exported '{tree.name}' to {self.filepath}")
+        return {"FINISHED"}
+
+
+    def _export_scene(self, context):
+        from .. import api
+        try:
+            graph, node_map = api.render_graph(context.scene, view_layer=context.view_layer)
+            image_messages = images.export_paths(graph, node_map, self.filepath)
+            if not self.use_render_settings:
+                del graph.sections["render"]
+            camera = scene_settings.camera_section(context.scene) if self.use_camera else {}
+            if camera:
+                graph.sections["camera"] = camera
+            problems = image_messages + [str(p) for p in graph.validate()]
+            graph.save(self.filepath)
+        except OSError as e:
+            self.report({"ERROR"}, one_line(f"Could not write {self.filepath}: {e.strerror or e}"))
+            return {"CANCELLED"}
+        except Exception as e:
+            log_once("exporting a scene file")
+            self.report({"ERROR"}, one_line(f"Could not export the scene: {type(e).__name__}: {e}"))
+            return {"CANCELLED"}
+        if problems:
+            self.report({"WARNING"}, summary(f"Exported the scene, which has {len(problems)} problem(s)", problems))
+        else:
+            self.report({"INFO"}, f"Exported the scene to {self.filepath}")
         return {"FINISHED"}
 
 

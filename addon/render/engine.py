@@ -10,7 +10,7 @@ from ...glsl.render import camera as camera_mod
 from ...glsl.render import renderer as renderer_mod
 from ...glsl.service import client as client_mod
 from ...sdf_nodes import SceneError
-from .. import api, ids
+from .. import api, ids, sdf_objects
 from ..scene_settings import focus_distance
 from . import gl_context, service, viewport
 
@@ -268,8 +268,10 @@ def _prewarm_timer():
 
 
 def prewarm(scene):
-    """Ask the render process to compile the viewport program of scene's tree (no picture)."""
-    if scene is None or scene.render.engine != ids.ENGINE or scene.sdf_raymarch.tree is None:
+    """Ask the render process to compile the viewport program of scene's SDF objects (no picture)."""
+    if scene is None or scene.render.engine != ids.ENGINE:
+        return
+    if scene.sdf_raymarch.tree is None and not sdf_objects.sdf_objects(scene):
         return
     graph = frame_graph(scene, None, preview=True)
     svc = service.get()

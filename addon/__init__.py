@@ -17,7 +17,7 @@ what differs between the Blender lines (4.2's depsgraphs that outlive unregister
 """
 import bpy
 
-from . import compat, handlers, panels, scene_settings, sdf_objects, shutdown
+from . import compat, follow_active, handlers, panels, scene_settings, sdf_objects, shutdown
 from .console import reset as reset_console
 from .node_tree import (add_menu, catalog_nodes, diagnostics, events, groups, object_transform, output,
                         sockets, tree, tree_ops)
@@ -26,7 +26,7 @@ from .render import engine
 
 MODULES = (shutdown, sockets, tree, catalog_nodes, output, groups, object_transform, add_menu, diagnostics,
            scene_settings, sdf_objects, panels, tree_ops, sdf_object, scene_files, engine, demo_scene, export_glsl, preview, bake,
-           handlers)
+           follow_active, handlers)
 _registered = []
 
 

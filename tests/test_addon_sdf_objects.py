@@ -296,3 +296,20 @@ def test_export_and_bake_act_on_the_scene_or_the_active_object(scene, tmp_path):
     bpy.context.view_layer.objects.active = None
     none, _ = api.source_graph(bpy.context, "ACTIVE")
     assert none.validate()[0].message == api.NO_ACTIVE
+
+
+def test_node_editors_follow_the_active_sdf_object(scene):
+    from types import SimpleNamespace
+    from sdf_raymarch.addon import follow_active, ids
+    a = obj(scene, ball_tree("TA"), "A")
+    plain = bpy.data.objects.new("Plain", None)
+
+    def editor(pin=False, tree_type=ids.TREE):
+        space = SimpleNamespace(tree_type=tree_type, pin=pin, node_tree=None)
+        return SimpleNamespace(type="NODE_EDITOR", spaces=SimpleNamespace(active=space), tag_redraw=lambda: None)
+    free, pinned, shader = editor(), editor(pin=True), editor(tree_type="ShaderNodeTree")
+    wm = SimpleNamespace(windows=[SimpleNamespace(screen=SimpleNamespace(areas=[free, pinned, shader]))])
+    assert follow_active.follow(wm, a) == [free.spaces.active]
+    assert free.spaces.active.node_tree == a.sdf_raymarch.tree
+    assert pinned.spaces.active.node_tree is None and shader.spaces.active.node_tree is None
+    assert follow_active.follow(wm, plain) == [] and free.spaces.active.node_tree == a.sdf_raymarch.tree

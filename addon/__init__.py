@@ -22,10 +22,10 @@ from .console import reset as reset_console
 from .node_tree import (add_menu, catalog_nodes, diagnostics, events, groups, object_transform, output,
                         sockets, tree, tree_ops)
 from .operators import bake, demo_scene, export_glsl, preview, scene_files, sdf_object
-from .render import engine
+from .render import engine, scene_draw
 
 MODULES = (shutdown, sockets, tree, catalog_nodes, output, groups, object_transform, add_menu, diagnostics,
-           scene_settings, sdf_objects, panels, tree_ops, sdf_object, scene_files, engine, demo_scene, export_glsl, preview, bake,
+           scene_settings, sdf_objects, panels, tree_ops, sdf_object, scene_files, engine, scene_draw, demo_scene, export_glsl, preview, bake,
            follow_active, handlers)
 _registered = []
 

@@ -71,7 +71,7 @@ class Frame:
     """A picture from the render process as GPU textures on Blender's side: the lattice of
     every stride-th pixel of a full x full_h view, packed (width x height)."""
 
-    def __init__(self, svc, msg, previous=None):
+    def __init__(self, svc, msg, previous=None, depth_msg=None):
         t0 = time.perf_counter()
         w, h = msg["width"], msg["height"]
         self.msg = msg
@@ -81,12 +81,18 @@ class Frame:
         self.full = tuple(msg["full"])
         fmt = os.environ.get("SDF_RAYMARCH_VIEWPORT_FORMAT", "RGBA16F")
         self.color = _texture(svc, msg["seg"], msg["color"], (w, h), fmt, 4 * w * h)
+        self.depth_known = True
         if msg["depth"] is not None:
             self.depth = _texture(svc, msg["seg"], msg["depth"], (w, h), "R32F", w * h)
+        elif depth_msg is not None and (depth_msg["width"], depth_msg["height"]) == (w, h):
+            # the picture that carried this surface's depth was passed over for a newer one
+            self.depth = _texture(svc, depth_msg["seg"], depth_msg["depth"], (w, h), "R32F", w * h)
         elif previous is not None and (previous.width, previous.height) == (w, h):
             self.depth = previous.depth  # samples do not move the surface: the same depth
+            self.depth_known = previous.depth_known
         else:
             self.depth = gpu.types.GPUTexture((w, h), format="R32F")
+            self.depth_known = False  # zeros: drawing it beside meshes would hide them
         self.upload = time.perf_counter() - t0
         self.received = msg.get("received")
         if log_timings():
@@ -209,12 +215,17 @@ def take_events(state, accept=True):
     newer than the one shown; none while paused), give every other back, note statuses and
     errors."""
     svc = service.get()
-    newest = None
+    newest = depth_msg = None  # depth_msg: the newest passed-over picture that carried depth
     for e in svc.events(state.channel):
         kind = e.get("type")
         if kind == "frame":
             if newest is not None:
-                svc.release(newest["seg"])
+                if newest["depth"] is not None and newest["job"] == e["job"]:
+                    if depth_msg is not None:
+                        svc.release(depth_msg["seg"])
+                    depth_msg = newest
+                else:
+                    svc.release(newest["seg"])
             newest = e
         elif kind == "status" and e.get("job") == state.job:
             state.status = e.get("text")
@@ -224,6 +235,14 @@ def take_events(state, accept=True):
         elif kind == "exit":
             state.render_error = f"SDF Raymarch: {e['message']}"
             state.submitted_key = None  # the next draw sends the view to a new process
+    try:
+        _take_newest(state, svc, newest, depth_msg, accept)
+    finally:
+        if depth_msg is not None:
+            svc.release(depth_msg["seg"])
+
+
+def _take_newest(state, svc, newest, depth_msg, accept):
     if newest is None:
         return
     if not accept:  # paused: the last picture stays, whatever was still on its way
@@ -233,8 +252,10 @@ def take_events(state, accept=True):
     if shown is not None and (newest["job"], newest["seq"]) <= (shown.job, shown.seq):
         svc.release(newest["seg"])  # never an older picture after a newer one
         return
+    if depth_msg is not None and depth_msg["job"] != newest["job"]:
+        depth_msg = None
     try:
-        state.frame = Frame(svc, newest, shown)
+        state.frame = Frame(svc, newest, shown, depth_msg)
         state.frames_shown += 1
         state.shown.append((newest["job"], newest["seq"]))
         if newest["job"] == state.job and state.first_shown is None:

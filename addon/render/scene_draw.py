@@ -1,0 +1,233 @@
+"""SDF objects drawn beside Blender's meshes in Solid and Material Preview shading (and Rendered
+with another engine): a draw handler of the 3D view (POST_VIEW), one per Blender session.
+
+Nothing here renders either: as in the SDF engine's own viewport (viewport.py), each 3D view
+region hands the render process its view as a job (newest wins) and draws the newest picture
+that came back, progressive and never waiting. The picture is drawn with its depth written
+and tested against the depth Blender's meshes left (LESS_EQUAL): a mesh in front of an SDF
+hides it and an SDF in front of a mesh hides the mesh; pixels the rays missed are discarded.
+
+The scene's graph (api.render_graph, the union of the visible SDF objects) is read when the
+depsgraph changes (depsgraph_update_post, frame_change_post: a moved, hidden or edited object)
+and kept per scene, so a redraw never reads trees. A view whose scene has no SDF object draws
+nothing and sends nothing.
+
+What is not here yet: Blender's studio lighting (the SDF is lit by the scene's sun and sky as
+in the SDF engine), the selection outline of the SDF's own silhouette, X-ray.
+"""
+import os
+
+import bpy
+import gpu
+from bpy.app.handlers import persistent
+from gpu_extras.batch import batch_for_shader
+
+from ...sdf_nodes import SceneError
+from .. import api, ids, sdf_objects
+from ..console import log_once
+from . import service, viewport
+
+MODES = ("SOLID", "MATERIAL", "RENDERED")
+_handle = None
+_graphs = {}    # scene pointer -> (graph, graph_key, settings) or (None, None, error)
+_states = {}    # region pointer -> viewport.ViewportState
+_pending = set()  # scene pointers whose graph a timer builds
+_shader = None
+
+
+def composite_shader():
+    global _shader
+    if _shader is None:
+        info = gpu.types.GPUShaderCreateInfo()
+        iface = gpu.types.GPUStageInterfaceInfo("sdf_scene_iface")
+        iface.smooth("VEC2", "uv")
+        info.vertex_in(0, "VEC2", "pos")
+        info.vertex_out(iface)
+        info.sampler(0, "FLOAT_2D", "colorTexture")
+        info.sampler(1, "FLOAT_2D", "depthTexture")
+        info.push_constant("VEC4", "projection")
+        info.push_constant("VEC2", "uvScale")
+        info.fragment_out(0, "VEC4", "fragColor")
+        if hasattr(info, "depth_write"):
+            info.depth_write("ANY")
+        info.vertex_source(viewport._load_shader_source("depth_vert.glsl"))
+        info.fragment_source(viewport._load_shader_source("scene_frag.glsl"))
+        _shader = gpu.shader.create_from_info(info)
+    return _shader
+
+
+# --- the scene's graph -----------------------------------------------------------------------------
+
+def _engine_draws(context, space):
+    return space.shading.type == "RENDERED" and context.engine == ids.ENGINE
+
+
+def build(scene, depsgraph=None):
+    """Read `scene`'s SDF objects into the graph the views draw (None when it has none)."""
+    key = scene.as_pointer()
+    if not sdf_objects.sdf_objects(scene) and getattr(scene.sdf_raymarch, "tree", None) is None:
+        _graphs.pop(key, None)
+        return None
+    try:
+        graph, _ = api.render_graph(scene, depsgraph, preview=True)
+        graph.check()
+        entry = (graph, graph.dumps(), dict(graph.sections["render"], samples=1), None)
+    except Exception as e:  # the last good picture stays; the problem is kept with it
+        if not isinstance(e, SceneError):
+            log_once("reading the SDF objects for the viewport")
+        old = _graphs.get(key) or (None, None, None, None)
+        entry = old[:3] + (f"SDF Raymarch: {e}",)
+    _graphs[key] = entry
+    return entry
+
+
+def _build_later(scene):
+    key = scene.as_pointer()
+    if key in _pending:
+        return
+    _pending.add(key)
+    name = scene.name
+
+    def run():
+        _pending.discard(key)
+        sc = bpy.data.scenes.get(name)
+        if sc is not None:
+            try:
+                build(sc, bpy.context.evaluated_depsgraph_get() if bpy.context.scene == sc else None)
+            except Exception:
+                log_once("reading the SDF objects for the viewport")
+            viewport._schedule_redraw()
+        return None
+    bpy.app.timers.register(run, first_interval=0.0)
+
+
+@persistent
+def _on_depsgraph_update(scene, depsgraph=None):
+    try:
+        if _rendering():
+            return
+        if scene.as_pointer() in _graphs or sdf_objects.sdf_objects(scene):
+            build(scene, depsgraph)
+    except Exception:
+        log_once("depsgraph_update_post (SDF objects in the viewport)")
+
+
+@persistent
+def _on_load_post(*_args):
+    _graphs.clear()
+    _forget_states()
+
+
+def _rendering():
+    try:
+        return bpy.app.is_job_running("RENDER")
+    except (AttributeError, TypeError, ValueError):
+        return False
+
+
+# --- drawing ------------------------------------------------------------------------------------
+
+def draw():
+    """The draw handler: send the view, draw the newest picture with its depth."""
+    try:
+        _draw(bpy.context)
+    except Exception:
+        log_once("drawing the SDF objects in the viewport")
+
+
+def _draw(context):
+    space, region, rv3d = context.space_data, context.region, context.region_data
+    if space is None or region is None or rv3d is None or space.shading.type not in MODES:
+        return
+    if _engine_draws(context, space):
+        return
+    scene = context.scene
+    entry = _graphs.get(scene.as_pointer())
+    if entry is None:
+        if sdf_objects.sdf_objects(scene) or scene.sdf_raymarch.tree is not None:
+            _build_later(scene)
+        return
+    graph, key, settings, error = entry
+    state = _states.get(region.as_pointer())
+    if state is None:
+        state = _states[region.as_pointer()] = viewport.ViewportState()
+    if graph is not None and key != state.graph_key:
+        state.graph, state.graph_key, state.settings = graph, key, settings
+    state.error = error
+    vs = viewport.viewport_settings(scene)
+    try:
+        viewport.take_events(state, accept=not vs["pause"])
+        viewport.request_frame(state, context, vs)
+    except service.ServiceError as e:
+        state.render_error = f"SDF Raymarch: {e}"
+    frame = state.frame
+    if frame is not None and frame.depth_known:
+        state.drawn = frame
+    frame = getattr(state, "drawn", None)
+    if frame is not None and state.graph is not None:
+        draw_frame(frame, rv3d)
+    message = state.error or state.render_error
+    if message and os.environ.get("SDF_RAYMARCH_DEBUG"):
+        print(message, flush=True)
+
+
+def draw_frame(frame, rv3d):
+    win = rv3d.window_matrix
+    su, sv = frame.uv_scale
+    shader = composite_shader()
+    batch = batch_for_shader(shader, "TRIS", {"pos": ((-1, -1), (3, -1), (-1, 3))})
+    gpu.state.depth_test_set("LESS_EQUAL")
+    gpu.state.depth_mask_set(True)
+    gpu.state.blend_set("NONE")
+    shader.bind()
+    shader.uniform_sampler("colorTexture", frame.color)
+    shader.uniform_sampler("depthTexture", frame.depth)
+    shader.uniform_float("projection", (win[2][2], win[2][3], win[3][2], win[3][3]))
+    shader.uniform_float("uvScale", (su, sv))
+    batch.draw(shader)
+    gpu.state.depth_mask_set(False)
+    gpu.state.depth_test_set("NONE")
+
+
+def _forget_states():
+    for state in list(_states.values()):
+        try:
+            state.close()
+        except Exception:
+            pass
+    _states.clear()
+
+
+def states():
+    """The per-region viewport states (for tests and the console)."""
+    return dict(_states)
+
+
+HANDLERS = (("depsgraph_update_post", _on_depsgraph_update), ("frame_change_post", _on_depsgraph_update),
+            ("load_post", _on_load_post))
+
+
+def register():
+    global _handle
+    for name, fn in HANDLERS:
+        lst = getattr(bpy.app.handlers, name)
+        if fn not in lst:
+            lst.append(fn)
+    if bpy.app.background:
+        return  # no 3D view to draw in
+    _handle = bpy.types.SpaceView3D.draw_handler_add(draw, (), "WINDOW", "POST_VIEW")
+
+
+def unregister():
+    global _handle
+    if _handle is not None:
+        bpy.types.SpaceView3D.draw_handler_remove(_handle, "WINDOW")
+        _handle = None
+    for name, fn in HANDLERS:
+        lst = getattr(bpy.app.handlers, name)
+        for h in [h for h in lst if h is fn or getattr(h, "__qualname__", None) == fn.__qualname__
+                  and getattr(h, "__module__", None) == fn.__module__]:
+            lst.remove(h)
+    _forget_states()
+    _graphs.clear()
+    _pending.clear()

@@ -4,7 +4,8 @@
                 the catalogue), groups, the Add menu, change events, problems on nodes, and the
                 conversion of a tree to a Graph (convert.py)
     render/     the render engine (F12, `blender -b`) and the live viewport, with their GL contexts
-    operators/  what the user runs: demo scenes, scene files, GLSL export, preview, mesh bake
+    operators/  what the user runs: demo scenes, scene files, GLSL export, preview, mesh bake,
+                SDF objects (Add > SDF Object, click select)
     api.py      a Blender scene read into a Graph, for the engine, the operators and scripts
     sdf_objects.py  SDF objects: Empties carrying a tree, whose union (placed by their
                 transforms) is the scene's SDF
@@ -21,12 +22,12 @@ from . import compat, follow_active, handlers, panels, scene_settings, sdf_objec
 from .console import reset as reset_console
 from .node_tree import (add_menu, catalog_nodes, diagnostics, events, groups, object_transform, output,
                         sockets, tree, tree_ops)
-from .operators import bake, demo_scene, export_glsl, preview, scene_files, sdf_object
+from .operators import bake, demo_scene, export_glsl, preview, scene_files, sdf_object, select_pick
 from .render import engine, scene_draw
 
 MODULES = (shutdown, sockets, tree, catalog_nodes, output, groups, object_transform, add_menu, diagnostics,
            scene_settings, sdf_objects, panels, tree_ops, sdf_object, scene_files, engine, scene_draw, demo_scene, export_glsl, preview, bake,
-           follow_active, handlers)
+           select_pick, follow_active, handlers)
 _registered = []
 
 

@@ -25,6 +25,7 @@ def state():
     node_idnames = [ids.node_idname(n) for n in CATALOG] + [ids.OUTPUT, ids.GROUP, ids.GROUP_INPUT, ids.OBJECT_TRANSFORM]
     kc = bpy.context.window_manager.keyconfigs.addon
     km = kc.keymaps.get("Node Editor") if kc else None
+    view3d = kc.keymaps.get("3D View") if kc else None
     return {
         "tree": bpy.types.NodeTree.bl_rna_get_subclass_py(ids.TREE),
         "tree_attr": getattr(bpy.types, ids.TREE, None),
@@ -35,6 +36,8 @@ def state():
         "panels": [p.bl_idname for p in panels.CLASSES if bpy.types.Panel.bl_rna_get_subclass_py(p.bl_idname)],
         "operators": [o.__name__ for o in scene_files.CLASSES + tree_ops.CLASSES if bpy.types.Operator.bl_rna_get_subclass_py(o.__name__)],
         "scene_prop": hasattr(bpy.types.Scene, "sdf_raymarch"),
+        "object_prop": hasattr(bpy.types.Object, "sdf_raymarch"),
+        "view3d_keys": [k.idname for k in view3d.keymap_items if k.idname.startswith("sdf.")] if view3d else [],
         "menu_draw": [m for m in MENUS if any(ours(f) for f in getattr(bpy.types, m)._dyn_ui_initialize())],
         "handlers": [name for name in ("load_post", "frame_change_post", "depsgraph_update_post")
                      if any(ours(f) for f in getattr(bpy.app.handlers, name))],
@@ -48,14 +51,15 @@ def assert_registered(s):
     assert s["tree"] is not None and s["socket"] is not None
     assert len(s["nodes"]) == len(CATALOG) + 4
     assert s["menus"] and s["panels"] and len(s["operators"]) >= 2
-    assert s["scene_prop"]
+    assert s["scene_prop"] and s["object_prop"]
     assert s["menu_draw"] == list(MENUS)
     assert s["handlers"] == ["load_post", "frame_change_post", "depsgraph_update_post"]
 
 
 def assert_clean(s):
     assert s == {"tree": None, "tree_attr": None, "socket": None, "nodes": [], "menus": [], "panels": [],
-                 "operators": [], "scene_prop": False, "menu_draw": [], "handlers": [], "keys": [],
+                 "operators": [], "scene_prop": False, "object_prop": False, "view3d_keys": [],
+                 "menu_draw": [], "handlers": [], "keys": [],
                  "timers": []}
 
 

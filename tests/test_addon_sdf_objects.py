@@ -313,3 +313,20 @@ def test_node_editors_follow_the_active_sdf_object(scene):
     assert free.spaces.active.node_tree == a.sdf_raymarch.tree
     assert pinned.spaces.active.node_tree is None and shader.spaces.active.node_tree is None
     assert follow_active.follow(wm, plain) == [] and free.spaces.active.node_tree == a.sdf_raymarch.tree
+
+
+def test_a_click_ray_picks_the_nearest_sdf_object_or_the_mesh_in_front(scene):
+    from sdf_raymarch.addon.operators import select_pick
+    a = obj(scene, ball_tree(), "A", (0.0, 2.0, 0.0))
+    b = obj(scene, ball_tree("Small", 0.5), "B", (0.0, 2.0, 3.0), blend="SMOOTH_UNION", radius=0.3)
+    dg = bpy.context.evaluated_depsgraph_get()
+    down = (0.0, 1.0, 0.0)  # from y = -10, along +Y
+    picked, t, mesh_t = select_pick.pick(scene, dg, (0.0, -10.0, 0.0), down)
+    assert picked == a and t == pytest.approx(11.0, abs=1e-3) and mesh_t is None
+    picked, t, _ = select_pick.pick(scene, dg, (0.0, -10.0, 3.0), down)
+    assert picked == b and t == pytest.approx(11.5, abs=1e-3)
+    assert select_pick.pick(scene, dg, (5.0, -10.0, 0.0), down)[0] is None  # a miss
+    bpy.ops.mesh.primitive_cube_add(size=1.0, location=(0.0, 0.0, 0.0))  # in front of A
+    dg = bpy.context.evaluated_depsgraph_get()
+    picked, t, mesh_t = select_pick.pick(scene, dg, (0.0, -10.0, 0.0), down)
+    assert picked == a and mesh_t == pytest.approx(9.5, abs=1e-4) and mesh_t < t  # the mesh wins the click

@@ -3,7 +3,7 @@
 Two red SDF spheres and a grey mesh strip between them in depth: the strip passes in front of
 the far sphere and behind the near one. The screenshot shows the strip over the far sphere, the
 near sphere over the strip, and where the SDF shows, the renderer's own image of that view;
-moving the near sphere with transform.translate moves its picture in the next frames; hiding it
+clicking each sphere selects its object (the strip, nearer, keeps the click for Blender); moving the near sphere with transform.translate moves its picture in the next frames; hiding it
 takes it away.
 """
 import pytest
@@ -94,6 +94,23 @@ def steps():
     graph, _ = sys.modules[PKG + ".addon.api"].render_graph(scene, bpy.context.evaluated_depsgraph_get())
     g.record("graph", json.loads(graph.dumps()))
 
+    # clicking: the operator the left click runs in the 3D view (its keymap item), at a pixel
+    clicks = {}
+    for what, co in (("far_top", (-2.0, 1.2, 0.55)), ("near_centre", (2.0, -1.2, 0.0)),
+                     ("far_behind_strip", (-2.0, 1.2, 0.0)), ("nothing", (0.0, 0.0, 2.5))):
+        v = location_3d_to_region_2d(region, r3d, co)
+        for o in scene.objects:
+            o.select_set(False)
+        bpy.context.view_layer.objects.active = None
+        with bpy.context.temp_override(window=window, area=area, region=region):
+            result = bpy.ops.sdf.select_pick(location=(round(v.x), round(v.y)))
+        active = bpy.context.view_layer.objects.active
+        clicks[what] = [sorted(result), active.name if active else None]
+    g.record("clicks", clicks)
+    kc = bpy.context.window_manager.keyconfigs.addon
+    g.record("click_keys", [(k.type, k.value, k.shift) for k in kc.keymaps["3D View"].keymap_items
+                            if k.idname == "sdf.select_pick"])
+
     near = bpy.data.objects["Near"]
     for o in scene.objects:
         o.select_set(o == near)
@@ -142,6 +159,9 @@ def test_two_sdf_objects_and_a_mesh_in_solid_mode():
     assert red(pts["near_centre"]), pts     # the near sphere in front of the strip
     assert grey(pts["strip"]), pts          # the strip where no sphere is
     assert not red(pts["background"]), pts
+    assert d["clicks"] == {"far_top": [["FINISHED"], "Far"], "near_centre": [["FINISHED"], "Near"],
+                           "far_behind_strip": [["PASS_THROUGH"], None], "nothing": [["PASS_THROUGH"], None]}, d["clicks"]
+    assert sorted(map(tuple, d["click_keys"])) == [("LEFTMOUSE", "CLICK", False), ("LEFTMOUSE", "CLICK", True)]
     moved = read_png(r.screenshots["moved"])
     mp = {k: at(moved, ws, p) for k, p in d["moved_points"].items()}
     assert red(mp["near_centre"]), mp       # transform.translate moved its picture

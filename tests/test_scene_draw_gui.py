@@ -58,6 +58,17 @@ def steps():
         out = tree.nodes.new("SdfOutputNode")
         tree.links.new(ball.outputs[0], out.inputs[0])
         objects.new_sdf_object(scene, tree, name, location=(-2.0 if name == "Far" else 2.0, y, 0.0))
+    # below them, side by side: a grey SDF sphere and a mesh UV sphere of the same size
+    tree = bpy.data.node_groups.new("Grey", "SdfSceneTree")
+    ball = tree.nodes.new("SdfSphereNode")
+    ball.sdf_radius = 0.8
+    ball.sdf_color = (0.8, 0.8, 0.8)  # Solid mode's default material colour
+    out = tree.nodes.new("SdfOutputNode")
+    tree.links.new(ball.outputs[0], out.inputs[0])
+    objects.new_sdf_object(scene, tree, "Grey", location=(-1.5, 0.0, -2.0))
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=0.8, segments=64, ring_count=32, location=(1.5, 0.0, -2.0))
+    bpy.ops.object.shade_smooth()
+    bpy.context.active_object.name = "MeshBall"
     bpy.ops.mesh.primitive_cube_add(size=1.0, location=(0.0, 0.0, 0.0))
     strip = bpy.context.active_object
     strip.name = "Strip"
@@ -87,6 +98,7 @@ def steps():
     g.record("window_size", [window.width, window.height])
     g.record("region", {"x": region.x, "y": region.y, "width": region.width, "height": region.height,
                         "view": [list(r) for r in r3d.view_matrix], "window": [list(r) for r in r3d.window_matrix]})
+    g.record("settings", draw_states()[0].settings)
     g.record("points", {"far_centre": px((-2.0, 1.2, 0.0)), "far_top": px((-2.0, 1.2, 0.55)),
                         "near_centre": px((2.0, -1.2, 0.0)), "strip": px((0.0, 0.0, 0.0)),
                         "background": px((0.0, 0.0, 2.5))})
@@ -125,6 +137,16 @@ def steps():
     yield 0.5
     g.record("converged_3", (yield from wait_for(converged, 120)))
     g.screenshot("hidden")
+    # In an orthographic view every sphere is seen alike, so the two compare point for point.
+    r3d.view_perspective = "ORTHO"
+    yield 0.5
+    g.record("converged_4", (yield from wait_for(converged, 120)))
+    g.screenshot("studio")
+    pairs = {}
+    for name, (dx, dz) in (("centre", (0.0, 0.0)), ("upper_left", (-0.45, 0.45)), ("lower_right", (0.45, -0.45)),
+                           ("left", (-0.65, 0.0)), ("right", (0.65, 0.0)), ("top", (0.0, 0.65))):
+        pairs[name] = [px((-1.5 + dx, -0.8, -2.0 + dz)), px((1.5 + dx, -0.8, -2.0 + dz))]
+    g.record("pairs", pairs)
 
 g.run(steps)
 '''
@@ -134,6 +156,12 @@ def at(img, window_size, p):
     """The screenshot pixel of a window point (Blender's origin is bottom-left)."""
     x, y = round(p[0]), window_size[1] - 1 - round(p[1])
     return img.pixel(x, y)[:3]
+
+
+def patch(img, window_size, p, r=3):
+    """Mean grey level of the (2r+1)² pixels around a window point."""
+    vals = [sum(at(img, window_size, (p[0] + dx, p[1] + dy))) / 3 for dx in range(-r, r + 1) for dy in range(-r, r + 1)]
+    return sum(vals) / len(vals)
 
 
 def red(c):
@@ -150,7 +178,7 @@ def test_two_sdf_objects_and_a_mesh_in_solid_mode():
     assert r.ok, r.summary()
     assert r.python_errors == [], r.summary()
     d = r.data
-    assert d["converged_1"] and d["converged_2"] and d["converged_3"], r.summary()
+    assert d["converged_1"] and d["converged_2"] and d["converged_3"] and d["converged_4"], r.summary()
     ws = d["window_size"]
     shot = read_png(r.screenshots["solid"])
     pts = {k: at(shot, ws, p) for k, p in d["points"].items()}
@@ -162,6 +190,12 @@ def test_two_sdf_objects_and_a_mesh_in_solid_mode():
     assert d["clicks"] == {"far_top": [["FINISHED"], "Far"], "near_centre": [["FINISHED"], "Near"],
                            "far_behind_strip": [["PASS_THROUGH"], None], "nothing": [["PASS_THROUGH"], None]}, d["clicks"]
     assert sorted(map(tuple, d["click_keys"])) == [("LEFTMOUSE", "CLICK", False), ("LEFTMOUSE", "CLICK", True)]
+    # lit like Blender's studio light: an SDF sphere and a mesh sphere side by side look alike
+    studio = read_png(r.screenshots["studio"])
+    for name, (sdf_p, mesh_p) in d["pairs"].items():
+        a, b = patch(studio, ws, sdf_p), patch(studio, ws, mesh_p)
+        print(f"studio light {name}: SDF {a:.0f}, mesh {b:.0f}")
+        assert abs(a - b) < 40, (name, a, b)
     moved = read_png(r.screenshots["moved"])
     mp = {k: at(moved, ws, p) for k, p in d["moved_points"].items()}
     assert red(mp["near_centre"]), mp       # transform.translate moved its picture
@@ -177,6 +211,7 @@ def test_two_sdf_objects_and_a_mesh_in_solid_mode():
     from sdf_nodes import Graph
     from test_viewport import compare, crop_region, reference
     graph = Graph.from_dict(d["graph"])
+    graph.sections["render"] = dict(d["settings"])  # Solid mode's light, as the view drew it
     view = dict(d["region"])
     ref, hit = reference(graph, view)
     region = crop_region(shot, view, ws)

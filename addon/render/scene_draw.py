@@ -12,8 +12,10 @@ depsgraph changes (depsgraph_update_post, frame_change_post: a moved, hidden or 
 and kept per scene, so a redraw never reads trees. A view whose scene has no SDF object draws
 nothing and sends nothing.
 
-What is not here yet: Blender's studio lighting (the SDF is lit by the scene's sun and sky as
-in the SDF engine), the selection outline of the SDF's own silhouette, X-ray.
+In Solid shading the SDF is lit as Solid mode lights meshes, from the view (studio_settings);
+in Material Preview and Rendered by the scene's sun and world, as in the SDF engine. What is
+not here yet: Blender's own studio light files and matcaps, the selection outline of the SDF's
+silhouette (the empty's cube is outlined), X-ray.
 """
 import os
 
@@ -151,8 +153,10 @@ def _draw(context):
     state = _states.get(region.as_pointer())
     if state is None:
         state = _states[region.as_pointer()] = viewport.ViewportState()
-    if graph is not None and key != state.graph_key:
-        state.graph, state.graph_key, state.settings = graph, key, settings
+    lit = studio_settings(settings, rv3d) if space.shading.type == "SOLID" and settings is not None else settings
+    if graph is not None and (key != state.graph_key or lit != state.settings):
+        state.graph, state.graph_key, state.settings = graph, key, lit
+        state.submitted_key = None  # new light: the view again
     state.error = error
     vs = viewport.viewport_settings(scene)
     try:
@@ -169,6 +173,25 @@ def _draw(context):
     message = state.error or state.render_error
     if message and os.environ.get("SDF_RAYMARCH_DEBUG"):
         print(message, flush=True)
+
+
+# Solid shading lights every object the same way, from the view (Blender's studio lights turn
+# with it): a key light above and to the left of the viewer and an even fill, no shadows and no
+# ambient occlusion (Solid's own defaults), matched by eye and by the real-window test against a
+# mesh sphere under the default studio light (four points on the sphere, fitted).
+STUDIO_KEY = (-0.348, 0.386, 0.854)  # view space: x right, y up, z toward the viewer
+STUDIO_KEY_STRENGTH = 0.44
+STUDIO_FILL_STRENGTH = 0.08
+
+
+def studio_settings(settings, rv3d):
+    """The render settings with Solid mode's light: the key light turned with the view."""
+    from mathutils import Vector
+    to_world = rv3d.view_matrix.to_3x3().inverted()
+    key = (to_world @ Vector(STUDIO_KEY)).normalized()
+    return dict(settings, sun_direction=[float(v) for v in key], sun_color=[1.0, 1.0, 1.0],
+                sun_strength=STUDIO_KEY_STRENGTH, sky_color=[1.0, 1.0, 1.0], sky_strength=STUDIO_FILL_STRENGTH,
+                shadows="off", ao=False)
 
 
 def draw_frame(frame, rv3d):

@@ -87,7 +87,7 @@ class Frame:
         elif depth_msg is not None and (depth_msg["width"], depth_msg["height"]) == (w, h):
             # the picture that carried this surface's depth was passed over for a newer one
             self.depth = _texture(svc, depth_msg["seg"], depth_msg["depth"], (w, h), "R32F", w * h)
-        elif previous is not None and (previous.width, previous.height) == (w, h):
+        elif previous is not None and (previous.width, previous.height) == (w, h) and previous.job == self.job:
             self.depth = previous.depth  # samples do not move the surface: the same depth
             self.depth_known = previous.depth_known
         else:

@@ -103,10 +103,27 @@ def _build_later(scene):
     bpy.app.timers.register(run, first_interval=0.0)
 
 
+def _shown(scene):
+    """Whether a 3D view of `scene` draws SDF objects through this module now."""
+    for window in bpy.context.window_manager.windows:
+        if window.scene != scene:
+            continue
+        for area in window.screen.areas:
+            if area.type != "VIEW_3D":
+                continue
+            shading = area.spaces.active.shading.type
+            if shading in MODES and not (shading == "RENDERED" and scene.render.engine == ids.ENGINE):
+                return True
+    return False
+
+
 @persistent
 def _on_depsgraph_update(scene, depsgraph=None):
     try:
         if _rendering():
+            return
+        if not _shown(scene):
+            _graphs.pop(scene.as_pointer(), None)  # read again when a view shows it
             return
         if scene.as_pointer() in _graphs or sdf_objects.sdf_objects(scene):
             build(scene, depsgraph)
@@ -232,12 +249,12 @@ HANDLERS = (("depsgraph_update_post", _on_depsgraph_update), ("frame_change_post
 
 def register():
     global _handle
+    if bpy.app.background:
+        return  # no 3D view to draw in
     for name, fn in HANDLERS:
         lst = getattr(bpy.app.handlers, name)
         if fn not in lst:
             lst.append(fn)
-    if bpy.app.background:
-        return  # no 3D view to draw in
     _handle = bpy.types.SpaceView3D.draw_handler_add(draw, (), "WINDOW", "POST_VIEW")
 
 

@@ -237,3 +237,26 @@ def test_renders_run_in_the_render_process_and_unregister_stops_it(scene, tmp_pa
         assert [t.name for t in threading.enumerate() if t.name.startswith("sdf")] == []
     finally:
         sdf_raymarch.register()
+
+
+def test_f12_renders_the_sdf_objects_it_shows(scene, tmp_path):
+    """A final render reads its own depsgraph: a keyframed SDF object at the frame's place, one
+    hidden from renders (hide_render) left out though the viewport shows it."""
+    from sdf_raymarch.addon import sdf_objects
+    tree = demo(scene, "seed_box")
+    box = next(o for o in scene.objects if sdf_objects.is_sdf_object(o))
+    alone = read(render_to(scene, tmp_path / "alone.png"))
+    extra = sdf_objects.new_sdf_object(scene, tree, "Extra", location=(1.5, 0.0, 1.5))
+    both = read(render_to(scene, tmp_path / "both.png"))
+    assert diff(alone, both)[0] > 2.0
+    extra.hide_render = True
+    assert diff(alone, read(render_to(scene, tmp_path / "hidden.png")))[0] < 0.01
+    extra.hide_render = False
+    box.location = (0.0, 0.0, 0.0)
+    box.keyframe_insert("location", frame=1)
+    box.location = (0.0, 0.0, 9.0)  # out of the picture at frame 5
+    box.keyframe_insert("location", frame=5)
+    scene.frame_set(5)
+    moved = read(render_to(scene, tmp_path / "moved.png"))
+    cli, _ = cli_render(scene, tmp_path)  # the union as the scene's graph reads it at frame 5
+    assert diff(moved, cli)[0] < 1.0 and diff(moved, both)[0] > 2.0

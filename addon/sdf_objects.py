@@ -17,7 +17,7 @@ import bpy
 
 from ..sdf_nodes import Problem, compose
 from . import ids
-from .node_tree import convert
+from .node_tree import convert, events
 from .node_tree.properties import f32
 
 BLEND_ITEMS = [
@@ -245,15 +245,47 @@ def version_file():
     return [o for o in (version_scene_tree(sc) for sc in bpy.data.scenes) if o is not None]
 
 
+# --- keeping the empties' cubes around their trees ----------------------------------------------
+
+_refit = set()  # names of trees changed since the last refit
+
+
+def _on_tree_changed(tree):
+    """A tree changed: refit the cubes of the SDF objects carrying it, soon (a timer, so no
+    object is written from inside Blender's tree update)."""
+    _refit.add(tree.name)
+    if not bpy.app.timers.is_registered(_refit_timer):
+        bpy.app.timers.register(_refit_timer, first_interval=0.5)
+
+
+def _refit_timer():
+    names, _ = set(_refit), _refit.clear()
+    try:
+        for obj in bpy.data.objects:
+            tree = getattr(getattr(obj, "sdf_raymarch", None), "tree", None)
+            if obj.type == "EMPTY" and tree is not None and tree.name in names and \
+                    obj.empty_display_type in ("CUBE", "SPHERE"):
+                fit_display(obj)
+    except (ReferenceError, RuntimeError, AttributeError):
+        pass
+    return None
+
+
 CLASSES = (SdfObjectSettings,)
 
 
 def register():
     bpy.utils.register_class(SdfObjectSettings)
     bpy.types.Object.sdf_raymarch = bpy.props.PointerProperty(type=SdfObjectSettings)
+    if not bpy.app.background:
+        events.subscribe(_on_tree_changed)
 
 
 def unregister():
+    events.unsubscribe(_on_tree_changed)
+    if bpy.app.timers.is_registered(_refit_timer):
+        bpy.app.timers.unregister(_refit_timer)
+    _refit.clear()
     if hasattr(bpy.types.Object, "sdf_raymarch"):
         del bpy.types.Object.sdf_raymarch
     bpy.utils.unregister_class(SdfObjectSettings)

@@ -330,3 +330,14 @@ def test_a_click_ray_picks_the_nearest_sdf_object_or_the_mesh_in_front(scene):
     dg = bpy.context.evaluated_depsgraph_get()
     picked, t, mesh_t = select_pick.pick(scene, dg, (0.0, -10.0, 0.0), down)
     assert picked == a and mesh_t == pytest.approx(9.5, abs=1e-4) and mesh_t < t  # the mesh wins the click
+
+
+def test_the_empty_cube_follows_its_trees_bounds(scene):
+    from sdf_raymarch.addon import sdf_objects
+    tree = ball_tree(radius=1.0)
+    o = obj(scene, tree, "Ball")
+    assert o.empty_display_type == "CUBE" and o.empty_display_size == pytest.approx(1.0)
+    tree.nodes["Sphere"].sdf_radius = 2.5
+    sdf_objects._refit.add(tree.name)  # what a tree change queues (a timer runs it in the UI)
+    sdf_objects._refit_timer()
+    assert o.empty_display_size == pytest.approx(2.5)

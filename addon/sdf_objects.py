@@ -14,6 +14,7 @@ an SDF object (version_scene_tree, from the load_post handler).
     parts, node_map = scene_parts(scene, depsgraph)   # what api.render_graph composes
 """
 import bpy
+from mathutils import Matrix
 
 from ..sdf_nodes import Problem, compose
 from . import ids
@@ -65,16 +66,64 @@ def active_sdf_object(context):
 
 # --- placement ------------------------------------------------------------------------------------
 
+MIRRORED = ("it is mirrored or flattened (a negative or zero scale); an SDF object cannot be drawn "
+            "that way: give it a positive scale")
+
+
 def placement(matrix):
     """(`transform` params for a world matrix, problem message or None). Location, Euler XYZ
-    rotation and scale, as the Object Transform node reads an object."""
+    rotation and scale, as the Object Transform node reads an object; a matrix with shear (a
+    rotated child of a non-uniformly scaled parent) as U·Σ·Vᵀ (its singular value
+    decomposition): the transform's rotation U and scale Σ, and "pre_rotation" Vᵀ, which the
+    tree turns by first (compose.py puts a rotate node under the transform)."""
     loc, rot, scale = matrix.decompose()
-    if matrix.to_3x3().determinant() <= 0.0 or min(scale) <= 0.0:
-        return None, ("it is mirrored or flattened (a negative or zero scale); an SDF object cannot "
-                      "be drawn that way: give it a positive scale")
-    euler = rot.to_euler("XYZ")
-    return ({"location": [f32(x) for x in loc], "rotation": [f32(x) for x in euler],
-             "scale": [f32(x) for x in scale]}, None)
+    m3 = matrix.to_3x3()
+    if m3.determinant() <= 1e-18 or min(scale) <= 0.0:
+        return None, MIRRORED
+    params = {"location": [f32(x) for x in loc], "rotation": [f32(x) for x in rot.to_euler("XYZ")],
+              "scale": [f32(x) for x in scale]}
+    recomposed = rot.to_matrix() @ Matrix.Diagonal(scale)
+    size = max(abs(v) for row in m3 for v in row)
+    if max(abs(recomposed[i][j] - m3[i][j]) for i in range(3) for j in range(3)) <= 1e-6 * size:
+        return params, None
+    u, sigma, v = _svd(m3)
+    params["rotation"] = [f32(x) for x in u.to_euler("XYZ")]
+    params["scale"] = [f32(x) for x in sigma]
+    params["pre_rotation"] = [f32(x) for x in v.transposed().to_euler("XYZ")]
+    return params, None
+
+
+def _svd(m):
+    """(U, [σ1, σ2, σ3], V) with m = U·diag(σ)·Vᵀ, U and V rotations (det +1; m's own
+    determinant is positive): Jacobi's method on mᵀm for V and σ², then U = m·V·Σ⁻¹."""
+    a = [[sum(m[k][i] * m[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+    v = [[1.0 if i == j else 0.0 for j in range(3)] for i in range(3)]
+    for _ in range(50):
+        off = sum(a[i][j] ** 2 for i in range(3) for j in range(3) if i != j)
+        if off < 1e-30:
+            break
+        for p, q in ((0, 1), (0, 2), (1, 2)):
+            if abs(a[p][q]) < 1e-300:
+                continue
+            theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q])
+            t = (1.0 if theta >= 0 else -1.0) / (abs(theta) + (theta * theta + 1.0) ** 0.5)
+            c = 1.0 / (t * t + 1.0) ** 0.5
+            s = t * c
+            for k in range(3):  # a <- a·J
+                akp, akq = a[k][p], a[k][q]
+                a[k][p], a[k][q] = c * akp - s * akq, s * akp + c * akq
+            for k in range(3):  # a <- Jᵀ·a
+                apk, aqk = a[p][k], a[q][k]
+                a[p][k], a[q][k] = c * apk - s * aqk, s * apk + c * aqk
+            for k in range(3):  # v <- v·J
+                vkp, vkq = v[k][p], v[k][q]
+                v[k][p], v[k][q] = c * vkp - s * vkq, s * vkp + c * vkq
+    sigma = [max(a[i][i], 0.0) ** 0.5 for i in range(3)]
+    V = Matrix(v)
+    if V.determinant() < 0.0:
+        V.col[2] = -V.col[2]
+    U = m @ V @ Matrix.Diagonal([1.0 / x for x in sigma])
+    return U.normalized(), sigma, V
 
 
 def _depsgraph(scene, view_layer=None):

@@ -34,13 +34,15 @@ IDENTITY = {"location": [0.0, 0.0, 0.0], "rotation": [0.0, 0.0, 0.0], "scale": [
 class Part:
     name: str                          # the object's name (unique among the parts)
     graph: Graph                       # its tree, in object space
-    placement: Optional[dict] = None   # `transform` params; None or the identity: left as it is
+    placement: Optional[dict] = None   # `transform` params (and "pre_rotation", an Euler XYZ
+    #                                    rotation applied first, for a sheared matrix); None or the identity: as it is
     blend: str = UNION
     radius: float = 0.0                # blend radius of SMOOTH_UNION / SMOOTH_SUBTRACT
 
 
 def is_identity(placement):
-    return placement is None or all(list(placement.get(k, v)) == v for k, v in IDENTITY.items())
+    return placement is None or (placement.get("pre_rotation") is None and
+                                 all(list(placement.get(k, v)) == v for k, v in IDENTITY.items()))
 
 
 def compose(parts, sections=None):
@@ -70,9 +72,14 @@ def compose(parts, sections=None):
         if root is None and several and not part.graph._load_problems:
             out.add_problem(Problem(None, f"SDF object '{part.name}': its tree shows nothing"))
         if root is not None and not is_identity(part.placement):
+            params = {k: list(v) for k, v in part.placement.items() if k != "pre_rotation"}
+            if part.placement.get("pre_rotation") is not None:  # a sheared matrix: U·Σ·Vᵀ, Vᵀ first
+                rid = _unique(out, part.name + SEPARATOR + "shear")
+                out.nodes[rid] = Node("rotate", {"rotation": list(part.placement["pre_rotation"])}, {"shape": root},
+                                      None)
+                root = rid
             tid = _unique(out, part.name)
-            out.nodes[tid] = Node("transform", {k: list(v) for k, v in part.placement.items()}, {"shape": root},
-                                  f"SDF object {part.name}")
+            out.nodes[tid] = Node("transform", params, {"shape": root}, f"SDF object {part.name}")
             root = tid
         placed.append((part, root))
     adds = [(p, r) for p, r in placed if p.blend not in (SUBTRACT, SMOOTH_SUBTRACT)]

@@ -341,3 +341,32 @@ def test_the_empty_cube_follows_its_trees_bounds(scene):
     sdf_objects._refit.add(tree.name)  # what a tree change queues (a timer runs it in the UI)
     sdf_objects._refit_timer()
     assert o.empty_display_size == pytest.approx(2.5)
+
+
+def test_a_sheared_world_matrix_is_placed_exactly_and_stays_a_bound(scene):
+    """A rotated child of a non-uniformly scaled parent: its world matrix shears the tree."""
+    from mathutils import Matrix, Vector
+    parent = bpy.data.objects.new("Stretch", None)
+    scene.collection.objects.link(parent)
+    parent.scale = (2.0, 1.0, 0.7)
+    child = obj(scene, ball_tree(), "Child", (0.5, 0.0, 0.0))
+    child.parent = parent
+    child.rotation_euler = (0.3, 0.2, math.pi / 4)
+    bpy.context.view_layer.update()
+    m = child.matrix_world.copy()
+    loc, rot, scale = m.decompose()
+    assert (rot.to_matrix() @ Matrix.Diagonal(scale) - m.to_3x3()).median_scale > 1e-3  # really sheared
+    graph, ev = field(scene)
+    import random
+    rng = random.Random(1)
+    surface = []
+    for _ in range(3000):
+        x = Vector((rng.gauss(0, 1), rng.gauss(0, 1), rng.gauss(0, 1))).normalized()
+        surface.append(m @ x)
+    for p in surface[:200]:
+        assert abs(ev.distance(tuple(p))) < 1e-4  # the image of the unit sphere is the surface
+    assert ev.distance(tuple(m.translation)) < 0.0
+    for _ in range(100):
+        p = m.translation + Vector((rng.uniform(-4, 4), rng.uniform(-4, 4), rng.uniform(-4, 4)))
+        near = min((p - q).length for q in surface)
+        assert ev.distance(tuple(p)) <= near + 0.02, p  # never more than the distance

@@ -198,9 +198,12 @@ def scene_parts(scene, depsgraph=None, view_layer=None, preview=False, only=None
     else:
         dg = depsgraph
     if tree is not None:
-        found.append((tree.name, tree, None, compose.UNION, 0.0, dg))
+        taken, name, n = {f[0] for f in found}, tree.name, 2
+        while name in taken:  # an SDF object named after the scene's tree (versioned ones are)
+            name, n = f"{tree.name}~{n}", n + 1
+        found.append((name, tree, None, compose.UNION, 0.0, dg))
     graphs = {}
-    parts, node_map = [], convert.NodeMap()
+    parts, maps = [], []
     previewing = []
     for name, tree, matrix, blend, radius, dg in found:
         key = tree.as_pointer()
@@ -218,12 +221,16 @@ def scene_parts(scene, depsgraph=None, view_layer=None, preview=False, only=None
             graph = graph.copy()
             graph.add_problem(Problem(None, problem))
         parts.append(compose.Part(name, graph, params, blend, float(radius)))
+        maps.append(nm)
         previewing.append(root is not None)
-        prefix = name + compose.SEPARATOR
-        for k, v in nm.items():
-            node_map[(prefix if len(found) > 1 else "") + k] = v
     if any(previewing):
-        parts = [p for p, shown in zip(parts, previewing) if shown]
+        kept = [i for i, shown in enumerate(previewing) if shown]
+        parts, maps = [parts[i] for i in kept], [maps[i] for i in kept]
+    node_map = convert.NodeMap()  # ids as compose.compose gives them
+    for part, nm in zip(parts, maps):
+        prefix = part.name + compose.SEPARATOR if len(parts) > 1 else ""
+        for k, v in nm.items():
+            node_map[prefix + k] = v
     return parts, node_map
 
 

@@ -370,3 +370,15 @@ def test_a_sheared_world_matrix_is_placed_exactly_and_stays_a_bound(scene):
         p = m.translation + Vector((rng.uniform(-4, 4), rng.uniform(-4, 4), rng.uniform(-4, 4)))
         near = min((p - q).length for q in surface)
         assert ev.distance(tuple(p)) <= near + 0.02, p  # never more than the distance
+
+
+def test_a_scene_tree_beside_an_object_of_its_name_keeps_both(scene):
+    from sdf_raymarch.addon import api
+    tree = ball_tree("Same")
+    obj(scene, tree, "Same", (3.0, 0.0, 0.0))
+    scene.sdf_raymarch.tree = tree  # a script's scene-level tree beside it
+    graph, node_map = api.render_graph(scene)
+    assert {"Same/Sphere", "Same~2/Sphere"} <= set(graph.nodes) and set(node_map) >= {"Same/Sphere", "Same~2/Sphere"}
+    from sdf_raymarch.sdf_nodes.evaluate import Evaluator
+    ev = Evaluator(graph.check())
+    assert ev.distance((3.0, 0.0, 0.0)) == pytest.approx(-1.0) and ev.distance((0.0, 0.0, 0.0)) == pytest.approx(-1.0)

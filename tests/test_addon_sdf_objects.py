@@ -382,3 +382,31 @@ def test_a_scene_tree_beside_an_object_of_its_name_keeps_both(scene):
     from sdf_raymarch.sdf_nodes.evaluate import Evaluator
     ev = Evaluator(graph.check())
     assert ev.distance((3.0, 0.0, 0.0)) == pytest.approx(-1.0) and ev.distance((0.0, 0.0, 0.0)) == pytest.approx(-1.0)
+
+
+def test_the_viewports_graph_and_solid_light(scene):
+    """What the Solid-mode draw handler keeps per scene (addon/render/scene_draw.py): the
+    union read at a depsgraph update, the last good one kept with the problem, and the studio
+    light turned with the view."""
+    from types import SimpleNamespace
+    from mathutils import Matrix
+    from sdf_raymarch.addon.render import scene_draw
+    assert scene_draw.build(scene) is None  # no SDF object: nothing to draw
+    tree = ball_tree()
+    obj(scene, tree, "A")
+    b = obj(scene, tree, "B", (3.0, 0.0, 0.0))
+    graph, key, settings, error = scene_draw.build(scene, bpy.context.evaluated_depsgraph_get())
+    assert error is None and {"A/Sphere", "B/Sphere"} <= set(graph.nodes) and settings["samples"] == 1
+    b.hide_set(True)
+    graph2, key2, _, _ = scene_draw.build(scene, bpy.context.evaluated_depsgraph_get())
+    assert key2 != key and not any(k.startswith("B") for k in graph2.nodes)
+    tree.nodes["Sphere"].sdf_radius = -1.0  # a bad value: the last good graph stays, with the problem
+    graph3, key3, _, error = scene_draw.build(scene, bpy.context.evaluated_depsgraph_get())
+    assert key3 == key2 and "radius" in error
+    view = SimpleNamespace(view_matrix=Matrix.Rotation(0.5, 4, "Z"))
+    lit = scene_draw.studio_settings(settings, view)
+    assert lit["shadows"] == "off" and lit["ao"] is False and lit["sun_color"] == [1.0, 1.0, 1.0]
+    from mathutils import Vector
+    key_view = view.view_matrix.to_3x3() @ Vector(lit["sun_direction"])
+    assert tuple(key_view) == pytest.approx(tuple(Vector(scene_draw.STUDIO_KEY).normalized()), abs=1e-6)
+    scene_draw._graphs.clear()

@@ -150,7 +150,10 @@ def steps():
     scene = window.scene
     area, space = setup_view(scene, "seed_subtraction")
     for obj in scene.objects:  # the demo's camera and sun: only the grid should overlay
-        obj.hide_set(True)
+        if obj.type == "EMPTY":  # the demo's SDF object stays, its empty drawn as nothing
+            obj.empty_display_type, obj.empty_display_size = "PLAIN_AXES", 0.0001
+        else:
+            obj.hide_set(True)
     space.shading.type = "RENDERED"
     r3d = space.region_3d
     r3d.view_perspective = "PERSP"
@@ -448,7 +451,10 @@ def steps():
     scene = window.scene
     area, space = setup_view(scene, "building")
     for obj in scene.objects:
-        obj.hide_set(True)
+        if obj.type == "EMPTY":  # the demo's SDF object stays, its empty drawn as nothing
+            obj.empty_display_type, obj.empty_display_size = "PLAIN_AXES", 0.0001
+        else:
+            obj.hide_set(True)
     r3d = space.region_3d
     r3d.view_perspective = "PERSP"
     space.shading.type = "RENDERED"
@@ -645,7 +651,10 @@ def steps():
     scene = window.scene
     area, space = setup_view(scene, "seed_more_booleans")
     for obj in scene.objects:
-        obj.hide_set(True)
+        if obj.type == "EMPTY":  # the demo's SDF object stays, its empty drawn as nothing
+            obj.empty_display_type, obj.empty_display_size = "PLAIN_AXES", 0.0001
+        else:
+            obj.hide_set(True)
     path = os.path.join(g.SESSION_DIR, "random.blend")
     bpy.ops.wm.save_as_mainfile(filepath=path)
     bpy.ops.wm.revert_mainfile()  # undo starts here: never back to before the demo was added

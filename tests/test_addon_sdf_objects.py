@@ -403,6 +403,9 @@ def test_the_viewports_graph_and_solid_light(scene):
     tree.nodes["Sphere"].sdf_radius = -1.0  # a bad value: the last good graph stays, with the problem
     graph3, key3, _, error = scene_draw.build(scene, bpy.context.evaluated_depsgraph_get())
     assert key3 == key2 and "radius" in error
+    for o in (bpy.data.objects["A"], b):  # every SDF object hidden: nothing to draw, no old picture
+        o.hide_set(True)
+    assert scene_draw.build(scene, bpy.context.evaluated_depsgraph_get()) == (None, None, None, None)
     view = SimpleNamespace(view_matrix=Matrix.Rotation(0.5, 4, "Z"))
     lit = scene_draw.studio_settings(settings, view)
     assert lit["shadows"] == "off" and lit["ao"] is False and lit["sun_color"] == [1.0, 1.0, 1.0]

@@ -24,7 +24,7 @@ import gpu
 from bpy.app.handlers import persistent
 from gpu_extras.batch import batch_for_shader
 
-from ...sdf_nodes import SceneError
+from ...sdf_nodes import SceneError, compose
 from .. import api, ids, sdf_objects
 from ..console import log_once
 from . import service, viewport
@@ -77,8 +77,12 @@ def build(scene, depsgraph=None):
     except Exception as e:  # the last good picture stays; the problem is kept with it
         if not isinstance(e, SceneError):
             log_once("reading the SDF objects for the viewport")
-        old = _graphs.get(key) or (None, None, None, None)
-        entry = old[:3] + (f"SDF Raymarch: {e}",)
+        problems = getattr(e, "problems", None) or []
+        if problems and problems[0].message == compose.NOTHING:
+            entry = (None, None, None, None)  # every SDF object hidden: nothing to draw
+        else:
+            old = _graphs.get(key) or (None, None, None, None)
+            entry = old[:3] + (f"SDF Raymarch: {e}",)
     _graphs[key] = entry
     return entry
 
@@ -167,6 +171,8 @@ def _draw(context):
             _build_later(scene)
         return
     graph, key, settings, error = entry
+    if graph is None and error is None:
+        return  # no SDF object shows (all hidden)
     state = _states.get(region.as_pointer())
     if state is None:
         state = _states[region.as_pointer()] = viewport.ViewportState()

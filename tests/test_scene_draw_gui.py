@@ -123,14 +123,6 @@ def steps():
     g.record("click_keys", [(k.type, k.value, k.shift) for k in kc.keymaps["3D View"].keymap_items
                             if k.idname == "sdf.select_pick"])
 
-    # Material Preview: the same occlusion against EEVEE's meshes
-    space.shading.type = "MATERIAL"
-    yield 1.0
-    g.record("converged_material", (yield from wait_for(converged, 120)))
-    g.screenshot("material")
-    space.shading.type = "SOLID"
-    yield 0.5
-
     near = bpy.data.objects["Near"]
     for o in scene.objects:
         o.select_set(o == near)
@@ -195,10 +187,6 @@ def test_two_sdf_objects_and_a_mesh_in_solid_mode():
     assert red(pts["near_centre"]), pts     # the near sphere in front of the strip
     assert grey(pts["strip"]), pts          # the strip where no sphere is
     assert not red(pts["background"]), pts
-    material = read_png(r.screenshots["material"])
-    mat = {k: at(material, ws, p) for k, p in d["points"].items()}
-    assert d["converged_material"] and red(mat["far_top"]) and red(mat["near_centre"]), mat
-    assert not red(mat["far_centre"]) and not red(mat["strip"]), mat  # the strip hides the far sphere
     assert d["clicks"] == {"far_top": [["FINISHED"], "Far"], "near_centre": [["FINISHED"], "Near"],
                            "far_behind_strip": [["PASS_THROUGH"], None], "nothing": [["PASS_THROUGH"], None]}, d["clicks"]
     assert sorted(map(tuple, d["click_keys"])) == [("LEFTMOUSE", "CLICK", False), ("LEFTMOUSE", "CLICK", True)]

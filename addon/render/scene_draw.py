@@ -1,5 +1,5 @@
-"""SDF objects drawn beside Blender's meshes in Solid and Material Preview shading (and Rendered
-with another engine): a draw handler of the 3D view (POST_VIEW), one per Blender session.
+"""SDF objects drawn beside Blender's meshes in Solid shading: a draw handler of the 3D view
+(POST_VIEW), one per Blender session.
 
 Nothing here renders either: as in the SDF engine's own viewport (viewport.py), each 3D view
 region hands the render process its view as a job (newest wins) and draws the newest picture
@@ -12,10 +12,10 @@ depsgraph changes (depsgraph_update_post, frame_change_post: a moved, hidden or 
 and kept per scene, so a redraw never reads trees. A view whose scene has no SDF object draws
 nothing and sends nothing.
 
-In Solid shading the SDF is lit as Solid mode lights meshes, from the view (studio_settings);
-in Material Preview and Rendered by the scene's sun and world, as in the SDF engine. What is
-not here yet: Blender's own studio light files and matcaps, the selection outline of the SDF's
-silhouette (the empty's cube is outlined), X-ray.
+The SDF is lit as Solid mode lights meshes, from the view (studio_settings). What is not here
+yet: Material Preview and Rendered with EEVEE or Cycles (see MODES), Blender's own studio light
+files and matcaps, the selection outline of the SDF's silhouette (the empty's cube is
+outlined), X-ray.
 """
 import os
 
@@ -29,7 +29,9 @@ from .. import api, ids, sdf_objects
 from ..console import log_once
 from . import service, viewport
 
-MODES = ("SOLID", "MATERIAL", "RENDERED")
+# Solid only: in Blender 4.3's Material Preview (EEVEE) the picture drawn here does not show
+# (measured in the real-window test), and Cycles' Rendered view leaves no depth to test against.
+MODES = ("SOLID",)
 _handle = None
 _graphs = {}    # scene pointer -> (graph, graph_key, settings) or (None, None, error)
 _states = {}    # region pointer -> viewport.ViewportState
@@ -160,9 +162,10 @@ def draw():
 
 def _draw(context):
     space, region, rv3d = context.space_data, context.region, context.region_data
-    if space is None or region is None or rv3d is None or space.shading.type not in MODES:
+    if space is None or region is None or rv3d is None:
         return
-    if _engine_draws(context, space):
+    if space.shading.type not in MODES or _engine_draws(context, space):
+        _stop(region)  # the SDF engine (or Wireframe) draws this view: our jobs would compete
         return
     scene = context.scene
     entry = _graphs.get(scene.as_pointer())
@@ -233,6 +236,18 @@ def draw_frame(frame, rv3d):
     batch.draw(shader)
     gpu.state.depth_mask_set(False)
     gpu.state.depth_test_set("NONE")
+
+
+def _stop(region):
+    """This region is not ours to draw now: the render process drops its job and pictures
+    (they would compete with the SDF engine's, and hold memory), and the next Solid draw
+    starts again from a first picture."""
+    state = _states.pop(region.as_pointer(), None)
+    if state is not None:
+        try:
+            state.close()
+        except Exception:
+            pass
 
 
 def _forget_states():

@@ -4,8 +4,11 @@
                 the catalogue), groups, the Add menu, change events, problems on nodes, and the
                 conversion of a tree to a Graph (convert.py)
     render/     the render engine (F12, `blender -b`) and the live viewport, with their GL contexts
-    operators/  what the user runs: demo scenes, scene files, GLSL export, preview, mesh bake
+    operators/  what the user runs: demo scenes, scene files, GLSL export, preview, mesh bake,
+                SDF objects (Add > SDF Object, click select)
     api.py      a Blender scene read into a Graph, for the engine, the operators and scripts
+    sdf_objects.py  SDF objects: Empties carrying a tree, whose union (placed by their
+                transforms) is the scene's SDF
 
 Every module that adds something to Blender has register() and unregister(); register() calls
 them in the order of MODULES (the exit hook first, sockets before the nodes that use them, the
@@ -15,16 +18,16 @@ what differs between the Blender lines (4.2's depsgraphs that outlive unregister
 """
 import bpy
 
-from . import compat, handlers, panels, scene_settings, shutdown
+from . import compat, follow_active, handlers, panels, scene_settings, sdf_objects, shutdown
 from .console import reset as reset_console
 from .node_tree import (add_menu, catalog_nodes, diagnostics, events, groups, mesh_object, object_transform, output,
                         sockets, tree, tree_ops)
-from .operators import bake, demo_scene, export_glsl, preview, scene_files
-from .render import engine
+from .operators import bake, demo_scene, export_glsl, preview, scene_files, sdf_object, select_pick
+from .render import engine, scene_draw
 
 MODULES = (shutdown, sockets, tree, catalog_nodes, output, groups, object_transform, mesh_object, add_menu, diagnostics,
-           scene_settings, panels, tree_ops, scene_files, engine, demo_scene, export_glsl, preview, bake,
-           handlers)
+           scene_settings, sdf_objects, panels, tree_ops, sdf_object, scene_files, engine, scene_draw, demo_scene, export_glsl, preview, bake,
+           select_pick, follow_active, handlers)
 _registered = []
 
 
@@ -39,7 +42,7 @@ def register():
         # Bring trees already in the file up to date. While Blender starts, add-ons register
         # before any file is loaded and bpy.data is restricted; load_post runs for it later.
         if hasattr(bpy.data, "node_groups"):
-            handlers.on_load_post()
+            handlers.refresh_trees()
     except Exception:
         unregister()
         raise

@@ -150,7 +150,10 @@ def steps():
     scene = window.scene
     area, space = setup_view(scene, "seed_subtraction")
     for obj in scene.objects:  # the demo's camera and sun: only the grid should overlay
-        obj.hide_set(True)
+        if obj.type == "EMPTY":  # the demo's SDF object stays, its empty drawn as nothing
+            obj.empty_display_type, obj.empty_display_size = "PLAIN_AXES", 0.0001
+        else:
+            obj.hide_set(True)
     space.shading.type = "RENDERED"
     r3d = space.region_3d
     r3d.view_perspective = "PERSP"
@@ -166,7 +169,7 @@ def steps():
     print("SDF-TEST idle start", flush=True)
     yield 3.0           # nothing changes: nothing may render
     print("SDF-TEST idle end", flush=True)
-    tree = scene.sdf_raymarch.tree
+    tree = next(o.sdf_raymarch.tree for o in scene.objects if o.type == "EMPTY" and o.sdf_raymarch.tree)  # the demo's SDF object
     ball = next(n for n in tree.nodes if getattr(n, "sdf_type", "") == "sphere")
     g.record("radius_before", ball.sdf_radius)
     ball.sdf_radius = r_after = ball.sdf_radius * 0.6
@@ -493,7 +496,10 @@ def steps():
     scene = window.scene
     area, space = setup_view(scene, "building")
     for obj in scene.objects:
-        obj.hide_set(True)
+        if obj.type == "EMPTY":  # the demo's SDF object stays, its empty drawn as nothing
+            obj.empty_display_type, obj.empty_display_size = "PLAIN_AXES", 0.0001
+        else:
+            obj.hide_set(True)
     r3d = space.region_3d
     r3d.view_perspective = "PERSP"
     space.shading.type = "RENDERED"
@@ -690,7 +696,10 @@ def steps():
     scene = window.scene
     area, space = setup_view(scene, "seed_more_booleans")
     for obj in scene.objects:
-        obj.hide_set(True)
+        if obj.type == "EMPTY":  # the demo's SDF object stays, its empty drawn as nothing
+            obj.empty_display_type, obj.empty_display_size = "PLAIN_AXES", 0.0001
+        else:
+            obj.hide_set(True)
     path = os.path.join(g.SESSION_DIR, "random.blend")
     bpy.ops.wm.save_as_mainfile(filepath=path)
     bpy.ops.wm.revert_mainfile()  # undo starts here: never back to before the demo was added
@@ -709,7 +718,7 @@ def steps():
         scene = window.scene
         area = g.area("VIEW_3D")
         space = area.spaces.active
-        tree = scene.sdf_raymarch.tree
+        tree = next(o.sdf_raymarch.tree for o in scene.objects if o.type == "EMPTY" and o.sdf_raymarch.tree)  # the demo's SDF object
         kind = rng.choice(["edit"] * 5 + ["view"] * 4 + ["undo", "redo", "shading", "add", "delete", "reload"])
         heavy = False
         if kind == "edit":

@@ -75,15 +75,22 @@ def camera_frame(scene, camera_obj, region, rv3d):
     return (min(xs), min(ys), w, h)
 
 
+def view_matrices_camera(rv3d):
+    """The camera of a view's own matrices: what Blender's Solid and Material Preview modes draw
+    meshes with, in camera view too (a panoramic camera drawn as a perspective one, no depth of
+    field), so an SDF drawn among meshes lines up with them."""
+    view = rv3d.view_matrix
+    return camera_mod.Camera(rows(view), rows(rv3d.window_matrix), tuple(view.inverted().translation),
+                             not rv3d.is_perspective)
+
+
 def view_camera(depsgraph, region, rv3d):
     """The camera a viewport draws. Outside camera view: the view itself (its view and window
     matrices). In camera view the scene camera: still the view's matrices for a perspective or
     orthographic camera (they hold the camera frame's zoom and pan) with the camera's depth of
     field, and for a panoramic camera its projection mapped onto the camera frame, since a
     matrix cannot hold it. Raises SceneError for a camera the renderer cannot draw."""
-    view = rv3d.view_matrix
-    cam = camera_mod.Camera(rows(view), rows(rv3d.window_matrix), tuple(view.inverted().translation),
-                            not rv3d.is_perspective)
+    cam = view_matrices_camera(rv3d)
     scene = depsgraph.scene
     camera_obj = scene.camera
     if rv3d.view_perspective != "CAMERA" or camera_obj is None or camera_obj.type != "CAMERA":

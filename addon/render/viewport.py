@@ -82,16 +82,18 @@ class Frame:
         self.full = tuple(msg["full"])
         fmt = os.environ.get("SDF_RAYMARCH_VIEWPORT_FORMAT", "RGBA16F")
         self.color = _texture(svc, msg["seg"], msg["color"], (w, h), fmt, 4 * w * h)
-        # Samples do not move the surface: a sample pass brings no depth, its job's last
-        # lattice picture has it (depth_msg, when that one was never shown) or the one shown.
+        self.depth_known = True
         if msg["depth"] is not None:
             self.depth = _texture(svc, msg["seg"], msg["depth"], (w, h), "R32F", w * h)
-        elif depth_msg is not None:
+        elif depth_msg is not None and (depth_msg["width"], depth_msg["height"]) == (w, h):
+            # the picture that carried this surface's depth was passed over for a newer one
             self.depth = _texture(svc, depth_msg["seg"], depth_msg["depth"], (w, h), "R32F", w * h)
-        elif previous is not None and (previous.job, previous.width, previous.height) == (self.job, w, h):
-            self.depth = previous.depth
+        elif previous is not None and (previous.width, previous.height) == (w, h) and previous.job == self.job:
+            self.depth = previous.depth  # samples do not move the surface: the same depth
+            self.depth_known = previous.depth_known
         else:
             self.depth = gpu.types.GPUTexture((w, h), format="R32F")
+            self.depth_known = False  # zeros: drawing it beside meshes would hide them
         self.upload = time.perf_counter() - t0
         self.received = msg.get("received")
         if log_timings():
@@ -171,10 +173,12 @@ def view_key(region, rv3d):
     return (region.width, region.height, tuple(tuple(r) for r in rv3d.perspective_matrix))
 
 
-def request_frame(state, context, depsgraph, vs):
+def request_frame(state, context, depsgraph, vs, scene_camera_view=True):
     """Send a job when the scene, the view or the viewport settings changed since the last
     one; the process takes it between two draws of the one before. Paused: nothing is sent,
-    the job under way is stopped and the last picture stays."""
+    the job under way is stopped and the last picture stays. In camera view the scene camera
+    is drawn as F12 draws it (depsgraph gives it); scene_camera_view False draws the view's
+    own matrices instead, as Blender draws meshes (depsgraph unused)."""
     region, rv3d = context.region, context.region_data
     if state.graph is None or region is None or rv3d is None:
         return
@@ -187,7 +191,8 @@ def request_frame(state, context, depsgraph, vs):
             state.submitted_key = None  # resumed: the view is sent again
         return
     state.paused = False
-    camera = camera_mod.to_dict(scene_camera.view_camera(depsgraph, region, rv3d))
+    camera = camera_mod.to_dict(scene_camera.view_camera(depsgraph, region, rv3d) if scene_camera_view
+                                else scene_camera.view_matrices_camera(rv3d))
     # The camera is in the key as well as the view: in camera view, editing the camera's
     # lens, panorama or focus changes the picture without moving the view.
     key = (state.graph_key, view_key(region, rv3d), repr(camera), vs["samples"], vs["lowest"])
@@ -210,11 +215,18 @@ def take_events(state, accept=True):
     newer than the one shown; none while paused), give every other back, note statuses and
     errors."""
     svc = service.get()
-    frames = []
+    newest = depth_msg = None  # depth_msg: the newest passed-over picture that carried depth
     for e in svc.events(state.channel):
         kind = e.get("type")
         if kind == "frame":
-            frames.append(e)
+            if newest is not None:
+                if newest["depth"] is not None and newest["job"] == e["job"]:
+                    if depth_msg is not None:
+                        svc.release(depth_msg["seg"])
+                    depth_msg = newest
+                else:
+                    svc.release(newest["seg"])
+            newest = e
         elif kind == "status" and e.get("job") == state.job:
             state.status = e.get("text")
         elif kind == "error" and e.get("job") == state.job:
@@ -223,38 +235,33 @@ def take_events(state, accept=True):
         elif kind == "exit":
             state.render_error = f"SDF Raymarch: {e['message']}"
             state.submitted_key = None  # the next draw sends the view to a new process
-    if not frames:
-        return
-    newest = frames[-1]
-    # A sample pass brings no depth: the last lattice picture of its job has it.
-    depth_msg = None
-    if newest.get("depth") is None:
-        depth_msg = next((e for e in reversed(frames[:-1]) if e.get("depth") is not None
-                          and (e["job"], e["width"], e["height"]) == (newest["job"], newest["width"], newest["height"])),
-                         None)
-    for e in frames[:-1]:
-        if e is not depth_msg:
-            svc.release(e["seg"])
     try:
-        take_frame(state, svc, newest, depth_msg, accept)
+        _take_newest(state, svc, newest, depth_msg, accept)
     finally:
-        svc.release(newest["seg"])
         if depth_msg is not None:
             svc.release(depth_msg["seg"])
 
 
-def take_frame(state, svc, newest, depth_msg, accept):
-    """Upload the newest picture unless paused or older than the one shown."""
+def _take_newest(state, svc, newest, depth_msg, accept):
+    if newest is None:
+        return
     if not accept:  # paused: the last picture stays, whatever was still on its way
+        svc.release(newest["seg"])
         return
     shown = state.frame
     if shown is not None and (newest["job"], newest["seq"]) <= (shown.job, shown.seq):
-        return  # never an older picture after a newer one
-    state.frame = Frame(svc, newest, shown, depth_msg)
-    state.frames_shown += 1
-    state.shown.append((newest["job"], newest["seq"]))
-    if newest["job"] == state.job and state.first_shown is None:
-        state.first_shown = time.monotonic()
+        svc.release(newest["seg"])  # never an older picture after a newer one
+        return
+    if depth_msg is not None and depth_msg["job"] != newest["job"]:
+        depth_msg = None
+    try:
+        state.frame = Frame(svc, newest, shown, depth_msg)
+        state.frames_shown += 1
+        state.shown.append((newest["job"], newest["seq"]))
+        if newest["job"] == state.job and state.first_shown is None:
+            state.first_shown = time.monotonic()
+    finally:
+        svc.release(newest["seg"])
     if state.render_error and newest["job"] == state.job:
         state.render_error = None  # the newest job renders: whatever failed before is fixed
     state.status = None

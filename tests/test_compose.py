@@ -56,3 +56,33 @@ def test_problems_of_parts_name_their_object():
     assert cuts.validate()[0].message == compose.ONLY_CUTS
     assert compose.is_identity(None) and compose.is_identity(compose.IDENTITY) and not compose.is_identity(at(1.0))
     assert math.isfinite(compose.compose([compose.Part("A", ball(), at(1.0))]).bounds()[0][0])
+
+
+def test_parameter_links_and_scene_time_survive_composition():
+    """A part whose radius a field drives (Position through Math) and one driven by Scene Time:
+    prefixed, their links still lead to their own value nodes, and the scene's frame is the
+    parts' frame."""
+    from sdf_nodes.graph import Link
+    wavy = Graph()
+    wavy.add("pos", "position")
+    wavy.add("xyz", "separate_xyz", vector=Link("pos"))
+    wavy.add("r", "math", operation="multiply_add", a=Link("xyz", "z"), b=0.2, c=0.8)
+    wavy.output = wavy.add("Sphere", "sphere", radius=Link("r"))
+    timed = Graph()
+    timed.add("t", "scene_time")
+    timed.add("r", "math", operation="multiply", a=Link("t", "frame"), b=0.1)
+    timed.output = timed.add("Sphere", "sphere", radius=Link("r"))
+    for g in (wavy, timed):
+        g.frame = 5.0
+    out = compose.compose([compose.Part("W", wavy, at(-2.0)), compose.Part("T", timed, at(2.0))])
+    assert out.nodes["W/Sphere"].links["radius"] == Link("W/r")
+    assert out.nodes["T/r"].links["a"] == Link("T/t", "frame")
+    assert out.frame == 5.0
+    out.check()
+    ev = Evaluator(out)
+    # T's ball has radius 0.1 * 5 = 0.5 about x = 2
+    assert ev.distance((3.0, 0.0, 0.0)) == pytest.approx(0.5, abs=1e-9)
+    # W's field is read in the part's own space: as its tree alone, moved by 2
+    for p in ((0.0, 0.0, 0.5), (0.7, 0.3, -0.4)):
+        assert ev.distance((p[0] - 2.0, p[1], p[2])) == pytest.approx(Evaluator(wavy).distance(p), abs=1e-9)
+

@@ -90,7 +90,8 @@ def test_a_file_of_add_on_0_1_0_gets_its_sockets_and_keeps_its_values(pkg):
     from sdf_raymarch.addon.node_tree import catalog_nodes
     from sdf_raymarch.sdf_nodes import CATALOG, Graph
     scene = bpy.context.scene
-    tree = scene.sdf_raymarch.tree
+    # the scene-level tree of 0.1.0 is now carried by an SDF object (sdf_objects.version_file)
+    tree = next(o.sdf_raymarch.tree for o in scene.objects if o.sdf_raymarch.tree is not None)
     for node in tree.nodes:
         t = CATALOG.get(getattr(node, "sdf_type", ""))
         if t is None:

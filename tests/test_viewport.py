@@ -833,7 +833,12 @@ def test_a_random_session_leaves_no_error_no_stall_no_growth_and_the_right_pictu
     b, a = d["before"], d["after"]
     assert a["gl_objects"] - 2 * a["programs"] <= b["gl_objects"] - 2 * b["programs"], (seed, b, a)
     assert a["programs"] <= b["programs"] + 2, (seed, b, a)
-    assert a["rss_kib"] - b["rss_kib"] < 60 * 1024, (seed, b, a)
+    # Memory: each program the cache holds keeps llvmpipe's compiled code, 74 to 165 MB for
+    # the city measured in a plain process (a second and third variant of it); past that,
+    # nothing may grow by more than 60 MB (one 1057x692 picture is 11 MB: a leak of pictures
+    # or segments over 250 actions would pass it many times over).
+    allowance = 60 * 1024 + 170 * 1024 * max(0, a["programs"] - b["programs"])
+    assert a["rss_kib"] - b["rss_kib"] < allowance, (seed, b, a)
     assert a["python_objects"] - b["python_objects"] < 20000, (seed, b, a)
 
     from sdf_nodes import Graph

@@ -41,6 +41,8 @@ DEMOS = (
     # Fields (docs/scene-format.md#fields): parameters driven by value nodes.
     Demo("blob", "Fields: Displaced Blob", "demos/fields/blob.json"),
     Demo("pulse", "Fields: Scene Time Animation", "demos/fields/pulse.json"),
+    # A mesh's distance field (docs/mesh-object.md): its grid file lies beside the scene.
+    Demo("bust", "Mesh Grid: Bust in a Facade", "demos/bust.json"),
 )
 
 

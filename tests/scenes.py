@@ -1,7 +1,28 @@
 """Small graphs used across the tests: one per node type, and random ones."""
+import functools
+import math
+import os
+import tempfile
 
 from sdf_nodes import CATALOG, Graph
 from sdf_nodes.graph import Link
+from sdf_nodes.mesh_grid import MeshGrid
+
+
+@functools.lru_cache(maxsize=None)
+def box_grid_file(n=13, voxel=0.15, half=(0.5, 0.35, 0.4)):
+    """A mesh grid file of a box's exact distance (sampled in Python, no GPU) in a temporary
+    folder: the file a mesh_grid node of the one-node-per-type tests reads."""
+    lo = tuple(-0.5 * voxel * (n - 1) for _ in range(3))
+    vals = []
+    for k in range(n):
+        for j in range(n):
+            for i in range(n):
+                q = [abs(c) - h for c, h in zip((lo[0] + voxel * i, lo[1] + voxel * j, lo[2] + voxel * k), half)]
+                vals.append(math.sqrt(sum(max(x, 0.0) ** 2 for x in q)) + min(max(q), 0.0))
+    path = os.path.join(tempfile.mkdtemp(prefix="sdf-test-grid-"), "box.sdfgrid")
+    MeshGrid((n, n, n), lo, voxel, vals, key=("test-box", n, voxel)).save(path)
+    return path
 
 
 def value_graph(type_name):
@@ -33,6 +54,8 @@ def graph_for(type_name):
     if t.role == "primitive" and t.dims == 2:  # a profile is seen through an extrusion
         g.add("n", type_name)
         g.output = g.add("x", "extrude", shape="n", half_height=0.4)
+    elif type_name == "mesh_grid":  # it reads a file: a box's grid
+        g.output = g.add("n", type_name, grid=box_grid_file())
     elif t.role == "primitive":
         g.output = g.add("n", type_name)
     elif t.input_dims == 2:

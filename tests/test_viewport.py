@@ -31,8 +31,10 @@ def module(name):
 
 
 def state():
-    """The newest viewport's state (older engines' states may linger until collected)."""
-    st = list(module("addon.render.viewport").STATES)
+    """The newest Rendered viewport's state (older engines' states may linger until collected;
+    the SDF objects drawn in Solid mode, addon/render/scene_draw.py, have states of their own)."""
+    solid = {id(s) for s in module("addon.render.scene_draw")._states.values()}
+    st = [s for s in module("addon.render.viewport").STATES if id(s) not in solid]
     return max(st, key=lambda s: int(s.channel.split("-")[1])) if st else None
 
 

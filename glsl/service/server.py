@@ -443,8 +443,13 @@ def main(inp=None, out=None):
     if hasattr(os, "nice"):
         try:
             # Below Blender: on a machine whose GPU is the CPU (llvmpipe) the render process
-            # and Blender's own drawing share the cores, and the interface must win.
-            os.nice(int(os.environ.get("SDF_RAYMARCH_SERVICE_NICE", "0")))
+            # and Blender's own drawing share the cores, and the interface must win. Measured
+            # in the real window (city, camera view, 2 cores; two runs each): the longest gap
+            # of Blender's main thread after the first picture 0.27-0.35 s at nice 0 against
+            # 0.16-0.18 s at nice 10 (Blender's own redraw 0.15-0.33 s), converged in 8.6-12.1 s
+            # against 6.8-7.0 s. Only contention is affected: alone, the process runs at full
+            # speed (SDF_RAYMARCH_SERVICE_NICE overrides it).
+            os.nice(int(os.environ.get("SDF_RAYMARCH_SERVICE_NICE", "10")))
         except OSError:
             pass
     Server(inp, out).run()

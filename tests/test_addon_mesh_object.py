@@ -139,9 +139,11 @@ def test_problems_on_the_node(scene):
     assert any("non-finite" in str(p) for p in _convert(tree)[0].validate())
 
 
-def test_scene_files_store_the_grid_beside_them(scene, tmp_path):
-    """File > Export > SDF Scene: the grid is written beside the .json, named relative to it;
-    the file reads back anywhere (moved with its grid) and gives the same distances."""
+@pytest.mark.parametrize("source", ["TREE", "SCENE"])
+def test_scene_files_store_the_grid_beside_them(scene, tmp_path, source):
+    """File > Export > SDF Scene, of the tree or of the scene's SDF: the grid is written beside
+    the .json, named relative to it; the file reads back anywhere (moved with its grid) and
+    gives the same distances."""
     import shutil
     from sdf_raymarch.sdf_nodes import Graph
     from sdf_raymarch.sdf_nodes.evaluate import Evaluator
@@ -151,7 +153,7 @@ def test_scene_files_store_the_grid_beside_them(scene, tmp_path):
     tree, node = _mesh_tree(scene, obj, resolution=20)
     out = tmp_path / "a" / "scene.json"
     out.parent.mkdir()
-    assert bpy.ops.sdf.export_scene(filepath=str(out), tree_name=tree.name) == {"FINISHED"}
+    assert bpy.ops.sdf.export_scene(filepath=str(out), tree_name=tree.name, source=source) == {"FINISHED"}
     g = Graph.load(str(out))
     assert g.nodes["Mesh/grid"].params["grid"] == "scene_Mesh_grid.sdfgrid"
     moved = tmp_path / "b"

@@ -111,54 +111,49 @@ class SDF_OT_export_scene(bpy.types.Operator, ExportHelper):
         try:
             with mesh_object.synchronous():  # the current mesh grids, not the ones still in use
                 graph, node_map = convert.tree_to_graph(tree)
-            # Image paths relative to the file; packed, generated and edited images written beside it.
-            image_messages = images.export_paths(graph, node_map, self.filepath)
-            image_messages += mesh_object.export_paths(graph, self.filepath)
             if self.use_render_settings:
                 graph.sections["render"] = scene_settings.render_section(context.scene, context.view_layer)
-            if self.use_camera:
-                camera = scene_settings.camera_section(context.scene)
-                if camera:
-                    graph.sections["camera"] = camera
-            problems = image_messages + [str(p) for p in graph.validate()]
-            graph.save(self.filepath)
-        except OSError as e:
-            self.report({"ERROR"}, one_line(f"Could not write {self.filepath}: {e.strerror or e}"))
-            return {"CANCELLED"}
         except Exception as e:
             log_once("exporting a scene file")
             self.report({"ERROR"}, one_line(f"Could not export '{tree.name}': {type(e).__name__}: {e}"))
             return {"CANCELLED"}
-        if problems:
-            self.report({"WARNING"}, summary(f"Exported '{tree.name}', which has {len(problems)} problem(s)", problems))
-        else:
-            self.report({"INFO"}, f"Exported '{tree.name}' to {self.filepath}")
-        return {"FINISHED"}
-
+        return self._write(context, graph, node_map, f"'{tree.name}'")
 
     def _export_scene(self, context):
         from .. import api
         try:
-            graph, node_map = api.render_graph(context.scene, view_layer=context.view_layer)
-            image_messages = images.export_paths(graph, node_map, self.filepath)
+            with mesh_object.synchronous():
+                graph, node_map = api.render_graph(context.scene, view_layer=context.view_layer)
             if not self.use_render_settings:
                 del graph.sections["render"]
+        except Exception as e:
+            log_once("exporting a scene file")
+            self.report({"ERROR"}, one_line(f"Could not export the scene: {type(e).__name__}: {e}"))
+            return {"CANCELLED"}
+        return self._write(context, graph, node_map, "the scene")
+
+    def _write(self, context, graph, node_map, what):
+        """Save graph as the scene file: image paths relative to it (packed, generated and edited
+        images written beside it), each mesh grid copied beside it, the camera section if asked."""
+        try:
+            messages = images.export_paths(graph, node_map, self.filepath)
+            messages += mesh_object.export_paths(graph, self.filepath)
             camera = scene_settings.camera_section(context.scene) if self.use_camera else {}
             if camera:
                 graph.sections["camera"] = camera
-            problems = image_messages + [str(p) for p in graph.validate()]
+            problems = messages + [str(p) for p in graph.validate()]
             graph.save(self.filepath)
         except OSError as e:
             self.report({"ERROR"}, one_line(f"Could not write {self.filepath}: {e.strerror or e}"))
             return {"CANCELLED"}
         except Exception as e:
             log_once("exporting a scene file")
-            self.report({"ERROR"}, one_line(f"Could not export the scene: {type(e).__name__}: {e}"))
+            self.report({"ERROR"}, one_line(f"Could not export {what}: {type(e).__name__}: {e}"))
             return {"CANCELLED"}
         if problems:
-            self.report({"WARNING"}, summary(f"Exported the scene, which has {len(problems)} problem(s)", problems))
+            self.report({"WARNING"}, summary(f"Exported {what}, which has {len(problems)} problem(s)", problems))
         else:
-            self.report({"INFO"}, f"Exported the scene to {self.filepath}")
+            self.report({"INFO"}, f"Exported {what} to {self.filepath}")
         return {"FINISHED"}
 
 

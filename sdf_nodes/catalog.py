@@ -129,6 +129,11 @@ class Copies:
     glsl_beyond: str         # float: no copy outside the candidates is nearer ({p})
     glsl_copy: str           # bool: candidate {i} in index order exists, its point in {q} ("all" mode)
     previous: Optional[Previous] = None
+    # (p, q, layout) -> the integer index (as floats) of the copy whose frame q is p in: what a
+    # Cell node inside reads. Worked out from p and q alone, so every mode (lazy, all,
+    # previous) gets it the same way; glsl_index is its twin ({p}, {q} and the layout's uniforms).
+    index: Optional[Callable] = None
+    glsl_index: str = "vec3(0.0)"
 
 
 @dataclass(frozen=True)

@@ -92,7 +92,8 @@ class Evaluator:
                 P = self._with_fields(P, s.fields)
             if isinstance(s, ValueStep):
                 ctx = self.ctx
-                ctx = SimpleNamespace(p=pts[s.point], world=pts[0], frame=ctx.frame, fps=ctx.fps, seconds=ctx.seconds)
+                ctx = SimpleNamespace(p=pts[s.point], world=pts[0], frame=ctx.frame, fps=ctx.fps, seconds=ctx.seconds,
+                                      cell=pts[s.cell] if s.cell >= 0 else (0.0, 0.0, 0.0))
                 self.vs[s.out] = t.value(P, ctx)[s.output]
             elif isinstance(s, PointStep):
                 pts[s.out] = t.point(pts[s.src], P)
@@ -145,6 +146,7 @@ class Evaluator:
                     best = None
                     for q in t.copies.previous.points(pts[s.src], P):
                         pts[s.cell] = q
+                        pts[s.index] = t.copies.index(pts[s.src], q, P)
                         self._block(s.body, pts, ds, mat)
                         v = ds[s.result]
                         if best is None or (v[0] if mat else v) < (best[0] if mat else best):
@@ -164,6 +166,7 @@ class Evaluator:
                     if k >= len(first) and bound >= b:
                         break  # this copy's box, and every later one's, is no nearer than best
                     pts[s.cell] = q
+                    pts[s.index] = t.copies.index(pts[s.src], q, P)
                     self._block(s.body, pts, ds, mat)
                     v = ds[s.result]
                     if (v[0] if mat else v) < b:

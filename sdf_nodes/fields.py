@@ -106,7 +106,8 @@ def _fit(p, v):
 def context(graph):
     frame = float(getattr(graph, "frame", 1.0))
     fps = float(getattr(graph, "fps", 24.0)) or 24.0
-    return SimpleNamespace(frame=frame, fps=fps, seconds=frame / fps, p=None, world=None)
+    return SimpleNamespace(frame=frame, fps=fps, seconds=frame / fps, p=None, world=None,
+                           cell=(0.0, 0.0, 0.0))
 
 
 def sensitivity(p, P):

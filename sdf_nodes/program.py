@@ -33,12 +33,15 @@ from .catalog import CATALOG
 @dataclass
 class ValueStep:
     """A field: value variable out = output `output` of value node `node`, evaluated at point
-    variable `point` (the point of the shape node it feeds), its linked inputs in `fields`."""
+    variable `point` (the point of the shape node it feeds), its linked inputs in `fields`;
+    `cell`: the point variable holding the index of the copy of the nearest repetition above
+    that point (CellLoop.index, what a Cell node reads), -1 outside every repetition."""
     out: int
     node: str
     output: str
     point: int
     fields: dict = field(default_factory=dict)
+    cell: int = -1
 
 
 # Every step of a node whose parameters fields drive carries `fields`: {param: (value
@@ -76,13 +79,16 @@ class CellLoop:
     past its candidates and body(point `cell` = the candidate copy's point), over the candidates
     taken nearest bounding box first while that box is nearer than the smallest so far (every
     candidate in the evaluators' "all" mode; in their "previous" mode, the smallest of body at
-    the copies' catalog.Previous points). Then `post` if the node has one."""
+    the copies' catalog.Previous points). Then `post` if the node has one. `index`: the point
+    variable that holds, in body, the integer index of the copy being evaluated (Copies.index):
+    each copy the search visits sees its own, so a Cell node's value is that copy's."""
     out: int
     node: str
     src: int
     cell: int
     body: list = field(default_factory=list)
     result: int = -1
+    index: int = -1
 
 
 @dataclass
@@ -270,6 +276,7 @@ def lower(graph, root=None, bounds=False, analysis=None):
     known = _slack_known_below(graph, root) if bounds else {}
     scopes = [{}]  # the cache, one scope per bound block: their values exist only inside
     counts = {"p": 1, "d": 0, "v": 0}  # point 0 is the query point
+    cell_of = {}  # point variable -> the index variable of the nearest repetition above it
     blocks = [[]]
 
     def new(kind):
@@ -306,7 +313,8 @@ def lower(graph, root=None, bounds=False, analysis=None):
             reach(n)
             v = new("v")
             blocks[-1].append(ValueStep(v, n, o, pvar, {p: (cached(("v", s, so, pvar)), sk, dk)
-                                                        for p, (s, so, sk, dk) in links.items()}))
+                                                        for p, (s, so, sk, dk) in links.items()},
+                                        cell_of.get(pvar, -1)))
             scopes[-1][("v", n, o, pvar)] = v
         return {p: (cached(("v", s, o, pvar)), sk, dk) for p, (s, o, sk, dk) in want.items()}
 
@@ -342,7 +350,8 @@ def lower(graph, root=None, bounds=False, analysis=None):
             child = node.inputs["shape"]
             if t.copies is not None:
                 q = new("p")
-                loop = CellLoop(-1, node_id, pvar, q)
+                loop = CellLoop(-1, node_id, pvar, q, index=new("p"))
+                cell_of[q] = loop.index
                 blocks.append(loop.body)
                 loop.result = yield (child, q)
                 blocks.pop()
@@ -353,6 +362,7 @@ def lower(graph, root=None, bounds=False, analysis=None):
                 if t.point is not None:
                     fx = value_vars(node_id, pvar)
                     q = new("p")
+                    cell_of[q] = cell_of.get(pvar, -1)
                     blocks[-1].append(PointStep(q, node_id, pvar, fx))
                 d = yield (child, q)
             if t.post is not None:

@@ -103,6 +103,25 @@ LINEAR_OWN = "repLinearOwn({p}, {rep_period}, {rep_count})"
 LINEAR_COPY = "repLinearCopy({p}, {rep_period}, {rep_count}, {rep_wlo0}, {rep_whi0}, {rep_wlo1}, {rep_whi1}, {i}, {q})"
 
 
+def linear_index(p, q, period, count):
+    """The index of the copy whose frame q is p in (repLinearIndex): p = q + period x (k + o),
+    o centring a limited row, so k = round((p - q) / period - o) per repeated axis, 0 on the
+    others. Rounding a number this near an integer gives the same integer in float and double."""
+    out = []
+    for i in range(3):
+        s = float(period[i])
+        n = 0.0 if count is None else float(max(int(count[i]), 1))
+        if s == 0.0 or n == 1.0:
+            out.append(0.0)
+            continue
+        o = -0.5 * (n - 1.0) if n > 0.0 else 0.0
+        out.append(float(math.floor((p[i] - q[i]) / s - o + 0.5)))
+    return tuple(out)
+
+
+LINEAR_INDEX = "repLinearIndex({{p}}, {{q}}, {{period}}, {count})"
+
+
 def _linear_cell(p, L):
     """p's own cell (index per axis) and p in that cell's frame, as repLinearCell."""
     cell, q = [], []
@@ -223,6 +242,22 @@ POLAR_NEXT = f"repPolarNext({_POLAR_ARGS}, {{rep_polar}}, {{rep_radial}}, {{rep_
 POLAR_BEYOND = f"repPolarBeyond({_POLAR_ARGS}, {{rep_polar}}, {{rep_radial}})"
 POLAR_OWN = "repPolarOwn({p}, {rep_radial}.z)"
 POLAR_COPY = "repPolarCopy({p}, {rep_radial}.z, {rep_win0}, {rep_win1}, {i}, {q})"
+
+
+def polar_index(p, q, count):
+    """The index (k, 0, 0) of the copy whose frame q is p in (repPolarIndex): the copy turned
+    k sectors round from +X, 0 <= k < count, the angle between p and q in sectors. On the axis
+    itself every copy's frame holds the same point and this says 0 for all of them."""
+    n = max(int(count), 1)
+    sector = 2.0 * math.pi / n
+    if math.hypot(p[0], p[1]) < 1e-20 or math.hypot(q[0], q[1]) < 1e-20:
+        return (0.0, 0.0, 0.0)
+    a = math.atan2(p[1], p[0]) - math.atan2(q[1], q[0])
+    k = math.floor(a / sector + 0.5)
+    return (float(k - n * math.floor(k / n)), 0.0, 0.0)
+
+
+POLAR_INDEX = "repPolarIndex({p}, {q}, {count})"
 
 
 def _polar_sector(p, sector):

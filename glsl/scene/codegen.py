@@ -297,6 +297,22 @@ class _Generator:
             return extra[k] if k in extra else refs[k]
         return _TEMPLATE_FIELD.sub(sub, template)
 
+    def _emit_index(self, lines, s, pad):
+        """The index of the copy a repetition's body is evaluated for, where a Cell reads it."""
+        if self._reads_cell(s):
+            t = CATALOG[self.graph.nodes[s.node].type]
+            expr = self.fill(t.copies.glsl_index, s.node, {"p": f"p{s.src}", "q": f"p{s.cell}"})
+            lines.append(f"{pad}    vec3 p{s.index} = {expr};")
+
+    def _reads_cell(self, loop):
+        stack = [loop.body]
+        while stack:
+            for s in stack.pop():
+                if isinstance(s, program_mod.ValueStep) and s.cell == loop.index:
+                    return True
+                stack.extend(b for b in (getattr(s, "body", None),) if b)
+        return False
+
     def ray_steps(self):
         """DistSteps whose node has a trace and whose distance reaches the result through
         ray-safe combiners only, at the query point itself (no domain operation between)."""
@@ -339,7 +355,7 @@ class _Generator:
                 scale = self.refs[s.node].get("field_scale") if fx else None
                 if isinstance(s, program_mod.ValueStep):
                     kind = dict(t.outputs)[s.output]
-                    extra = dict(fx, p=f"p{s.point}", world="p0")
+                    extra = dict(fx, p=f"p{s.point}", world="p0", cell=f"p{s.cell}" if s.cell >= 0 else "vec3(0.0)")
                     expr = self.fill(self.refs[s.node]["__value_" + s.output], s.node, extra)
                     lines.append(f"{pad}{sdf_nodes.catalog.VALUE_GLSL[kind]} v{s.out} = {expr};")
                 elif isinstance(s, program_mod.PointStep):
@@ -411,6 +427,7 @@ class _Generator:
                     prev, i = t.copies.previous, f"i{s.cell}"
                     lines.append(f"{pad}for (int {i} = 0; {i} < {self.fill(prev.glsl_count, s.node, {})}; {i}++) {{")
                     lines.append(f"{pad}    vec3 p{s.cell} = {self.fill(prev.glsl_cell, s.node, {'p': f'p{s.src}', 'i': i})};")
+                    self._emit_index(lines, s, pad)
                     emit(s.body, indent + 1)
                     res = f"{dv}{s.result}"
                     comb = f"mOpUnion({dv}{s.out}, {res})" if material else f"min({dv}{s.out}, {res})"
@@ -439,6 +456,7 @@ class _Generator:
                         nxt = self.fill(t.copies.glsl_copy, s.node, {"p": f"p{s.src}", "i": f"{i} + 1", "q": q})
                     count = self.refs[s.node]["rep_cells"]
                     lines.append(f"{pad}for (int {i} = 0; {i} < int({count}); {i}++) {{")
+                    self._emit_index(lines, s, pad)
                     emit(s.body, indent + 1)
                     res = f"{dv}{s.result}"
                     comb = f"mOpUnion({dv}{s.out}, {res})" if material else f"min({dv}{s.out}, {res})"

@@ -65,6 +65,23 @@ float repLinearOthers(vec3 c, vec3 period, vec3 lo, vec3 hi, vec3 wlo, vec3 whi,
     return min(t.x, min(t.y, t.z));
 }
 
+// The index of the copy whose frame q is p in, for a Cell node inside (linear_index and
+// polar_index in sdf_nodes/repetition.py): worked out from p and q, the same in every mode.
+vec3 repLinearIndex(vec3 p, vec3 q, vec3 period, vec3 count) {
+    vec3 o = mix(vec3(0.0), -0.5 * (count - 1.0), greaterThan(count, vec3(0.0)));
+    vec3 k = floor((p - q) / max(period, vec3(1e-30)) - o + 0.5);
+    return mix(k, vec3(0.0), bvec3(period.x == 0.0 || count.x == 1.0, period.y == 0.0 || count.y == 1.0,
+                                   period.z == 0.0 || count.z == 1.0));
+}
+
+vec3 repPolarIndex(vec3 p, vec3 q, float count) {
+    float n = max(floor(count), 1.0);
+    float sector = 6.283185307179586 / n;
+    if (length(p.xy) < 1e-20 || length(q.xy) < 1e-20) return vec3(0.0);
+    float k = floor((atan(p.y, p.x) - atan(q.y, q.x)) / sector + 0.5);
+    return vec3(k - n * floor(k / n), 0.0, 0.0);
+}
+
 vec3 repLinearOwn(vec3 p, vec3 period, vec3 count) {
     vec3 cell, c;
     repLinearCell(p, period, count, cell, c);

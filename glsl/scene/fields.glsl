@@ -180,3 +180,23 @@ float sdfClampRange(float v, float lo, float hi) {
 vec4 sdfScaleDistance(vec4 m, float k) {
     return vec4(m.x * k, m.yzw);
 }
+
+// Cell's random value (cell_random in sdf_nodes/nodes/fields.py, the same integer arithmetic):
+// the cell index's components and the seed mixed by a 32-bit integer hash (Chris Wellons'
+// lowbias32), its top 24 bits over 2^24, exact in a float, so CPU and GPU agree bit for bit.
+uint sdfHashMix(uint x) {
+    x ^= x >> 16u;
+    x *= 0x7feb352du;
+    x ^= x >> 15u;
+    x *= 0x846ca68bu;
+    x ^= x >> 16u;
+    return x;
+}
+
+float sdfCellRandom(vec3 cell, float seed) {
+    uint h = sdfHashMix(uint(int(seed)) ^ 0x9e3779b9u);
+    h = sdfHashMix(h ^ uint(int(cell.x)));
+    h = sdfHashMix(h ^ uint(int(cell.y)));
+    h = sdfHashMix(h ^ uint(int(cell.z)));
+    return float(h >> 8u) / 16777216.0;
+}

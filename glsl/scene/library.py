@@ -15,7 +15,7 @@ GLSL_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CHUNKED = tuple(f"scene/{name}.glsl" for name in ("primitives", "booleans", "domain", "building", "heightfield", "profiles",
                                                   "fields", "meshgrid"))
 
-_FUNC = re.compile(r"^(?:float|vec2|vec3|vec4|int|bool|mat2|mat3|void)\s+(\w+)\s*\(", re.M)
+_FUNC = re.compile(r"^(?:float|vec2|vec3|vec4|int|uint|bool|mat2|mat3|void)\s+(\w+)\s*\(", re.M)
 _IDENT = re.compile(r"\b[A-Za-z_]\w*\b")
 
 

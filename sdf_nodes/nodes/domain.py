@@ -133,11 +133,13 @@ PERIOD = Param("period", "vec3", (2.0, 2.0, 0.0), 0.0, None,
                doc="cell size per axis; 0 leaves that axis unrepeated", subtype="XYZ_LENGTH")
 
 
-def _lattice(count, previous):
+def _lattice(count, previous, limited=False):
     """The Copies of a lattice repetition; count(P): copies per axis, or None for no end."""
     return Copies(lambda P, box: repetition.linear_layout(P.period, count(P), box), repetition.LINEAR_UNIFORMS,
                   repetition.linear_candidates, repetition.LINEAR_OWN, repetition.LINEAR_NEXT,
-                  repetition.LINEAR_BEYOND, repetition.LINEAR_COPY, previous)
+                  repetition.LINEAR_BEYOND, repetition.LINEAR_COPY, previous,
+                  lambda p, q, P: repetition.linear_index(p, q, P.period, count(P)),
+                  repetition.LINEAR_INDEX.format(count="{count}" if limited else "vec3(0.0)"))
 
 
 def repeat_neighbor_points(p, period):
@@ -214,7 +216,7 @@ domain("repeat_limited", "Repeat (Limited)",
         Param("count", "int3", (3, 3, 1), 1, SHAPE_COUNT_MAX, doc="copies per axis")],
        _limited_bounds,
        copies=_lattice(lambda P: P.count, Previous(lambda p, P: [limited_point(p, P.period, P.count)],
-                                                   "pRepeatLimited({p}, {period}, {count})")),
+                                                   "pRepeatLimited({p}, {period}, {count})"), limited=True),
        check=lambda P: _period_messages(P) if any(P.period) else [])
 
 
@@ -253,7 +255,8 @@ domain("polar_repeat", "Polar Repeat",
        copies=Copies(lambda P, box: repetition.polar_layout(P.count, box), repetition.POLAR_UNIFORMS,
                      repetition.polar_candidates, repetition.POLAR_OWN, repetition.POLAR_NEXT,
                      repetition.POLAR_BEYOND, repetition.POLAR_COPY,
-                     Previous(lambda p, P: [polar_point(p, P)], "pPolar({p}, {sector})")),
+                     Previous(lambda p, P: [polar_point(p, P)], "pPolar({p}, {sector})"),
+                     lambda p, q, P: repetition.polar_index(p, q, P.count), repetition.POLAR_INDEX),
        derived=[Derived("sector", "float", lambda P: 2.0 * math.pi / max(P.count, 1))])
 
 

@@ -615,3 +615,50 @@ value_node(
     [], [("seconds", "float"), ("frame", "float")],
     lambda P, ctx: {"seconds": ctx.seconds, "frame": ctx.frame},
     {"seconds": "0.0", "frame": "0.0"})  # never varies over space: folded on the CPU
+
+
+# --- Cell: the copy of the nearest repetition above ----------------------------------------------
+
+_M32 = 0xFFFFFFFF
+
+
+def _hash_mix(x):
+    """Chris Wellons' lowbias32, on 32-bit unsigned integers as GLSL's uint (sdfHashMix)."""
+    x ^= x >> 16
+    x = (x * 0x7FEB352D) & _M32
+    x ^= x >> 15
+    x = (x * 0x846CA68B) & _M32
+    x ^= x >> 16
+    return x
+
+
+def cell_random(cell, seed=0):
+    """A value in [0, 1) that depends on the integer cell index and the seed only (sdfCellRandom):
+    its top 24 bits over 2^24, exact in float32, so the shader gives the same number."""
+    h = _hash_mix((int(seed) & _M32) ^ 0x9E3779B9)
+    for c in cell:
+        h = _hash_mix(h ^ (int(c) & _M32))
+    return (h >> 8) / 16777216.0
+
+
+# Within one copy's evaluation the index is a constant: each copy the repetition visits is
+# evaluated with its own (sdf_nodes/program.py, CellLoop.index), and the repetition takes the
+# smallest of copies that are each a true distance (or bound). So the Lipschitz bound a size
+# driven by it needs is 0, not the infinity of a step: across a cell border the value jumps, but
+# no single copy's distance is read there with the other copy's value.
+value_node(
+    "cell", "Cell",
+    "The copy being evaluated of the nearest repetition above the node it feeds (Repeat, Repeat "
+    "Neighbors, Repeat Limited, Polar Repeat): `index`, its integer cell index per axis (a limited "
+    "row counts 0 to count - 1, a polar repeat counts the sector round from +X in x), and `random`, "
+    "a value in [0, 1) from an integer hash of the index and `seed`, the same on the CPU and the "
+    "GPU. Outside every repetition the index is 0. Each copy sees its own value, so a size it "
+    "drives stays a true distance per copy; the repetition's search bounds copies by the shape's "
+    "box, which a field-sized primitive does not have, so keep such a shape within its own cell "
+    "and the neighbour (as for an unbounded shape).",
+    [Param("seed", "int", 0, link=False, doc="another seed gives other random values")],
+    [("index", "vec3"), ("random", "float")],
+    lambda P, ctx: {"index": tuple(ctx.cell), "random": cell_random(ctx.cell, P.seed)},
+    {"index": "{cell}", "random": "sdfCellRandom({cell}, {seed})"},
+    interval=lambda P, I: {"index": ((-INF,) * 3, (INF,) * 3, 0.0), "random": (0.0, 1.0, 0.0)},
+    varying=True)

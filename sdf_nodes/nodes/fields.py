@@ -175,7 +175,9 @@ def _lmul(m, L):
 
 
 def _const(x):
-    return x[2] == 0.0
+    """A constant: one value. A Cell's outputs have L = 0 too (constant within each copy) but a
+    range of values, which the arithmetic below must treat as a range."""
+    return x[2] == 0.0 and x[0] == x[1]
 
 
 def _monotone(f, a, L):

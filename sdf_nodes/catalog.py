@@ -263,12 +263,13 @@ def declare(**kw):
 
 def primitive(name, label, doc, exactness, params, distance, glsl, bounds, derived=(),
               category="Primitives", check=None, material=None, glsl_material="", cost=None,
-              unbounded=None):
+              unbounded=None, field_bounds=None):
     assert (material is None) == (not glsl_material), name  # both twins or neither
     return declare(name=name, label=label, category=category, role="primitive", doc=doc,
                    exactness=exactness, params=tuple(params) + (COLOR,), distance=distance,
                    glsl=glsl, bounds=bounds, derived=tuple(derived), check=check,
-                   material=material, glsl_material=glsl_material, cost=cost, unbounded=unbounded)
+                   material=material, glsl_material=glsl_material, cost=cost, unbounded=unbounded,
+                   field_bounds=field_bounds)
 
 
 def profile(name, label, doc, exactness, params, distance, glsl, bounds, check=None, cost=None):

@@ -28,12 +28,12 @@ REPEATS = [
 ]
 
 
-def cell_spheres(kind, params, seed=0):
-    """A sphere whose radius is R_MIN..R_MAX by its cell's random value and whose colour is its
+def cell_spheres(kind, params, seed=0, r_max=R_MAX):
+    """A sphere whose radius is R_MIN..r_max by its cell's random value and whose colour is its
     cell index / 8, under the repetition."""
     g = Graph()
     g.add("c", "cell", seed=seed)
-    g.add("r", "map_range", value=Link("c", "random"), to_min=R_MIN, to_max=R_MAX)
+    g.add("r", "map_range", value=Link("c", "random"), to_min=R_MIN, to_max=r_max)
     g.add("k", "vector_math", operation="scale", a=Link("c", "index"), scale=0.125)
     center = [0.8, 0.1, 0.0] if kind == "polar_repeat" else list(CENTER)
     g.add("s", "sphere", center=center, radius=Link("r"), color=Link("k", "vector"))
@@ -58,11 +58,11 @@ def copies(kind, params, reach=5):
     return [((a[0], b[0], c[0]), (a[1], b[1], c[1])) for a in axes[0] for b in axes[1] for c in axes[2]]
 
 
-def brute(kind, params, p, seed=0):
+def brute(kind, params, p, seed=0, r_max=R_MAX):
     """The union of every copy's sphere, each with its own cell's radius: (distance, index)."""
     best = (math.inf, None)
     for index, off in copies(kind, params):
-        r = R_MIN + (R_MAX - R_MIN) * cell_random(index, seed)
+        r = R_MIN + (r_max - R_MIN) * cell_random(index, seed)
         if kind == "polar_repeat":
             c = (0.8 * math.cos(off) - 0.1 * math.sin(off), 0.8 * math.sin(off) + 0.1 * math.cos(off), 0.0)
         else:
@@ -140,6 +140,30 @@ def test_per_cell_sizes_stay_a_bound_and_the_colour_is_the_nearest_copys(kind, p
             assert colour == pytest.approx(tuple(0.125 * k for k in index)), (p, colour, index)
 
 
+@pytest.mark.parametrize("kind, params", REPEATS)
+def test_per_cell_sizes_that_overhang_their_cell_are_searched_by_the_largest_box(kind, params):
+    """Radii up to 0.75 in cells of 1 (or sectors of 0.84): a copy two cells away can be the
+    nearest. The sphere's box is the largest radius's (its field bounds), so the search reaches
+    it: outside, the distance never exceeds the union of every copy's (inside overlapping copies
+    the search stops at the first that holds the point, sdf_nodes/repetition.py), and is mostly it."""
+    g = cell_spheres(kind, params, r_max=0.75)
+    lo, hi = g.node_bounds(None, g.fields())["s"]
+    center = [0.8, 0.1, 0.0] if kind == "polar_repeat" else CENTER
+    assert lo == pytest.approx(tuple(c - 0.75 for c in center)) and hi == pytest.approx(tuple(c + 0.75 for c in center))
+    for mode in ("lazy", "all"):
+        ev = Evaluator(g, copies=mode)
+        exact = 0
+        for p in points(300, 8):
+            d = ev.material(p)[0]
+            want, _ = brute(kind, params, p, r_max=0.75)
+            if want < 0.0:  # inside overlapping copies: inside, and no deeper than the union
+                assert want - 1e-9 <= d < 0.0, (mode, p, d, want)
+            else:
+                assert d <= want + 1e-9, (mode, p, d, want)
+            exact += d == pytest.approx(want, abs=1e-9)
+        assert exact > 200, (mode, exact)
+
+
 def test_a_limited_row_counts_its_copies_from_zero():
     g = cell_spheres("repeat_limited", dict(period=[1.0, 0.0, 0.0], count=[5, 1, 1]))
     ev = Evaluator(g)
@@ -165,3 +189,12 @@ def test_gpu_cell_sizes_and_colours_match_the_cpu(renderer, kind, params, copies
         assert abs(gd - d) <= 2e-4 + 1e-4 * abs(d), (p, gd, d)
         if abs(gd - d) < 1e-5:  # away from a tie between two copies, the same copy's colour
             assert gm[1:] == pytest.approx(colour, abs=1e-5), (p, gm, colour)
+
+
+def test_a_cells_range_is_a_range_though_it_is_constant_per_copy():
+    """Its outputs have Lipschitz bound 0 but many values: Map Range of the random value spans
+    the target range (a Displace or a bounding box sized by it uses the largest)."""
+    a = cell_spheres("repeat", dict(period=[1.0, 1.0, 0.0])).fields()
+    assert a.interval("c", "random") == (0.0, 1.0, 0.0)
+    assert a.interval("r", "result") == pytest.approx((R_MIN, R_MAX, 0.0))
+    assert a.step_factor("s") is None  # no step scaling: each copy's sphere is exact

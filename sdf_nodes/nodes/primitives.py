@@ -23,11 +23,31 @@ def _sphere(p, P):
     return length(sub(p, P.center)) - P.radius
 
 
+def _centered_field_bounds(size):
+    """Bounds where fields drive `center` or a size: the box of the largest size around every
+    centre the field gives (I: each parameter's range, sdf_nodes/fields.py), so a repetition's
+    search and the bounding boxes hold for every value, a Cell's per-copy size among them.
+    size(I) -> the largest half extents; unbounded where a range is not finite, or where a
+    field varies over space (L > 0): the distance is then divided by the step factor and can be
+    less than the distance to the box, which a stand-in for it must never exceed."""
+    def bounds(P, I, _):
+        if any(x[2] != 0.0 for x in I.values()):
+            return ((-UNBOUNDED,) * 3, (UNBOUNDED,) * 3)
+        lo, hi, _ = I["center"]
+        h = tuple(max(x, 0.0) for x in size(I))
+        out = (tuple(a - b for a, b in zip(lo, h)), tuple(a + b for a, b in zip(hi, h)))
+        if not all(math.isfinite(x) for x in (*out[0], *out[1])):
+            return ((-UNBOUNDED,) * 3, (UNBOUNDED,) * 3)
+        return out
+    return bounds
+
+
 primitive(
     "sphere", "Sphere", "Sphere of `radius` around `center`.", "exact",
     [MOVING_CENTER, Param("radius", "float", 0.5, 0.0, None, subtype="DISTANCE", sensitivity=1.0)],
     _sphere, "fSphere({p} - {center}, {radius})",
-    lambda P, _: centered_bounds(P.center, (P.radius,) * 3))
+    lambda P, _: centered_bounds(P.center, (P.radius,) * 3),
+    field_bounds=_centered_field_bounds(lambda I: (I["radius"][1],) * 3))
 
 
 # --- box ----------------------------------------------------------------------------------------
@@ -43,7 +63,8 @@ primitive(
     [MOVING_CENTER, Param("half_size", "vec3", (0.5, 0.5, 0.5), 0.0, None, subtype="XYZ_LENGTH", sensitivity=1.0)],
     lambda p, P: box_distance(sub(p, P.center), P.half_size),
     "fBox({p} - {center}, {half_size})",
-    lambda P, _: centered_bounds(P.center, P.half_size))
+    lambda P, _: centered_bounds(P.center, P.half_size),
+    field_bounds=_centered_field_bounds(lambda I: I["half_size"][1]))
 
 
 # --- round box ----------------------------------------------------------------------------------

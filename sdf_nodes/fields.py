@@ -280,9 +280,11 @@ class Analysis:
         return out
 
     def bounds_of(self, node_id, P, children):
-        """A node's bounds where fields drive it: its type's field_bounds, else unbounded."""
+        """A node's bounds where fields drive it: its type's field_bounds, else unbounded. A
+        field that drives only colours leaves the shape, and so its box, as it is (a repetition
+        of copies coloured per cell still searches them by their boxes)."""
         t = CATALOG[self.graph.nodes[node_id].type]
-        if not self.varying.get(node_id):
+        if all(t.param(n).kind == "color" for n in self.varying.get(node_id, {})):
             return t.bounds(P, children)
         fb = getattr(t, "field_bounds", None)
         if fb is None:

@@ -656,8 +656,9 @@ value_node(
     "a value in [0, 1) from an integer hash of the index and `seed`, the same on the CPU and the "
     "GPU. Outside every repetition the index is 0. Each copy sees its own value, so a size it "
     "drives stays a true distance per copy. The repetition's search bounds copies by the shape's "
-    "box: Sphere and Box sized by a Cell take their largest size's; another shape sized by it has "
-    "none, so keep it within its own cell and the neighbour (as for an unbounded shape).",
+    "box: Sphere and Box sized by a Cell take their largest size's (a colour it drives keeps any "
+    "shape's box). Another shape sized by it has no box: the repetition then searches only the "
+    "own cell and the neighbour, and can miss a larger copy farther off (an overestimate).",
     [Param("seed", "int", 0, link=False, doc="another seed gives other random values")],
     [("index", "vec3"), ("random", "float")],
     lambda P, ctx: {"index": tuple(ctx.cell), "random": cell_random(ctx.cell, P.seed)},

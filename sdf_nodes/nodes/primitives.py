@@ -23,7 +23,7 @@ def _sphere(p, P):
     return length(sub(p, P.center)) - P.radius
 
 
-def _centered_field_bounds(size):
+def _centered_field_bounds(size, size_param):
     """Bounds where fields drive `center` or a size: the box of the largest size around every
     centre the field gives (I: each parameter's range, sdf_nodes/fields.py), so a repetition's
     search and the bounding boxes hold for every value, a Cell's per-copy size among them.
@@ -31,7 +31,7 @@ def _centered_field_bounds(size):
     field varies over space (L > 0): the distance is then divided by the step factor and can be
     less than the distance to the box, which a stand-in for it must never exceed."""
     def bounds(P, I, _):
-        if any(x[2] != 0.0 for x in I.values()):
+        if I["center"][2] != 0.0 or I[size_param][2] != 0.0:  # a colour's field moves nothing
             return ((-UNBOUNDED,) * 3, (UNBOUNDED,) * 3)
         lo, hi, _ = I["center"]
         h = tuple(max(x, 0.0) for x in size(I))
@@ -47,7 +47,7 @@ primitive(
     [MOVING_CENTER, Param("radius", "float", 0.5, 0.0, None, subtype="DISTANCE", sensitivity=1.0)],
     _sphere, "fSphere({p} - {center}, {radius})",
     lambda P, _: centered_bounds(P.center, (P.radius,) * 3),
-    field_bounds=_centered_field_bounds(lambda I: (I["radius"][1],) * 3))
+    field_bounds=_centered_field_bounds(lambda I: (I["radius"][1],) * 3, "radius"))
 
 
 # --- box ----------------------------------------------------------------------------------------
@@ -64,7 +64,7 @@ primitive(
     lambda p, P: box_distance(sub(p, P.center), P.half_size),
     "fBox({p} - {center}, {half_size})",
     lambda P, _: centered_bounds(P.center, P.half_size),
-    field_bounds=_centered_field_bounds(lambda I: I["half_size"][1]))
+    field_bounds=_centered_field_bounds(lambda I: I["half_size"][1], "half_size"))
 
 
 # --- round box ----------------------------------------------------------------------------------

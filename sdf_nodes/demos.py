@@ -41,6 +41,7 @@ DEMOS = (
     # Fields (docs/scene-format.md#fields): parameters driven by value nodes.
     Demo("blob", "Fields: Displaced Blob", "demos/fields/blob.json"),
     Demo("pulse", "Fields: Scene Time Animation", "demos/fields/pulse.json"),
+    Demo("varied_city", "Fields: Varied City (Cell)", "demos/fields/varied_city.json"),
     # A mesh's distance field (docs/mesh-object.md): its grid file lies beside the scene.
     Demo("bust", "Mesh Grid: Bust in a Facade", "demos/bust.json"),
 )

@@ -198,3 +198,30 @@ def test_a_cells_range_is_a_range_though_it_is_constant_per_copy():
     assert a.interval("c", "random") == (0.0, 1.0, 0.0)
     assert a.interval("r", "result") == pytest.approx((R_MIN, R_MAX, 0.0))
     assert a.step_factor("s") is None  # no step scaling: each copy's sphere is exact
+
+
+@pytest.mark.gpu
+def test_the_varied_city_demo_varies_per_block_and_the_gpu_agrees(renderer):
+    """demos/fields/varied_city.json: 40 m above the blocks the nearest surface is a rooftop
+    tower (2 x 1 to 8 m tall by the Cell's random value of its block, on roofs at 12.3 m): the
+    distance never exceeds the nearest of the towers written out per block (a shorter own tower
+    than a neighbour's must not hide the taller), is mostly it, and the GPU agrees."""
+    from sdf_nodes import demos
+    from sdf_nodes.nodes.primitives import box_distance
+    g = demos.load("varied_city")
+    ev = Evaluator(g)
+    rng = random.Random(4)
+    pts = [(rng.uniform(-48.0, 48.0), rng.uniform(-48.0, 48.0), 40.0) for _ in range(48)]
+    cpu = ev.distances(pts)
+    exact = 0
+    for p, d in zip(pts, cpu):
+        want = math.inf
+        for i in range(round(p[0] / 16.0) - 2, round(p[0] / 16.0) + 3):
+            for j in range(round(p[1] / 16.0) - 2, round(p[1] / 16.0) + 3):
+                h = 1.0 + 7.0 * cell_random((i, j, 0), 7)
+                q = (p[0] - 16.0 * i, p[1] - 16.0 * j, p[2] - 12.3 - h)
+                want = min(want, box_distance(q, (3.0, 2.5, h)))
+        assert d <= want + 1e-6, p  # a bound: the copies past the search window bound the rest
+        exact += d == pytest.approx(want, abs=1e-6)
+    assert exact > 24, exact
+    assert renderer.probe(g, pts) == pytest.approx(cpu, abs=2e-4)

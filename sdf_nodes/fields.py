@@ -279,6 +279,47 @@ class Analysis:
                                             "safe; smooth it or drive it by a value that does not vary"))
         return out
 
+    def _reads_cell(self, node_id):
+        """Whether a value node's output depends on a Cell (through its links)."""
+        seen, stack = set(), [node_id]
+        while stack:
+            n = stack.pop()
+            if n in seen:
+                continue
+            seen.add(n)
+            if self.graph.nodes[n].type == "cell":
+                return True
+            stack.extend(src for src, _, _, _ in self.varying.get(n, {}).values())
+        return False
+
+    def cell_problems(self):
+        """A repetition whose shape a Cell sizes but has no finite box: its search then takes
+        only the own cell and the neighbour, and a larger copy farther off can be nearer (the
+        distance overestimates). Named on the repetition: size a Sphere or Box per cell."""
+        g, out = self.graph, []
+        boxes = None
+        for rep in g.reachable(None):
+            t = CATALOG.get(g.nodes[rep].type)
+            if t is None or t.copies is None:
+                continue
+            shape = g.nodes[rep].inputs.get("shape")
+            if shape not in g.nodes:
+                continue
+            sized = [n for n in g.reachable(shape) if CATALOG[g.nodes[n].type].role != "value" and any(
+                t2.kind != "color" and self._reads_cell(src)
+                for name, (src, _, _, _) in self.varying.get(n, {}).items()
+                for t2 in (CATALOG[g.nodes[n].type].param(name),))]
+            if not sized:
+                continue
+            boxes = boxes if boxes is not None else g.node_bounds(None, self)
+            lo, hi = boxes.get(shape, ((-INF,) * 3, (INF,) * 3))
+            if not all(abs(x) < UNBOUNDED for x in (*lo, *hi)):
+                names = ", ".join(node_name(n) for n in sized)
+                out.append(Problem(rep, f"a Cell sizes {names} per copy, but the repeated shape has no bounding "
+                                        "box: the search of the copies cannot find a larger copy farther off; "
+                                        "size a Sphere or Box per cell, or drive only colours"))
+        return out
+
     def bounds_of(self, node_id, P, children):
         """A node's bounds where fields drive it: its type's field_bounds, else unbounded. A
         field that drives only colours leaves the shape, and so its box, as it is (a repetition

@@ -249,6 +249,7 @@ class Graph:
         cycle = self.find_cycle()
         if not problems and not cycle:  # the bounds need every value valid and no loop
             problems.extend(analysis.unbounded_problems())
+            problems.extend(analysis.cell_problems())
         dims, mixed = self.dims()
         problems.extend(Problem(node_id, m) for node_id, m in mixed)
         if dims.get(self.output) == 2:

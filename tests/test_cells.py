@@ -225,3 +225,19 @@ def test_the_varied_city_demo_varies_per_block_and_the_gpu_agrees(renderer):
         exact += d == pytest.approx(want, abs=1e-6)
     assert exact > 24, exact
     assert renderer.probe(g, pts) == pytest.approx(cpu, abs=2e-4)
+
+
+def test_a_shape_sized_per_cell_without_a_box_is_a_problem_on_the_repetition():
+    """A Torus (no field bounds) sized per cell: the repetition cannot search for a larger copy
+    farther off, so it says so; a Sphere sized per cell, or a Torus coloured per cell, is fine."""
+    def graph(shape, **links):
+        g = Graph()
+        g.add("c", "cell")
+        g.add("r", "map_range", value=Link("c", "random"), to_min=0.1, to_max=0.3)
+        g.add("s", shape, **links)
+        g.output = g.add("rep", "repeat", shape="s", period=[1.0, 1.0, 0.0])
+        return g
+    problems = graph("torus", major_radius=Link("r")).validate()
+    assert [p.node for p in problems] == ["rep"] and "no bounding box" in problems[0].message
+    assert graph("sphere", radius=Link("r")).validate() == []
+    assert graph("torus", color=Link("c", "random")).validate() == []

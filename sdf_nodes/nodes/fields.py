@@ -658,7 +658,7 @@ value_node(
     "drives stays a true distance per copy. The repetition's search bounds copies by the shape's "
     "box: Sphere and Box sized by a Cell take their largest size's (a colour it drives keeps any "
     "shape's box). Another shape sized by it has no box: the repetition then searches only the "
-    "own cell and the neighbour, and can miss a larger copy farther off (an overestimate).",
+    "own cell and the neighbour and can miss a larger copy farther off: the repetition reports it.",
     [Param("seed", "int", 0, link=False, doc="another seed gives other random values")],
     [("index", "vec3"), ("random", "float")],
     lambda P, ctx: {"index": tuple(ctx.cell), "random": cell_random(ctx.cell, P.seed)},

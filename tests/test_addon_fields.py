@@ -130,3 +130,22 @@ def test_object_info_gives_its_objects_transform(scene):
     assert P.center == pytest.approx((1.0, 2.0, 0.5)) and P.radius == pytest.approx(2.0)
     assert _followed_objects(tree) == {"Mover"}
     assert [s.identifier for s in info.inputs] == []  # filled from the object, not sockets
+
+
+def test_the_varied_city_demo_round_trips_through_a_node_tree(scene):
+    """The Cell node in Blender: its seed on the node, its two outputs linked into a Map Range
+    and a Mix; the demo's graph becomes a tree and reads back the same."""
+    from sdf_raymarch.addon.node_tree import convert
+    from sdf_raymarch.sdf_nodes import demos
+    graph = demos.load("varied_city")
+    tree, messages = convert.graph_to_tree(graph, name="Varied")
+    assert messages == []
+    cell = tree.nodes["cell"]
+    assert [s.identifier for s in cell.outputs] == ["index", "random"]
+    back, _ = convert.tree_to_graph(tree)
+    assert back.validate() == []
+    assert back.nodes["cell"].params.get("seed") == 7
+    from sdf_raymarch.sdf_nodes.evaluate import Evaluator
+    pts = [(16.0 * i + 1.0, 16.0 * j - 2.0, z) for i in range(-2, 2) for j in range(-2, 2) for z in (5.0, 20.0)]
+    want, got = Evaluator(graph), Evaluator(back)
+    assert [got.material(p) for p in pts] == [want.material(p) for p in pts]

@@ -176,7 +176,14 @@ EXACT_VECTOR = {"add", "subtract", "multiply", "divide", "absolute", "minimum", 
 
 def test_vector_math_matches_blenders_vector_math_node():
     rows = inputs(80, ["vec", "vec", "vec", "f"], 2)
+    # Our Vector Math has every operation of the Blender it follows (5.0); an older Blender
+    # lacks the newest (Power and Sign, in 4.2), which are compared where Blender has them.
+    have = {i.identifier for i in bpy.types.ShaderNodeVectorMath.bl_rna.properties["operation"].enum_items}
+    missing = {op for op in VECTOR_MATH if op.upper() not in have}
+    assert missing <= {"power", "sign"}, missing
     for op in VECTOR_MATH:
+        if op in missing:
+            continue
         def build(tree, attr):
             n = tree.nodes.new("ShaderNodeVectorMath")
             n.operation = op.upper()

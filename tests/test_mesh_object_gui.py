@@ -1,11 +1,14 @@
 """The Mesh Object node in the real Blender (the GUI chroots, tests/gui_harness.py): a mesh
 deformed by a keyframed modifier renders per frame with `blender -b FILE -a` on Debian's 4.3.2
-and unstable's 5.x, each frame's silhouette as wide as that frame's deformed mesh."""
+and unstable's 5.x, each frame's silhouette as wide as that frame's deformed mesh; and in the
+real window (4.3.2), the Rendered view follows a moved object without a resample and resamples
+an edited mesh once, in the background, while Blender's main thread goes on."""
 import re
 
 import pytest
 
 from gui_harness import read_png, run_blender_session
+from test_viewport import HELPERS, crop_region
 
 pytestmark = pytest.mark.gui
 
@@ -22,6 +25,12 @@ import time
 import gui_session as g
 
 W, H, ORTHO, STRENGTHS = %(W)d, %(H)d, %(ORTHO)r, %(STRENGTHS)r
+
+
+def diagnose(name):
+    s = state()
+    g.record("diag_" + name, None if s is None else {"error": str(s.error), "render_error": str(s.render_error),
+                                                     "graph": s.graph_key})
 
 
 def steps():
@@ -113,3 +122,154 @@ def test_deforming_mesh_renders_per_frame_with_b_a(suite, line):
         want = 2 * (1.0 + strength) * W / ORTHO
         widths = [silhouette_width(img, y) for y in (H // 2 - 1, H // 2)]
         assert all(abs(w - want) <= 1.0 for w in widths), (name, widths, want)
+
+
+# The real window: a Mesh Object node in the 3D view's Rendered shading. Moving the object
+# redraws without a resample; editing its mesh (a modifier added) resamples once, in the
+# render process, while Blender's main thread goes on (the grid arrives by the poll timer).
+WINDOW = HELPERS + r'''
+import math
+
+def diagnose(name):
+    s = state()
+    g.record("diag_" + name, None if s is None else {"error": str(s.error), "render_error": str(s.render_error),
+                                                     "graph": s.graph_key})
+
+
+def steps():
+    import bmesh
+    import bpy
+    from mathutils import Euler
+    window = bpy.context.window_manager.windows[0]
+    scene = window.scene
+    for obj in list(scene.objects):  # the startup cube, camera and light
+        bpy.data.objects.remove(obj)
+    scene.render.engine = "SDF_RAYMARCH"
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    area = g.area("VIEW_3D")
+    space = area.spaces.active
+    space.overlay.show_overlays = False
+    space.show_gizmo = False
+    space.show_region_toolbar = False
+    space.show_region_tool_header = False
+    ids = module("addon.ids")
+    mesh_object = module("addon.node_tree.mesh_object")
+
+    me = bpy.data.meshes.new("Ball")
+    bm = bmesh.new()
+    bmesh.ops.create_uvsphere(bm, u_segments=48, v_segments=24, radius=1.0)
+    bm.to_mesh(me)
+    bm.free()
+    ball = bpy.data.objects.new("Ball", me)
+    scene.collection.objects.link(ball)
+    tree = bpy.data.node_groups.new("Meshes", ids.TREE)
+    node = tree.nodes.new(ids.MESH_OBJECT)
+    node.name = "Mesh"
+    node.resolution = 32
+    node.object = ball
+    out = tree.nodes.new(ids.OUTPUT)
+    tree.links.new(node.outputs[0], out.inputs[0])
+    module("addon.sdf_objects").new_sdf_object(scene, tree, "Sdf")
+
+    r3d = space.region_3d
+    # Nearly parallel (a long lens from far away), so the silhouette scales as the mesh does.
+    # Not ORTHO: an orthographic view's rays start at its near plane, clip_end / 2 behind the
+    # view, and stop after Max Distance (100 m) before they reach anything (the renderer's bug,
+    # not this node's; see the report in docs/mesh-object.md).
+    r3d.view_perspective = "PERSP"
+    r3d.view_location = (0.0, 0.0, 0.0)
+    r3d.view_rotation = Euler((math.pi / 2, 0.0, 0.0)).to_quaternion()  # front: x right, z up
+    space.lens = 250.0
+    r3d.view_distance = 40.0
+    space.shading.type = "RENDERED"
+    probe = Probe()
+    g.record("window_size", [window.width, window.height])
+    yield 0.5
+    t0 = time.monotonic()
+    g.record("converged_first", (yield from wait_for(converged, 120)))
+    g.record("first_s", time.monotonic() - t0)
+    g.record("view", view_state(area))
+    g.screenshot("first")
+    diagnose("first")
+    g.record("requests_first", mesh_object.requests[0])
+
+    ball.location = (1.0, 0.0, 0.0)   # a move: the transform's uniforms, no new grid
+    yield 0.5
+    g.record("converged_moved", (yield from wait_for(converged, 60)))
+    g.screenshot("moved")
+    diagnose("moved")
+    g.record("requests_moved", mesh_object.requests[0])
+
+    g.record("baseline_gap", (yield from baseline_redraw_gap(probe, area)))
+    mod = ball.modifiers.new("Grow", "DISPLACE")   # a new mesh: one resample, in the background
+    mod.mid_level = 0.0
+    mod.strength = 0.4
+    t0 = time.monotonic()
+    requests_before = mesh_object.requests[0]
+    pending = []
+    def arrived():
+        # the request comes with the depsgraph update that follows the edit; then the grid
+        # samples in the render process while this timer (the main thread) goes on
+        pending.append(any(st["job"] is not None for st in mesh_object._state.values()))
+        area.tag_redraw()  # the viewport keeps drawing (the old grid) meanwhile
+        return mesh_object.requests[0] > requests_before and not pending[-1]
+    g.record("grid_arrived", (yield from wait_for(arrived, 120, 0.05)))
+    g.record("edited_s", time.monotonic() - t0)
+    yield 0.5
+    g.record("converged_edited", (yield from wait_for(converged, 60)))
+    g.record("edited_s", time.monotonic() - t0)
+    g.record("pending_polls", sum(pending))
+    g.record("longest_gap_edit", probe.longest(t0))
+    g.screenshot("edited")
+    diagnose("edited")
+    g.record("requests_edited", mesh_object.requests[0])
+    yield 1.0
+    g.record("requests_after", mesh_object.requests[0])
+
+g.run(steps)
+'''
+
+
+def _bounds(img, view, window_size):
+    """(left, right, top, bottom) pixel columns/rows of the 3D view's region (a screenshot) that
+    differ from the region's corner: the sphere's silhouette."""
+    px = crop_region(img, view, window_size)
+    h, w = len(px), len(px[0])
+    bg = px[h // 2][10]   # left of the sphere; the region's edges and the header are skipped
+    hits = [(x, y) for y in range(h // 8, h - h // 8) for x in range(10, w - 10)
+            if max(abs(a - b) for a, b in zip(px[y][x], bg)) > 12]
+    xs, ys = [x for x, _ in hits], [y for _, y in hits]
+    return min(xs), max(xs), min(ys), max(ys)
+
+
+def test_the_node_in_the_real_window_follows_moves_and_resamples_edits_in_the_background():
+    r = run_blender_session(WINDOW, timeout=300)
+    assert r.ok, r.summary()
+    d = r.data
+    assert d["converged_first"] and d["converged_moved"] and d["grid_arrived"] and d["converged_edited"], d
+    ws, view = d["window_size"], d["view"]
+    first = _bounds(read_png(r.screenshots["first"]), view, ws)
+    moved = _bounds(read_png(r.screenshots["moved"]), view, ws)
+    edited = _bounds(read_png(r.screenshots["edited"]), view, ws)
+    # pixels a metre at the sphere's depth, from the view's own matrices (the view is 40 m away)
+    ppu = view["window"][0][0] * view["width"] / 2 / -view["view"][2][3]
+    print(f"first picture {d['first_s']:.1f} s; bounds first {first}, moved {moved}, edited {edited}, "
+          f"{ppu:.2f} px a metre; resample {d['edited_s']:.1f} s, pending {d['pending_polls']} polls, "
+          f"longest gap {d['longest_gap_edit']:.3f} s (redraw alone {d['baseline_gap']:.3f} s); "
+          f"requests {d['requests_first']}, {d['requests_moved']}, {d['requests_edited']}, {d['requests_after']}")
+    assert ppu > 40  # the sphere fills a good part of the view, not a speck
+    # radius 1 (a ray hits within the relative epsilon, 0.0005 x 40 m: 1.8 px a side)
+    assert abs((first[1] - first[0] + 1) - 2 * ppu) <= 6, (first, ppu)
+    # moved one metre to the right: the same silhouette, shifted; no new grid
+    assert d["requests_moved"] == d["requests_first"]
+    assert abs((moved[0] - first[0]) - ppu) <= 2 and abs((moved[1] - first[1]) - ppu) <= 2, (first, moved, ppu)
+    assert abs(moved[2] - first[2]) <= 1 and abs(moved[3] - first[3]) <= 1, (first, moved)
+    # grown by 0.4 on every side (Displace along the normals): exactly one resample
+    assert d["requests_edited"] == d["requests_first"] + 1 and d["requests_after"] == d["requests_edited"]
+    grown = (edited[1] - edited[0]) - (first[1] - first[0])
+    assert abs(grown - 0.8 * ppu) <= 3, (first, edited, ppu)
+    assert abs((edited[0] + edited[1]) - (moved[0] + moved[1])) <= 3, (moved, edited)
+    assert d["pending_polls"] >= 1  # it sampled while the main thread went on polling
+    bound = max(0.25, 2.0 * d["baseline_gap"] + 0.1)
+    assert d["longest_gap_edit"] < bound, (d["longest_gap_edit"], bound)

@@ -176,7 +176,7 @@ def steps():
     # Nearly parallel (a long lens from far away), so the silhouette scales as the mesh does.
     # Not ORTHO: an orthographic view's rays start at its near plane, clip_end / 2 behind the
     # view, and stop after Max Distance (100 m) before they reach anything (the renderer's bug,
-    # not this node's; see the report in docs/mesh-object.md).
+    # not this node's; docs/mesh-object.md, What remains).
     r3d.view_perspective = "PERSP"
     r3d.view_location = (0.0, 0.0, 0.0)
     r3d.view_rotation = Euler((math.pi / 2, 0.0, 0.0)).to_quaternion()  # front: x right, z up

@@ -125,8 +125,9 @@ def test_deforming_mesh_renders_per_frame_with_b_a(suite, line):
 
 
 # The real window: a Mesh Object node in the 3D view's Rendered shading. Moving the object
-# redraws without a resample; editing its mesh (a modifier added) resamples once, in the
-# render process, while Blender's main thread goes on (the grid arrives by the poll timer).
+# (the translate operator) redraws without a resample; editing its mesh (a modifier added,
+# then its vertices scaled in edit mode) resamples, in the render process, while Blender's
+# main thread goes on (the grid arrives by the poll timer).
 WINDOW = HELPERS + r'''
 import math
 
@@ -194,7 +195,14 @@ def steps():
     diagnose("first")
     g.record("requests_first", mesh_object.requests[0])
 
-    ball.location = (1.0, 0.0, 0.0)   # a move: the transform's uniforms, no new grid
+    # a move, as G X 1 does it: the transform's uniforms, no new grid
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    view_layer = window.view_layer
+    view_layer.objects.active = ball
+    ball.select_set(True)
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.transform.translate(value=(1.0, 0.0, 0.0))
+    g.record("location", list(ball.location))
     yield 0.5
     g.record("converged_moved", (yield from wait_for(converged, 60)))
     g.screenshot("moved")
@@ -226,6 +234,24 @@ def steps():
     g.record("requests_edited", mesh_object.requests[0])
     yield 1.0
     g.record("requests_after", mesh_object.requests[0])
+
+    # edit mode: every vertex scaled by a half about the centre, then back to object mode
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.object.mode_set(mode="EDIT")
+        bpy.ops.mesh.select_all(action="SELECT")
+        bpy.ops.transform.resize(value=(0.5, 0.5, 0.5), center_override=(1.0, 0.0, 0.0))
+        bpy.ops.object.mode_set(mode="OBJECT")
+    before = mesh_object.requests[0]
+    def shrunk():
+        area.tag_redraw()
+        return (mesh_object.requests[0] > requests_before + 1
+                and not any(st["job"] is not None for st in mesh_object._state.values()))
+    g.record("grid_shrunk", (yield from wait_for(shrunk, 120, 0.05)))
+    yield 0.5
+    g.record("converged_shrunk", (yield from wait_for(converged, 60)))
+    g.screenshot("shrunk")
+    g.record("requests_shrunk", mesh_object.requests[0])
+    g.record("requests_at_edit", before)
 
 g.run(steps)
 '''
@@ -262,6 +288,7 @@ def test_the_node_in_the_real_window_follows_moves_and_resamples_edits_in_the_ba
     # radius 1 (a ray hits within the relative epsilon, 0.0005 x 40 m: 1.8 px a side)
     assert abs((first[1] - first[0] + 1) - 2 * ppu) <= 6, (first, ppu)
     # moved one metre to the right: the same silhouette, shifted; no new grid
+    assert d["location"] == pytest.approx([1.0, 0.0, 0.0], abs=1e-6)
     assert d["requests_moved"] == d["requests_first"]
     assert abs((moved[0] - first[0]) - ppu) <= 2 and abs((moved[1] - first[1]) - ppu) <= 2, (first, moved, ppu)
     assert abs(moved[2] - first[2]) <= 1 and abs(moved[3] - first[3]) <= 1, (first, moved)
@@ -270,6 +297,13 @@ def test_the_node_in_the_real_window_follows_moves_and_resamples_edits_in_the_ba
     grown = (edited[1] - edited[0]) - (first[1] - first[0])
     assert abs(grown - 0.8 * ppu) <= 3, (first, edited, ppu)
     assert abs((edited[0] + edited[1]) - (moved[0] + moved[1])) <= 3, (moved, edited)
+    # edited in edit mode (radius 1 -> 0.5, Displace still 0.4): one more resample at most per
+    # edit, and the silhouette of radius 0.9
+    assert d["grid_shrunk"] and d["converged_shrunk"], d
+    shrunk = _bounds(read_png(r.screenshots["shrunk"]), view, ws)
+    print(f"shrunk {shrunk}, requests {d['requests_at_edit']}, {d['requests_shrunk']}")
+    assert d["requests_shrunk"] - d["requests_after"] in (1, 2), d  # the scale; at most one more on leaving edit mode
+    assert abs((shrunk[1] - shrunk[0]) - (first[1] - first[0]) + 0.2 * ppu) <= 3, (first, shrunk, ppu)
     assert d["pending_polls"] >= 1  # it sampled while the main thread went on polling
     bound = max(0.25, 2.0 * d["baseline_gap"] + 0.1)
     assert d["longest_gap_edit"] < bound, (d["longest_gap_edit"], bound)

@@ -197,3 +197,31 @@ def test_a_panorama_in_a_camera_frame_is_the_camera_image(renderer, kind):
     else:
         # past the fisheye's circle, which fits the frame's width, nothing but background
         assert len(set(outside)) == 1
+
+
+def ortho_camera(near, far, half=3.0, w=W, h=H):
+    """An orthographic camera 10 m from a scene at the origin, its clip range (near, far) along
+    the view axis from the eye: Blender's orthographic viewport has near = -clip_end / 2, behind
+    the eye."""
+    location = (0.0, -10.0, 1.0)
+    to_world = camera_mod.world_matrix(location, camera_mod.look_at_rotation(location, (0.0, 0.0, 0.5)))
+    hx, hy = half, half * h / w
+    proj = ((1.0 / hx, 0.0, 0.0, 0.0), (0.0, 1.0 / hy, 0.0, 0.0),
+            (0.0, 0.0, -2.0 / (far - near), -(far + near) / (far - near)), (0.0, 0.0, 0.0, 1.0))
+    return camera_mod.Camera(camera_mod.invert(to_world), proj, location, True)
+
+
+def test_an_orthographic_view_whose_near_plane_is_behind_the_eye_draws_what_a_camera_does(renderer):
+    """Blender's orthographic viewport clips from -clip_end/2 to +clip_end/2 around the eye:
+    the rays start 500 m behind it. Max Distance and the hit epsilon count from the eye plane,
+    so the picture is the one a camera with its near plane just in front of the eye draws."""
+    g = Graph()
+    g.add("ball", "sphere", center=[0.0, 0.0, 0.8], radius=0.9)
+    g.add("box", "box", center=[1.4, 1.0, 0.4], half_size=[0.4, 0.4, 0.4])
+    g.add("ground", "plane")
+    g.add("u", "union", a="ball", b="box")
+    g.output = g.add("all", "union", a="u", b="ground")
+    viewport = renderer.render(g, W, H, camera=ortho_camera(-500.0, 500.0), **QUIET)
+    camera = renderer.render(g, W, H, camera=ortho_camera(0.01, 500.0), **QUIET)
+    assert hits(viewport) == hits(camera) > 0.3
+    assert max(abs(a - b) for a, b in zip(viewport.color, camera.color)) < 2e-3

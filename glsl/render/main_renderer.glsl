@@ -48,6 +48,7 @@ Ray cameraRay(vec2 pixel) {
     vec3 P = vec3(0.0);
     vec3 D;
     float tMax;
+    float behind = 0.0;  // how far the ray starts behind the eye plane
     bool lens = uDof.x > 0.0;
     vec2 l = lens ? apertureSample(camLens, uDof, uDofInvRatio) : vec2(0.0);
     if (uCamType != CAMERA_TYPE_PANORAMIC) {
@@ -62,6 +63,9 @@ Ray cameraRay(vec2 pixel) {
                 P = vec3(nearC.xy + l, 0.0) + D * (uClip.x / -D.z);
             }
             tMax = uClip.y - uClip.x;
+            // A near plane behind the eye (Blender's orthographic viewport): Max Distance and
+            // the relative epsilon count from the eye plane, as for a camera in front of it.
+            behind = max(P.z / -D.z, 0.0);
         } else {
             vec3 pin = normalize(nearC);
             D = pin;
@@ -99,7 +103,8 @@ Ray cameraRay(vec2 pixel) {
     Ray r;
     r.dir = normalize(mat3(uCamToWorld) * D);
     r.origin = (uCamToWorld * vec4(P, 1.0)).xyz + r.dir * uNear;
-    r.tMax = min(tMax - uNear, uMaxDistance);
+    r.tMax = min(tMax - uNear, uMaxDistance + behind);
+    rayEpsilonOrigin = max(behind - uNear, 0.0);
     return r;
 }
 

@@ -18,8 +18,14 @@ struct Ray {
 Ray cameraRay(vec2 pixel);
 float viewDepth(vec3 p);
 
+// Where the relative epsilon counts from along the camera ray: its start, except where the ray
+// starts behind the eye. Blender's orthographic viewport puts the near plane clip_end / 2 behind
+// the view (so everything around it shows); counted from there, the epsilon would be that of a
+// surface 500 m away. cameraRay() sets it, shade() sets it back to 0 for shadow and AO rays.
+float rayEpsilonOrigin = 0.0;
+
 float hitEpsilon(float t) {
-    return uEpsilonRelative != 0 ? uEpsilon * max(t, 1e-3) : uEpsilon;
+    return uEpsilonRelative != 0 ? uEpsilon * max(t - rayEpsilonOrigin, 1e-3) : uEpsilon;
 }
 
 // The march stops within the hit epsilon of a surface: short of it by up to epsilon times the
@@ -189,6 +195,8 @@ struct Sample {
 Sample shade(vec2 pixel) {
     Ray r = cameraRay(pixel);
     vec3 m = march(r);
+    float eps = hitEpsilon(m.x);
+    rayEpsilonOrigin = 0.0;  // shadow and AO rays start at the surface
     Sample s;
     s.steps = m.y;
     s.t = m.x;
@@ -199,7 +207,6 @@ Sample shade(vec2 pixel) {
     s.color = uBackground;
     if (m.z > 0.5) {
         vec3 p = r.origin + r.dir * m.x;
-        float eps = hitEpsilon(m.x);
         vec3 n = sceneNormal(p, max(eps, 1e-4));
         s.normal = n;
         s.depth = viewDepth(p);

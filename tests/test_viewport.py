@@ -337,6 +337,8 @@ def test_viewport_draws_the_sdf_live_and_matches_the_renderer():
         ref_v, hit_v = reference(graph, v, radius=r.data["radius_after"], samples=samples, renderer=renderer)
         m, b = compare(shot_v, ref_v, mask=hit_v if shot_name == "camera" else None)
         assert m < 3.0 and b < 0.05, (shot_name, m, b)
+        # and the SDF is in the picture (an orthographic view once drew nothing, like its reference)
+        assert sum(map(sum, hit_v)) > 0.02 * v["width"] * v["height"], shot_name
     renderer.release()
 
     # A bad value: the viewport says so in red and keeps the last good frame.

@@ -225,3 +225,17 @@ def test_an_orthographic_view_whose_near_plane_is_behind_the_eye_draws_what_a_ca
     camera = renderer.render(g, W, H, camera=ortho_camera(0.01, 500.0), **QUIET)
     assert hits(viewport) == hits(camera) > 0.3
     assert max(abs(a - b) for a, b in zip(viewport.color, camera.color)) < 2e-3
+
+
+def test_a_crease_of_the_field_gets_a_normal_not_nan(renderer):
+    """A surface met from both sides (the onion of a plane, |z|): the four gradient samples are
+    equal there, and the normal must still be a number (NaN spread into the colour)."""
+    g = Graph()
+    g.add("ground", "plane")
+    g.add("sheet", "onion", shape="ground", thickness=0.0)
+    g.add("ball", "sphere", center=[0.0, 4.0, 0.6], radius=0.6)
+    g.output = g.add("u", "union", a="sheet", b="ball")
+    g.sections["camera"] = {"location": [0.0, -6.0, 2.0], "look_at": [0.0, 2.0, 0.0], "lens": 30.0}
+    img = renderer.render(g, W, H, ao=True, shadows="soft")
+    assert hits(img) > 0.3
+    assert not any(math.isnan(v) for v in img.color) and not any(math.isnan(v) for v in img.normal_depth)

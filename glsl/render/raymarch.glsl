@@ -126,13 +126,21 @@ vec3 march(Ray r) {
 // Tetrahedral central differences (Quilez): four samples at the corners of a tetrahedron, no
 // bias toward an axis. Written as a loop the compiler cannot unroll (its start is a uniform
 // that is always 0) so the scene's code is inlined once here, not four times.
+// On a crease of the field (a surface met from both sides, |d|: an onion of thickness 0, or
+// copies meeting at a cell boundary) the four samples can be equal and the gradient zero:
+// normalize() would give NaN, which spreads into the colour. Wider samples are tried, then up.
 vec3 sceneNormal(vec3 p, float h) {
-    vec3 n = vec3(0.0);
-    for (int i = min(uMaxSteps, 0); i < 4; i++) {
-        vec3 e = 0.5773 * (2.0 * vec3(float(((i + 3) >> 1) & 1), float((i >> 1) & 1), float(i & 1)) - 1.0);
-        n += e * map(p + e * h);
+    for (int k = min(uMaxSteps, 0); k < 3; k++) {
+        vec3 n = vec3(0.0);
+        for (int i = min(uMaxSteps, 0); i < 4; i++) {
+            vec3 e = 0.5773 * (2.0 * vec3(float(((i + 3) >> 1) & 1), float((i >> 1) & 1), float(i & 1)) - 1.0);
+            n += e * map(p + e * h);
+        }
+        float len2 = dot(n, n);
+        if (len2 > 1e-30 && !isinf(len2)) return n * inversesqrt(len2);
+        h *= 8.0;
     }
-    return normalize(n);
+    return vec3(0.0, 0.0, 1.0);
 }
 
 // Ambient occlusion: sample the field along the normal; where dist(P + t n) < t something is in

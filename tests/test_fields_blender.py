@@ -197,6 +197,11 @@ def test_vector_math_matches_blenders_vector_math_node():
             a, b, c, s = row
             if op in FLOORED and any(floors_near_whole(op, *abc) for abc in zip(a, b, c)):
                 continue
+            if op == "modulo" and any(math.isnan(v) for v in gv):
+                # Blender before 5.3: a component modulo 0 is NaN there, and only there; ours is
+                # safe (0), as 5.3's
+                assert all(y == 0.0 for y, v in zip(b, gv) if math.isnan(v)), (row, gv)
+                continue
             want = ours("vector_math", operation=op, a=a, b=b, c=c, scale=s)
             exact = op in EXACT_VECTOR
             assert close(want["vector"], gv, exact, 16), (op, row, want, gv)

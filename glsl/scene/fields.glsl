@@ -124,9 +124,9 @@ vec3 sdfVMathMaximum(vec3 a, vec3 b, vec3 c, float s) { return max(a, b); }
 vec3 sdfVMathFloor(vec3 a, vec3 b, vec3 c, float s) { return floor(a); }
 vec3 sdfVMathCeil(vec3 a, vec3 b, vec3 c, float s) { return ceil(a); }
 vec3 sdfVMathFraction(vec3 a, vec3 b, vec3 c, float s) { return a - floor(a); }
-// Not safe, as Blender's: a component modulo 0 is NaN.
+// Safe, as Blender's since 5.3: a component modulo 0 is 0.
 vec3 sdfVMathModulo(vec3 a, vec3 b, vec3 c, float s) {
-    return a - b * trunc(a / b);
+    return vec3(sdfSafeMod(a.x, b.x), sdfSafeMod(a.y, b.y), sdfSafeMod(a.z, b.z));
 }
 vec3 sdfVMathWrap(vec3 a, vec3 b, vec3 c, float s) {
     return vec3(sdfWrap(a.x, b.x, c.x), sdfWrap(a.y, b.y, c.y), sdfWrap(a.z, b.z, c.z));

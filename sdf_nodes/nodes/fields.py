@@ -66,10 +66,6 @@ def wrapf(value, hi, lo):
     return value - r * math.floor((value - lo) / r) if r != 0.0 else lo
 
 
-def _fmod(a, b):
-    return math.fmod(a, b) if b != 0.0 and math.isfinite(a) else math.nan
-
-
 def pingpongf(a, b):
     return abs(fractf((a - b) / (b * 2.0)) * b * 2.0 - b) if b != 0.0 else 0.0
 
@@ -327,7 +323,8 @@ VECTOR_MATH = {  # name -> (vector, value) as functions of (a, b, c, scale)
     "floor": lambda a, b, c, s: (_v(_floor, a), 0.0),
     "ceil": lambda a, b, c, s: (_v(_ceil, a), 0.0),
     "fraction": lambda a, b, c, s: (_v(fractf, a), 0.0),
-    "modulo": lambda a, b, c, s: (_v(_fmod, a, b), 0.0),  # not safe in Blender: x mod 0 is NaN
+    # Safe, as Blender's since 5.3 (x mod 0 is 0; 5.0 gave NaN, which a distance must never see)
+    "modulo": lambda a, b, c, s: (_v(safe_modf, a, b), 0.0),
     "wrap": lambda a, b, c, s: (_v(wrapf, a, b, c), 0.0),
     "snap": lambda a, b, c, s: (_v(lambda x, y: _floor(safe_divide(x, y)) * y, a, b), 0.0),
     "sine": lambda a, b, c, s: (_v(math.sin, a), 0.0),

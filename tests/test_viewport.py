@@ -238,8 +238,9 @@ def reference(graph, view, radius=None, samples=1, renderer=None, camera=None):
     from glsl.render import camera as camera_mod
     from glsl.render.renderer import Renderer
     w, h = view["width"], view["height"]
-    cam = camera_mod.Camera(tuple(map(tuple, view["view"])), tuple(map(tuple, view["window"])),
-                            (0.0, 0.0, 0.0))
+    window = view["window"]
+    ortho = abs(window[3][2]) < 1e-9 and abs(window[3][3] - 1.0) < 1e-9  # an orthographic projection's last row
+    cam = camera_mod.Camera(tuple(map(tuple, view["view"])), tuple(map(tuple, window)), (0.0, 0.0, 0.0), ortho)
     if camera is not None:
         cam = camera_mod.from_dict(camera)
     if radius is not None:

@@ -259,15 +259,20 @@ class _Converter:
         if obj is None:
             self.problem(gid, "choose the object whose transform the shape follows")
         else:
-            values = object_transform.transform_params(obj)
-            if any(s <= 0.0 for s in values["scale"]):
-                self.problem(gid, f"object '{obj.name}' is mirrored or flattened (scale "
-                                  f"{values['scale']}); a shape cannot follow that")
-            t = CATALOG[object_transform.TYPE]
-            params = {k: v for k, v in values.items() if not properties.is_default(t.param(k), v)}
+            params = self._follow(gid, obj)
         self.graph.nodes[gid] = Node(object_transform.TYPE, params,
                                      self._inputs(scope, node, gid, CATALOG[object_transform.TYPE].inputs),
                                      node.label or None)
+
+    def _follow(self, gid, obj):
+        """The `transform` params (non-default only) that place a shape as obj is placed in the
+        world; a mirrored or flattened object is a problem on gid."""
+        values = object_transform.transform_params(obj)
+        if any(s <= 0.0 for s in values["scale"]):
+            self.problem(gid, f"object '{obj.name}' is mirrored or flattened (scale "
+                              f"{values['scale']}); a shape cannot follow that")
+        t = CATALOG[object_transform.TYPE]
+        return {k: v for k, v in values.items() if not properties.is_default(t.param(k), v)}
 
     def _emit_mesh(self, scope, node, gid):
         """A Mesh Object node: `transform` (gid, the object's world transform) over a
@@ -280,12 +285,7 @@ class _Converter:
         if obj is None:
             self.problem(gid, "choose the object whose mesh becomes the field")
         else:
-            values = object_transform.transform_params(obj)
-            if any(s <= 0.0 for s in values["scale"]):
-                self.problem(gid, f"object '{obj.name}' is mirrored or flattened (scale "
-                                  f"{values['scale']}); a shape cannot follow that")
-            t = CATALOG[object_transform.TYPE]
-            params = {k: v for k, v in values.items() if not properties.is_default(t.param(k), v)}
+            params = self._follow(gid, obj)
             path, problems = mesh_object.grid_path(node, obj)
             for m in problems:
                 self.problem(gid, m)

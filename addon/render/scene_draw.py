@@ -42,21 +42,7 @@ _shader = None
 def composite_shader():
     global _shader
     if _shader is None:
-        info = gpu.types.GPUShaderCreateInfo()
-        iface = gpu.types.GPUStageInterfaceInfo("sdf_scene_iface")
-        iface.smooth("VEC2", "uv")
-        info.vertex_in(0, "VEC2", "pos")
-        info.vertex_out(iface)
-        info.sampler(0, "FLOAT_2D", "colorTexture")
-        info.sampler(1, "FLOAT_2D", "depthTexture")
-        info.push_constant("VEC4", "projection")
-        info.push_constant("VEC2", "uvScale")
-        info.fragment_out(0, "VEC4", "fragColor")
-        if hasattr(info, "depth_write"):
-            info.depth_write("ANY")
-        info.vertex_source(viewport._load_shader_source("depth_vert.glsl"))
-        info.fragment_source(viewport._load_shader_source("scene_frag.glsl"))
-        _shader = gpu.shader.create_from_info(info)
+        _shader = viewport.picture_shader("sdf_scene_iface", ("colorTexture", "depthTexture"), "scene_frag.glsl")
     return _shader
 
 

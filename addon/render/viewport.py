@@ -45,26 +45,34 @@ def _load_shader_source(name):
         return f.read()
 
 
+def picture_shader(name, samplers, fragment):
+    """A shader drawing a picture from the render process over the view: the full-region
+    triangle of depth_vert.glsl, `samplers` (FLOAT_2D, units in order), `fragment` from this
+    folder writing the picture's depth (gl_FragDepth) for Blender's depth test."""
+    info = gpu.types.GPUShaderCreateInfo()
+    iface = gpu.types.GPUStageInterfaceInfo(name)
+    iface.smooth("VEC2", "uv")
+    info.vertex_in(0, "VEC2", "pos")
+    info.vertex_out(iface)
+    for unit, sampler in enumerate(samplers):
+        info.sampler(unit, "FLOAT_2D", sampler)
+    info.push_constant("VEC4", "projection")
+    info.push_constant("VEC2", "uvScale")
+    info.fragment_out(0, "VEC4", "fragColor")
+    if hasattr(info, "depth_write"):
+        info.depth_write("ANY")
+    info.vertex_source(_load_shader_source("depth_vert.glsl"))
+    info.fragment_source(_load_shader_source(fragment))
+    return gpu.shader.create_from_info(info)
+
+
 _depth_shader = None
 
 
 def depth_shader():
     global _depth_shader
     if _depth_shader is None:
-        info = gpu.types.GPUShaderCreateInfo()
-        iface = gpu.types.GPUStageInterfaceInfo("sdf_depth_iface")
-        iface.smooth("VEC2", "uv")
-        info.vertex_in(0, "VEC2", "pos")
-        info.vertex_out(iface)
-        info.sampler(0, "FLOAT_2D", "depthTexture")
-        info.push_constant("VEC4", "projection")
-        info.push_constant("VEC2", "uvScale")
-        info.fragment_out(0, "VEC4", "fragColor")
-        if hasattr(info, "depth_write"):
-            info.depth_write("ANY")
-        info.vertex_source(_load_shader_source("depth_vert.glsl"))
-        info.fragment_source(_load_shader_source("depth_frag.glsl"))
-        _depth_shader = gpu.shader.create_from_info(info)
+        _depth_shader = picture_shader("sdf_depth_iface", ("depthTexture",), "depth_frag.glsl")
     return _depth_shader
 
 

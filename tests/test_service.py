@@ -171,7 +171,14 @@ def test_blender_side_threads_keep_running_while_the_process_renders(service):
     t.join(5)
     assert done.is_set()
     assert len(gaps) > 20
-    assert max(gaps) < 0.25, max(gaps)
+    # A renderer holding this interpreter would make nearly every 10 ms sleep wait for a
+    # draw (a tenth of a second or more each); the machine's own scheduling, on a loaded
+    # machine, delays only a few of them. So the typical gap is the check, and the longest
+    # only against a whole frame's hold.
+    gaps.sort()
+    assert gaps[len(gaps) // 2] < 0.05, gaps[len(gaps) // 2]
+    assert gaps[int(0.9 * len(gaps))] < 0.15, gaps[int(0.9 * len(gaps))]
+    assert gaps[-1] < 1.0, gaps[-1]
 
 
 def test_a_render_job_returns_the_image_and_cancel_stops_one(service, renderer):

@@ -75,6 +75,8 @@ class Param:
     # varies over space may drive it. The code generator scales the distance by
     # 1 / (1 + sum of sensitivity x the field's Lipschitz bound), so it stays a bound.
     sensitivity: Optional[float] = None
+    # Where none is declared: why (said on the node when a field that varies over space drives it)
+    no_field: str = ""
     # False: never an input socket (a value the add-on fills in, as Object Info's from its object)
     link: bool = True
     # "position": unlinked, the value is the point evaluated, in the space of the node the value
@@ -296,11 +298,11 @@ def profile(name, label, doc, exactness, params, distance, glsl, bounds, check=N
 
 
 def combine(name, label, doc, exactness, params, distance, material, glsl, glsl_material, bounds,
-            category="Booleans", negated_inputs=None):
+            category="Booleans", negated_inputs=None, field_bounds=None):
     return declare(name=name, label=label, category=category, role="combine", doc=doc,
                    exactness=exactness, params=tuple(params), inputs=("a", "b"),
                    distance=distance, material=material, glsl=glsl, glsl_material=glsl_material,
-                   bounds=bounds, negated_inputs=negated_inputs, dims=None)
+                   bounds=bounds, negated_inputs=negated_inputs, dims=None, field_bounds=field_bounds)
 
 
 def domain(name, label, doc, exactness, params, bounds, point=None, post=None, glsl_point="",

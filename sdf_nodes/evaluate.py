@@ -115,10 +115,11 @@ class Evaluator:
                         ds[s.out] = (d, P.color) if mat else d
                     if s.fields:
                         ds[s.out] = self._scaled(s.node, ds[s.out], mat)
-                elif mat:
-                    ds[s.out] = t.material(ds[s.args[0]], ds[s.args[1]], P)
                 else:
-                    ds[s.out] = t.distance(ds[s.args[0]], ds[s.args[1]], P)
+                    a, b = ds[s.args[0]], ds[s.args[1]]
+                    ds[s.out] = t.material(a, b, P) if mat else t.distance(a, b, P)
+                    if s.fields:  # a boolean's size a field drives: its own distance, as a primitive's
+                        ds[s.out] = self._scaled(s.node, ds[s.out], mat)
             elif isinstance(s, PostStep):
                 v = ds[s.arg]
                 ds[s.out] = (t.post(v[0], pts[s.point], P), v[1]) if mat else t.post(v, pts[s.point], P)

@@ -196,8 +196,9 @@ class Analysis:
                         elif self.varies[link.node]:
                             varying[name] = (link.node, out, kinds[out], param_value_kind(p))
                             if t.role != "value" and p.kind != "color" and p.sensitivity is None:
-                                m = (f"parameter {name} cannot vary over space ({t.label} cannot keep its distance "
-                                     f"safe then): link a value that does not depend on Position")
+                                why = p.no_field or f"{t.label} cannot keep its distance safe then"
+                                m = (f"parameter {name} cannot vary over space ({why}): link a value that does "
+                                     "not depend on Position")
                         elif (link.node, out) in self.constants:
                             params[name] = _fit(p, convert(self.constants[(link.node, out)], kinds[out],
                                                            param_value_kind(p)))

@@ -155,17 +155,17 @@ def test_a_declared_sensitivity_bounds_the_distances_change(name, param):
 
 
 def test_a_sensitivity_is_declared_only_where_the_evaluators_scale_the_distance():
-    """The CPU evaluator and the code generator divide the distance of a primitive and of a
-    domain node's post step (sdf_nodes/evaluate.py, glsl/scene/codegen.py); a sensitivity
-    elsewhere (a boolean, a domain node that only moves the point) would be reported on the node
-    and never applied: the distance would overestimate."""
+    """The CPU evaluator and the code generator divide the distance of a primitive, of a
+    boolean and of a domain node's post step (sdf_nodes/evaluate.py, glsl/scene/codegen.py); a
+    sensitivity elsewhere (a domain node that only moves the point) would be reported on the
+    node and never applied: the distance would overestimate."""
     wrong = [f"{n}.{p}" for n, p in declared()
-             if not (CATALOG[n].role == "primitive" or (CATALOG[n].role == "domain" and CATALOG[n].post))]
+             if not (CATALOG[n].role in ("primitive", "combine") or (CATALOG[n].role == "domain" and CATALOG[n].post))]
     assert wrong == []
 
 
 @pytest.mark.parametrize("name, param, inputs", [
-    ("smooth_union", "k", ("a", "b")), ("translate", "offset", ("shape",)), ("rotate", "rotation", ("shape",)),
+    ("columns_union", "radius", ("a", "b")), ("stairs_union", "count", ("a", "b")), ("translate", "offset", ("shape",)), ("rotate", "rotation", ("shape",)),
     ("repeat", "period", ("shape",)), ("scale", "factor", ("shape",)), ("ellipsoid", "radii", ()),
 ])
 def test_a_field_on_a_parameter_without_a_sensitivity_is_refused_on_the_node(name, param, inputs):

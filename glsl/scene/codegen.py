@@ -392,6 +392,8 @@ class _Generator:
                         args = {name: f"{dv}{a}" for name, a in zip(t.inputs, s.args)}
                         args.update(fx)
                         expr = self.fill(t.glsl_material if material else t.glsl, s.node, args)
+                        if scale:  # a boolean's size a field drives: its own distance, as a primitive's
+                            expr = f"sdfScaleDistance({expr}, {scale})" if material else f"({expr}) * {scale}"
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")
                 elif isinstance(s, program_mod.PostStep):
                     src = f"{dv}{s.arg}.x" if material else f"{dv}{s.arg}"

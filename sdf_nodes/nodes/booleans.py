@@ -5,19 +5,31 @@ shape being cut (a hole drilled in wood is lined with wood); intersection takes 
 the surface that bounds it. Smooth variants blend the two colours across the blend region.
 """
 import math
+from types import SimpleNamespace
 
 from ..catalog import Param, UNBOUNDED, combine
 from ..vec import clamp, vmix
 
-# No parameter here declares a sensitivity (sdf_nodes/fields.py), so a field that varies over
-# space is refused on them: the evaluators scale the distance of a primitive and of a distance
-# modifier (a post step), not a boolean's, so a declared one would be reported and not applied.
-# The bounds, for when they do (each the blend's derivative in its size, the inputs held):
-# smooth k 1/4 ((1 - x²/k²)/4, x = |a - b|); chamfer radius 1/sqrt(2); fillet sqrt(2) - 1
-# (1 - (u1 + u2)/|u| where r > min(a, b)); stairs 2 (the step term is the minimum only where
-# |a - b| <= r, where its derivative stays under 2); groove, tongue and pipe 1; engrave
-# 1/sqrt(2); columns none (cut where both distances reach r: a step in the field).
-K = Param("k", "float", 0.2, 0.0, None, doc="blend radius; 0 is the sharp operation", subtype="DISTANCE")
+# Sensitivities (sdf_nodes/fields.py): a field that varies over space may drive a size. The
+# output f(a(p), b(p), k(p)) has |grad f| <= |df/da| |grad a| + |df/db| |grad b| + |df/dk| L_k,
+# and the inputs are 1-Lipschitz, so it is (C + s L_k)-Lipschitz, C = sup(|df/da| + |df/db|) and
+# s = sup |df/dk| (the inputs held), the sensitivity declared on k; the evaluators divide the
+# boolean's own distance by 1 + s L_k, as a primitive's. C is 1 for the min/max-like ones (smooth,
+# stairs, groove, tongue: their derivatives in a and b are weights of sum 1, or one of them is 1
+# and the other 0), so the result stays a bound; it is sqrt(2) for the profiles declared approx
+# (chamfer, fillet, engrave, pipe: see below), which overestimate by up to sqrt(2) at constant
+# sizes, and (sqrt(2) + s L)/(1 + s L) <= sqrt(2) keeps them no worse than that with a field.
+# Each s: smooth k 1/4 ((1 - x²/k²)/4, x = |a - b|); chamfer radius 1/sqrt(2); fillet sqrt(2) - 1
+# (1 - (u1 + u2)/|u| where r > min(a, b)); stairs 1 - 1/n (the step term is the minimum only
+# where |a - b| <= r, so its wave's period index m = floor(x / (2r/n)) is in [-n, 0], and its
+# derivative in r is -1 - m/n or m/n by the side of the wave: at most 1 - 1/n where it is the
+# minimum, 0 for one step, which is min(a, b)); groove,
+# tongue and pipe 1; engrave 1/sqrt(2). tests/test_sensitivities.py checks each by finite
+# differences. Counts jump: none. Columns: none (refused, said on the node): the flutes' phase
+# moves by up to (b - a) / (2 c) times the radius's change, unbounded inside both shapes, and
+# the cut where both distances reach r is a step in the distance.
+K = Param("k", "float", 0.2, 0.0, None, doc="blend radius; 0 is the sharp operation", subtype="DISTANCE",
+          sensitivity=0.25)
 
 
 def smin(a, b, k):
@@ -50,6 +62,28 @@ def _grow(b, r):
     return (tuple(v - r for v in b[0]), tuple(v + r for v in b[1]))
 
 
+def _at_largest(bounds, names):
+    """The field_bounds of a boolean whose sizes `names` a field may drive: its bounds at each
+    size's largest value over the field's range (every boolean's bounds only grow with its
+    sizes, and a size below 0 acts as 0), so a repetition's search holds a size a Cell gives
+    per copy; unbounded where a range is not finite, or where a field varies over space (L > 0):
+    the distance is then divided by the step factor and can be less than the distance to the
+    box, which a stand-in for it must never exceed (as _centered_field_bounds, primitives.py)."""
+    def field_bounds(P, I, c):
+        hi = {n: max(I[n][1], 0.0) for n in names}
+        if any(I[n][2] != 0.0 for n in names) or not all(math.isfinite(v) for v in hi.values()):
+            return ((-UNBOUNDED,) * 3, (UNBOUNDED,) * 3)
+        return bounds(SimpleNamespace(**{**vars(P), **hi}), c)
+    return field_bounds
+
+
+def _sized(name, label, doc, exactness, params, distance, material, glsl, glsl_material, bounds, **kw):
+    """A boolean with sizes: declared with the field_bounds of its float sizes."""
+    sizes = [p.name for p in params if p.kind == "float"]
+    combine(name, label, doc, exactness, params, distance, material, glsl, glsl_material, bounds,
+            field_bounds=_at_largest(bounds, sizes), **kw)
+
+
 combine("union", "Union", "Both shapes: `min(a, b)`.", "exact", [],
         lambda a, b, P: min(a, b),
         lambda ma, mb, P: ma if ma[0] <= mb[0] else mb,
@@ -68,21 +102,21 @@ combine("intersection", "Intersection", "Only where both are: `max(a, b)`.", "bo
         "max({a}, {b})", "mOpIntersect({a}, {b})",
         lambda P, c: _overlap(c["a"], c["b"]))
 
-combine("smooth_union", "Smooth Union",
+_sized("smooth_union", "Smooth Union",
         "Union blended over `k`: `min(a,b) - h²k/4`, `h = max(k-|a-b|, 0)/k`.", "bound", [K],
         lambda a, b, P: smin(a, b, P.k),
         lambda ma, mb, P: (smin(ma[0], mb[0], P.k), vmix(mb[1], ma[1], blend_weight(ma[0], mb[0], P.k))),
         "fOpSmoothUnion({a}, {b}, {k})", "mOpSmoothUnion({a}, {b}, {k})",
         lambda P, c: _grow(_hull(c["a"], c["b"]), P.k * 0.25))
 
-combine("smooth_subtraction", "Smooth Subtraction", "Subtraction with its cut edge blended over `k`.",
+_sized("smooth_subtraction", "Smooth Subtraction", "Subtraction with its cut edge blended over `k`.",
         "bound", [K],
         lambda a, b, P: smax(a, -b, P.k),
         lambda ma, mb, P: (smax(ma[0], -mb[0], P.k), ma[1]),
         "fOpSmoothSubtract({a}, {b}, {k})", "mOpSmoothSubtract({a}, {b}, {k})",
         lambda P, c: c["a"], negated_inputs=("b",))
 
-combine("smooth_intersection", "Smooth Intersection", "Intersection with its edges blended over `k`.",
+_sized("smooth_intersection", "Smooth Intersection", "Intersection with its edges blended over `k`.",
         "bound", [K],
         lambda a, b, P: smax(a, b, P.k),
         lambda ma, mb, P: (smax(ma[0], mb[0], P.k), vmix(mb[1], ma[1], blend_weight(-ma[0], -mb[0], P.k))),
@@ -102,8 +136,9 @@ combine("smooth_intersection", "Smooth Intersection", "Intersection with its edg
 SQRT2 = math.sqrt(2.0)
 SQRT_HALF = math.sqrt(0.5)
 
-R = Param("radius", "float", 0.2, 0.0, None, doc="how far from each surface the edge starts; 0 is the sharp operation",
-          subtype="DISTANCE")
+def _radius(sensitivity=None, no_field=""):
+    return Param("radius", "float", 0.2, 0.0, None, doc="how far from each surface the edge starts; 0 is the sharp "
+                 "operation", subtype="DISTANCE", sensitivity=sensitivity, no_field=no_field)
 
 
 def gmod(x, y):
@@ -213,28 +248,29 @@ COUNT_STAIRS = Param("count", "int", 4, 1, 1000, doc="steps across the blend")
 COUNT_COLUMNS = Param("count", "int", 3, 1, 1000, doc="columns across the blend")
 
 
-def _family(key, label, what, exact_u, exact_si, extra, fu, fs, fi, glsl_name, color_union, color_inter):
-    """Union, subtraction and intersection of one edge profile: three node types. Colours:
-    union and intersection take `color_union`/`color_inter`, subtraction keeps a's colour."""
-    params = [R] + extra
+def _family(key, label, what, exact_u, exact_si, radius, extra, fu, fs, fi, glsl_name, color_union, color_inter):
+    """Union, subtraction and intersection of one edge profile (its `radius` param, then
+    `extra`): three node types. Colours: union and intersection take `color_union`/`color_inter`,
+    subtraction keeps a's colour."""
+    params = [radius] + extra
     names = [p.name for p in params]
     args = ", ".join("{" + n + "}" for n in names)
 
     def vals(P):
         return [getattr(P, n) for n in names]
 
-    combine(f"{key}_union", f"{label} Union", f"Union, the seam {what}.", exact_u, params,
+    _sized(f"{key}_union", f"{label} Union", f"Union, the seam {what}.", exact_u, params,
             lambda a, b, P: fu(a, b, *vals(P)),
             lambda ma, mb, P: (fu(ma[0], mb[0], *vals(P)), color_union(ma, mb, P)),
             f"fOpUnion{glsl_name}({{a}}, {{b}}, {args})", f"mOpUnion{glsl_name}({{a}}, {{b}}, {args})",
             lambda P, c: _blend_union_bounds(c["a"], c["b"], P.radius))
-    combine(f"{key}_subtraction", f"{label} Subtraction", f"`a` with `b` cut away, the cut edge {what}.",
+    _sized(f"{key}_subtraction", f"{label} Subtraction", f"`a` with `b` cut away, the cut edge {what}.",
             exact_si, params,
             lambda a, b, P: fs(a, b, *vals(P)),
             lambda ma, mb, P: (fs(ma[0], mb[0], *vals(P)), ma[1]),
             f"fOpSubtract{glsl_name}({{a}}, {{b}}, {args})", f"mOpSubtract{glsl_name}({{a}}, {{b}}, {args})",
             lambda P, c: c["a"], negated_inputs=("b",))
-    combine(f"{key}_intersection", f"{label} Intersection", f"Intersection, its edges {what}.",
+    _sized(f"{key}_intersection", f"{label} Intersection", f"Intersection, its edges {what}.",
             exact_si, params,
             lambda a, b, P: fi(a, b, *vals(P)),
             lambda ma, mb, P: (fi(ma[0], mb[0], *vals(P)), color_inter(ma, mb, P)),
@@ -245,47 +281,55 @@ def _family(key, label, what, exact_u, exact_si, extra, fu, fs, fi, glsl_name, c
 # Flat-faced profiles keep the sharp rule (the nearer or the bounding surface's colour), so the
 # colour seam runs along the line a = b across the blend; the fillet blends colours over its
 # radius as the smooth booleans do.
-_family("chamfer", "Chamfer", "cut flat at 45 degrees, `radius` from each surface", "approx", "approx", [],
+_family("chamfer", "Chamfer", "cut flat at 45 degrees, `radius` from each surface", "approx", "approx",
+        _radius(SQRT_HALF), [],
         chamfer_union, lambda a, b, r: chamfer_intersect(a, -b, r), chamfer_intersect, "Chamfer",
         lambda ma, mb, P: _nearer(ma, mb), lambda ma, mb, P: _outer(ma, mb))
-_family("round", "Round", "filleted by a quarter circle of `radius`", "approx", "approx", [],
+_family("round", "Round", "filleted by a quarter circle of `radius`", "approx", "approx", _radius(SQRT2 - 1.0), [],
         round_union, lambda a, b, r: round_intersect(a, -b, r), round_intersect, "Round",
         lambda ma, mb, P: vmix(mb[1], ma[1], blend_weight(ma[0], mb[0], P.radius)),
         lambda ma, mb, P: vmix(mb[1], ma[1], blend_weight(-ma[0], -mb[0], P.radius)))
-_family("stairs", "Stairs", "cut into `count` steps across `radius`", "bound", "bound", [COUNT_STAIRS],
+_family("stairs", "Stairs", "cut into `count` steps across `radius`", "bound", "bound",
+        _radius(lambda P: 1.0 - 1.0 / max(P.count, 1)), [COUNT_STAIRS],
         stairs_union, lambda a, b, r, n: -stairs_union(-a, b, r, n), lambda a, b, r, n: -stairs_union(-a, -b, r, n),
         "Stairs", lambda ma, mb, P: _nearer(ma, mb), lambda ma, mb, P: _outer(ma, mb))
-_family("columns", "Columns", "fluted by `count` columns across `radius`", "approx", "approx", [COUNT_COLUMNS],
+_family("columns", "Columns", "fluted by `count` columns across `radius`", "approx", "approx",
+        _radius(no_field="the flutes' phase moves without bound where both shapes overlap, and their edge is a "
+                         "step in the distance"), [COUNT_COLUMNS],
         columns_union, columns_subtract, lambda a, b, r, n: columns_subtract(a, -b, r, n), "Columns",
         lambda ma, mb, P: _nearer(ma, mb), lambda ma, mb, P: _outer(ma, mb))
 
-DEPTH = Param("depth", "float", 0.1, 0.0, None, doc="how deep into `a`", subtype="DISTANCE")
-HALF_WIDTH = Param("half_width", "float", 0.05, 0.0, None, doc="half the width, either side of `b`'s surface",
-                   subtype="DISTANCE")
+def _depth(sensitivity):
+    return Param("depth", "float", 0.1, 0.0, None, doc="how deep into `a`", subtype="DISTANCE", sensitivity=sensitivity)
 
-combine("groove", "Groove", "A slot `depth` deep and `2 half_width` wide cut into `a` along `b`'s surface.",
-        "bound", [DEPTH, HALF_WIDTH],
+
+HALF_WIDTH = Param("half_width", "float", 0.05, 0.0, None, doc="half the width, either side of `b`'s surface",
+                   subtype="DISTANCE", sensitivity=1.0)
+
+_sized("groove", "Groove", "A slot `depth` deep and `2 half_width` wide cut into `a` along `b`'s surface.",
+        "bound", [_depth(1.0), HALF_WIDTH],
         lambda a, b, P: groove(a, b, P.depth, P.half_width),
         lambda ma, mb, P: (groove(ma[0], mb[0], P.depth, P.half_width), ma[1]),
         "fOpGroove({a}, {b}, {depth}, {half_width})", "mOpGroove({a}, {b}, {depth}, {half_width})",
         lambda P, c: c["a"], negated_inputs=("b",))
 
-combine("tongue", "Tongue", "A ridge `height` high and `2 half_width` wide added to `a` along `b`'s surface.",
-        "bound", [Param("height", "float", 0.1, 0.0, None, doc="how far out of `a`", subtype="DISTANCE"), HALF_WIDTH],
+_sized("tongue", "Tongue", "A ridge `height` high and `2 half_width` wide added to `a` along `b`'s surface.",
+        "bound", [Param("height", "float", 0.1, 0.0, None, doc="how far out of `a`", subtype="DISTANCE", sensitivity=1.0),
+         HALF_WIDTH],
         lambda a, b, P: tongue(a, b, P.height, P.half_width),
         lambda ma, mb, P: (tongue(ma[0], mb[0], P.height, P.half_width), ma[1]),
         "fOpTongue({a}, {b}, {height}, {half_width})", "mOpTongue({a}, {b}, {height}, {half_width})",
         lambda P, c: _hull_with(c["a"], _overlap(_grow(c["a"], P.height), _grow(c["b"], P.half_width))))
 
-combine("engrave", "Engrave", "A V-groove `depth` deep, walls at 45 degrees, cut into `a` along `b`'s surface.",
-        "approx", [DEPTH],
+_sized("engrave", "Engrave", "A V-groove `depth` deep, walls at 45 degrees, cut into `a` along `b`'s surface.",
+        "approx", [_depth(SQRT_HALF)],
         lambda a, b, P: engrave(a, b, P.depth),
         lambda ma, mb, P: (engrave(ma[0], mb[0], P.depth), ma[1]),
         "fOpEngrave({a}, {b}, {depth})", "mOpEngrave({a}, {b}, {depth})",
         lambda P, c: c["a"], negated_inputs=("b",))
 
-combine("pipe", "Pipe", "A tube of `radius` along the curve where both surfaces meet.", "approx",
-        [Param("radius", "float", 0.05, 0.0, None, doc="the tube's radius", subtype="DISTANCE")],
+_sized("pipe", "Pipe", "A tube of `radius` along the curve where both surfaces meet.", "approx",
+        [Param("radius", "float", 0.05, 0.0, None, doc="the tube's radius", subtype="DISTANCE", sensitivity=1.0)],
         lambda a, b, P: pipe(a, b, P.radius),
         lambda ma, mb, P: (pipe(ma[0], mb[0], P.radius), vmix(mb[1], ma[1], blend_weight(abs(ma[0]), abs(mb[0]), P.radius))),
         "fOpPipe({a}, {b}, {radius})", "mOpPipe({a}, {b}, {radius})",

@@ -122,7 +122,9 @@ class Evaluator:
                         ds[s.out] = self._scaled(s.node, ds[s.out], mat)
             elif isinstance(s, PostStep):
                 v = ds[s.arg]
-                ds[s.out] = (t.post(v[0], pts[s.point], P), v[1]) if mat else t.post(v, pts[s.point], P)
+                if t.post is not None:  # else only the step factor's (a point moved by a field)
+                    v = (t.post(v[0], pts[s.point], P), v[1]) if mat else t.post(v, pts[s.point], P)
+                ds[s.out] = v
                 if s.fields:
                     ds[s.out] = self._scaled(s.node, ds[s.out], mat)
             elif isinstance(s, BoundBlock):

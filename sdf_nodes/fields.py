@@ -292,6 +292,18 @@ class Analysis:
             total += INF if L == INF or sens == INF else sens * L
         return total
 
+    def scales_moved_point(self, node_id):
+        """Whether a domain node with no post step of its own needs one: a field that varies
+        over space moves its point (Translate's offset, q = p - t(p), (1 + L)-Lipschitz), so the
+        child's distance there is divided by the step factor, as a modifier's (lowering adds
+        the step, sdf_nodes/program.py). Decided by the links alone, so the shader's text
+        does not change with the numbers."""
+        t = CATALOG[self.graph.nodes[node_id].type]
+        if t.role != "domain" or t.post is not None or t.copies is not None:
+            return False
+        return any(t.param(n).kind != "color" and t.param(n).sensitivity is not None
+                   for n in self.varying.get(node_id, {}))
+
     def step_factor(self, node_id):
         """What a shape node whose parameters vary over space multiplies its distance by, so
         it stays a bound: 1 / lipschitz(); None for a node with no field, 0 where unbounded."""

@@ -66,6 +66,9 @@ class DistStep:
 
 @dataclass
 class PostStep:
+    """out = the node's post(arg), multiplied by its step factor where fields drive it; a
+    domain node with no post whose point a field moves (Translate's offset) has one too, which
+    only scales (fields.Analysis.scales_moved_point)."""
     out: int
     node: str
     point: int    # the point the domain node itself was evaluated at
@@ -365,7 +368,7 @@ def lower(graph, root=None, bounds=False, analysis=None):
                     cell_of[q] = cell_of.get(pvar, -1)
                     blocks[-1].append(PointStep(q, node_id, pvar, fx))
                 d = yield (child, q)
-            if t.post is not None:
+            if t.post is not None or analysis.scales_moved_point(node_id):
                 fx = value_vars(node_id, pvar)
                 arg, d = d, new("d")
                 blocks[-1].append(PostStep(d, node_id, pvar, arg, fx))

@@ -16,14 +16,17 @@ import pytest
 
 from sdf_nodes import CATALOG, Graph
 from sdf_nodes.evaluate import Evaluator
-from sdf_nodes.fields import sensitivity
+from sdf_nodes.catalog import LINKABLE
+from sdf_nodes.fields import convert_interval, sensitivity
 from sdf_nodes.graph import Link
+from sdf_nodes.program import lower
 from test_bounds import expensive, same_side
 from test_fields import dense_depth, sphere_trace
 from test_sensitivities import SPAN, declared, graph_for, moved, random_params
 
 # Every parameter this work newly lets a field that varies over space drive.
-NEW = [(n, p) for n, p in declared() if CATALOG[n].role == "combine"]
+OFFSETS = {"translate": ("offset",), "profile_transform": ("x", "y")}
+NEW = [(n, p) for n, p in declared() if CATALOG[n].role == "combine" or p in OFFSETS.get(n, ())]
 NEW_TYPES = sorted({n for n, _ in NEW})
 # The profiles declared approx overestimate by up to sqrt(2) at constant sizes already
 # (tests/test_operations.py): a field keeps them within that.
@@ -31,16 +34,21 @@ APPROX = math.sqrt(2.0)
 
 
 def waves(g, node, params, rng):
-    """Each of `params` of `node` driven by base + amplitude sin(4 x_axis + phase), amplitude
-    0.6 x base (a Lipschitz bound of 2.4 x base), base about one and a half times the default."""
+    """Each of `params` of `node` driven by base + amplitude sin(4 x_axis + phase): a size about
+    one and a half times its default, amplitude 0.6 x that (a Lipschitz bound of 2.4 x base); an
+    offset 0.1 + 0.25 sin (a bound of 1; a float filling a vector, sqrt(3))."""
     g.add("pos", "position")
     g.add("xyz", "separate_xyz", vector=Link("pos"))
     t = CATALOG[g.nodes[node].type]
     for k, name in enumerate(params):
-        base = 1.5 * t.param(name).default + 0.05
+        if name in OFFSETS.get(t.name, ()):
+            base, amplitude = 0.1, 0.25
+        else:
+            base = 1.5 * t.param(name).default + 0.05
+            amplitude = 0.6 * base
         g.add(f"f{k}", "math", operation="multiply_add", a=Link("xyz", "xyz"[k % 3]), b=4.0, c=rng.uniform(0, 6))
         g.add(f"s{k}", "math", operation="sine", a=Link(f"f{k}"))
-        g.add(f"w{k}", "math", operation="multiply_add", a=Link(f"s{k}"), b=0.6 * base, c=base)
+        g.add(f"w{k}", "math", operation="multiply_add", a=Link(f"s{k}"), b=amplitude, c=base)
         g.nodes[node].links[name] = Link(f"w{k}")
     return g
 
@@ -57,9 +65,10 @@ def fielded(name):
 
 
 def raw(g):
-    """(evaluator, the unscaled implicit function): the distance over the output's step factor."""
+    """(evaluator, the unscaled implicit function): the distance over the node's step factor
+    (a profile's: its Extrude's distance, of the same sign)."""
     ev = Evaluator(g)
-    k = g.fields().step_factor(g.output)
+    k = g.fields().step_factor("n")
     return ev, (lambda p: ev.distance(p) / k)
 
 
@@ -82,7 +91,8 @@ def test_a_field_on_a_new_parameter_gives_a_step_factor_shown_on_the_node(name):
     an = g.fields()
     t = CATALOG[name]
     P = t.resolve(an.params["n"])
-    expected = 1.0 + sum(sensitivity(t.param(p), P) * an.interval(f"w{k}", "value")[2]
+    expected = 1.0 + sum(sensitivity(t.param(p), P) * convert_interval(an.interval(f"w{k}", "value"), "float",
+                                                                      LINKABLE[t.param(p).kind])[2]
                          for k, p in enumerate(p for n, p in NEW if n == name))
     assert an.step_factors()["n"] == pytest.approx(1.0 / expected)
     assert 1.0 / expected < 0.95  # a field strong enough to matter
@@ -118,16 +128,18 @@ def test_the_reported_distance_never_exceeds_the_dense_step_distance(name):
     assert checked == 20, checked
 
 
-@pytest.mark.parametrize("name", ["smooth_union", "stairs_subtraction", "groove", "tongue"])
-def test_sphere_tracing_a_fielded_boolean_finds_the_dense_step_depth(name):
+@pytest.mark.parametrize("name", ["smooth_union", "stairs_subtraction", "groove", "tongue", "translate",
+                                  "profile_transform"])
+def test_sphere_tracing_a_fielded_operation_finds_the_dense_step_depth(name):
     g = fielded(name)
     ev, f = raw(g)
     lo, hi = near_box(g)
     rng = random.Random(3)
     found = 0
-    for _ in range(8):  # rays along Z across the shape's box
-        ro = tuple(rng.uniform(0.8 * a + 0.2 * b, 0.2 * a + 0.8 * b) for a, b in zip(lo[:2], hi[:2])) + (-2.5,)
-        rd = _unit((rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), 1.0))
+    for _ in range(8):  # rays through the middle of the shape's box, oblique to its faces
+        aim = tuple(rng.uniform(0.7 * a + 0.3 * b, 0.3 * a + 0.7 * b) for a, b in zip(lo, hi))
+        rd = _unit((0.5 + rng.uniform(-0.05, 0.05), 0.6 + rng.uniform(-0.05, 0.05), 1.0))
+        ro = tuple(a - 2.5 * x for a, x in zip(aim, rd))
         traced, dense = sphere_trace(ev, ro, rd), dense_depth(f, ro, rd)
         if dense is None:
             assert traced is None, (name, ro, rd, traced)
@@ -201,6 +213,35 @@ def test_a_size_a_cell_gives_per_copy_keeps_the_copy_exact_and_its_box_the_large
     for _ in range(300):
         p = (rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-0.6, 0.6))
         assert lazy.distance(p) == pytest.approx(every.distance(p), abs=1e-12), p
+
+
+def test_an_offset_a_cell_gives_per_copy_keeps_the_copy_exact_and_its_box_every_offset():
+    g = Graph()
+    g.add("c", "cell", seed=5)
+    g.add("r", "map_range", value=Link("c", "random"), to_min=-0.1, to_max=0.35)
+    g.add("s", "sphere", radius=0.3)
+    g.add("n", "translate", shape="s", offset=Link("r"))  # a float fills the vector
+    g.output = g.add("rep", "repeat", shape="n", period=[1.0, 1.0, 0.0])
+    assert g.validate() == []
+    an = g.fields()
+    assert an.step_factor("n") is None
+    lo, hi = g.node_bounds(None, an)["n"]
+    assert [*lo, *hi] == pytest.approx([-0.4] * 3 + [0.65] * 3)
+    lazy, every = Evaluator(g), Evaluator(g, copies="all")
+    rng = random.Random(6)
+    for _ in range(300):
+        p = (rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-0.8, 0.8))
+        assert lazy.distance(p) == pytest.approx(every.distance(p), abs=1e-12), p
+
+
+def test_a_translate_without_a_field_keeps_no_post_step():
+    """The step lowering adds only scales: a Translate by numbers (or by a value folded in)
+    has none, so its shader and its ray hooks below are as before."""
+    g = Graph()
+    g.add("s", "sphere", radius=0.3)
+    g.add("v", "value", value=0.2)
+    g.output = g.add("n", "translate", shape="s", offset=Link("v"))
+    assert [type(s).__name__ for s in lower(g).steps] == ["PointStep", "DistStep"]
 
 
 def test_bounding_volumes_keep_a_fielded_boolean_on_the_same_side():

@@ -23,6 +23,7 @@ from sdf_nodes import CATALOG, Graph
 from sdf_nodes.evaluate import Evaluator
 from sdf_nodes.fields import sensitivity
 from sdf_nodes.graph import Link
+from sdf_nodes.program import DistStep, PostStep, lower
 
 # Types whose sensitivities this file cannot check on one node: the building family belongs to
 # tests/test_building.py; the rest are checked here.
@@ -155,17 +156,23 @@ def test_a_declared_sensitivity_bounds_the_distances_change(name, param):
 
 
 def test_a_sensitivity_is_declared_only_where_the_evaluators_scale_the_distance():
-    """The CPU evaluator and the code generator divide the distance of a primitive, of a
-    boolean and of a domain node's post step (sdf_nodes/evaluate.py, glsl/scene/codegen.py); a
-    sensitivity elsewhere (a domain node that only moves the point) would be reported on the
-    node and never applied: the distance would overestimate."""
-    wrong = [f"{n}.{p}" for n, p in declared()
-             if not (CATALOG[n].role in ("primitive", "combine") or (CATALOG[n].role == "domain" and CATALOG[n].post))]
+    """The CPU evaluator and the code generator multiply by the step factor the distance of a
+    primitive's or a boolean's step and of a domain node's post step (sdf_nodes/evaluate.py,
+    glsl/scene/codegen.py; a domain node with no post of its own whose point a field moves gets
+    one from lowering); a sensitivity elsewhere would be reported on the node and never
+    applied: the distance would overestimate. Each declared node, with fields on its declared
+    parameters, has such a step carrying its fields."""
+    wrong = []
+    for name in sorted({n for n, _ in declared()}):
+        steps = lower(fielded_graph(name)).steps
+        if not any(s.node == "n" and s.fields and (isinstance(s, PostStep) or (isinstance(s, DistStep)))
+                   for s in steps):
+            wrong.append(name)
     assert wrong == []
 
 
 @pytest.mark.parametrize("name, param, inputs", [
-    ("columns_union", "radius", ("a", "b")), ("stairs_union", "count", ("a", "b")), ("translate", "offset", ("shape",)), ("rotate", "rotation", ("shape",)),
+    ("columns_union", "radius", ("a", "b")), ("stairs_union", "count", ("a", "b")), ("rotate", "rotation", ("shape",)),
     ("repeat", "period", ("shape",)), ("scale", "factor", ("shape",)), ("ellipsoid", "radii", ()),
 ])
 def test_a_field_on_a_parameter_without_a_sensitivity_is_refused_on_the_node(name, param, inputs):

@@ -397,7 +397,8 @@ class _Generator:
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")
                 elif isinstance(s, program_mod.PostStep):
                     src = f"{dv}{s.arg}.x" if material else f"{dv}{s.arg}"
-                    expr = self.fill(t.glsl_post, s.node, dict(fx, d=src, p=f"p{s.point}"))
+                    # no post of its own: only the step factor's (a point moved by a field)
+                    expr = self.fill(t.glsl_post, s.node, dict(fx, d=src, p=f"p{s.point}")) if t.glsl_post else src
                     if scale:
                         expr = f"({expr}) * {scale}"
                     if material:

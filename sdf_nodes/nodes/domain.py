@@ -51,17 +51,30 @@ def _radial_xy(b):
 
 # --- translate, rotate, scale, transform -----------------------------------------------------
 
-# Sensitivities (sdf_nodes/fields.py), declared only on nodes with a post step (the evaluators
-# scale a domain node's distance there; Translate has none, so its offset, of sensitivity 1,
-# declares none yet). The child's distance is 1-Lipschitz in its point, so an offset moves it at
-# most as fast as the offset (1). A rotation moves the point by |p| x the angle, a scale by |p| x
-# the change over the factor squared, a period by the cell index x the change: none is bounded
-# by the parameters alone, so rotations, scales, periods, twist and bend rates declare none and
-# a field that varies over space is refused on them.
+# Sensitivities (sdf_nodes/fields.py). The child's distance is 1-Lipschitz in its point, so an
+# offset moves it at most as fast as the offset (1): q = p - t(p) is (1 + L_t)-Lipschitz, and
+# the child's distance at q divided by 1 + L_t is a bound. Translate has no post step of its
+# own, so lowering gives it one that only scales (fields.Analysis.scales_moved_point); Transform
+# scales in its own. A rotation moves the point by |p - c| x the angle's change, a scale by
+# |p| x the change over the factor squared, a period by the cell index x the change: none is
+# bounded by the parameters alone, so rotations, scales, periods, twist and bend rates declare
+# none and a field that varies over space is refused on them.
+
+
+def _translate_field_bounds(P, I, c):
+    """Bounds where a field drives the offset: the child's moved by every offset in its range,
+    where that is constant in each copy (a Cell's); unbounded where it varies over space (the
+    distance is divided by the step factor then, and can be less than the box's)."""
+    lo, hi, L = I["offset"]
+    if L != 0.0 or not _is_finite_box(c["shape"]) or not all(math.isfinite(x) for x in (*lo, *hi)):
+        return _unbounded()
+    return (add(c["shape"][0], lo), add(c["shape"][1], hi))
+
+
 domain("translate", "Translate", "Moves the shape by `offset`.", "exact",
-       [Param("offset", "vec3", (0.0, 0.0, 0.0), subtype="TRANSLATION")],
+       [Param("offset", "vec3", (0.0, 0.0, 0.0), subtype="TRANSLATION", sensitivity=1.0)],
        lambda P, c: _shift(c["shape"], P.offset),
-       point=lambda p, P: sub(p, P.offset), glsl_point="{p} - {offset}")
+       point=lambda p, P: sub(p, P.offset), glsl_point="{p} - {offset}", field_bounds=_translate_field_bounds)
 
 
 def _rotation_matrices(P):

@@ -7,7 +7,7 @@ Formulas after Inigo Quilez's 2D distance-function articles, each exact unless m
 """
 import math
 
-from ..catalog import Param, domain, profile
+from ..catalog import UNBOUNDED, Param, domain, profile
 from ..vec import clamp
 
 TAU = 2.0 * math.pi
@@ -152,23 +152,35 @@ def _moved_point(p, P):
     return (c * x + s * y, -s * x + c * y, 0.0)
 
 
-def _moved_bounds(P, c):
+def _moved_bounds(P, c, x=None, y=None):
+    """The child's box turned and moved; x, y: the offset's ranges (lo, hi), else P's."""
     lo, hi = c["shape"]
+    x, y = x or (P.x, P.x), y or (P.y, P.y)
     cs, sn = math.cos(P.angle), math.sin(P.angle)
-    corners = [(cs * x - sn * y + P.x, sn * x + cs * y + P.y) for x in (lo[0], hi[0]) for y in (lo[1], hi[1])]
-    return ((min(q[0] for q in corners), min(q[1] for q in corners), 0.0),
-            (max(q[0] for q in corners), max(q[1] for q in corners), 0.0))
+    corners = [(cs * a - sn * b, sn * a + cs * b) for a in (lo[0], hi[0]) for b in (lo[1], hi[1])]
+    return ((min(q[0] for q in corners) + x[0], min(q[1] for q in corners) + y[0], 0.0),
+            (max(q[0] for q in corners) + x[1], max(q[1] for q in corners) + y[1], 0.0))
+
+
+def _moved_field_bounds(P, I, c):
+    """As Translate's (domain.py): the offsets' ranges where constant in each copy, else unbounded."""
+    ranges = (*I["x"][:2], *I["y"][:2], *c["shape"][0], *c["shape"][1])
+    if I["x"][2] != 0.0 or I["y"][2] != 0.0 or not all(math.isfinite(v) for v in ranges):
+        return ((-UNBOUNDED,) * 3, (UNBOUNDED,) * 3)
+    return _moved_bounds(P, c, I["x"][:2], I["y"][:2])
 
 
 # The 3D Translate and Rotate would take a profile out of its plane, so profiles have their own.
 domain("profile_transform", "Profile Transform",
        "Moves a profile in its plane: turned by `angle` about the origin, then moved by (`x`, `y`).", "exact",
-       # x and y move the point by the change (1), the angle by |p| x the change (none); none is
-       # declared: this node has no post step, where the evaluators would scale its distance
-       [Param("x", "float", 0.0, subtype="DISTANCE"), Param("y", "float", 0.0, subtype="DISTANCE"),
+       # x and y move the point by the change (1): the child's distance is divided by
+       # 1 + L_x + L_y (at least 1 + the offset's Lipschitz bound) in the step lowering adds,
+       # as Translate's (domain.py); the angle moves it by |p| x the change: none
+       [Param("x", "float", 0.0, subtype="DISTANCE", sensitivity=1.0),
+        Param("y", "float", 0.0, subtype="DISTANCE", sensitivity=1.0),
         Param("angle", "float", 0.0, subtype="ANGLE")],
        _moved_bounds, point=_moved_point, glsl_point="pProfileTransform({p}, vec2({x}, {y}), {angle})",
-       category="Profiles", input_dims=2, dims=2)
+       category="Profiles", input_dims=2, dims=2, field_bounds=_moved_field_bounds)
 
 
 # --- profile to shape ----------------------------------------------------------------------

@@ -221,6 +221,12 @@ class NodeType:
     # (P, I, children) -> bounds, for a node whose parameters a field drives (I as for interval):
     # without it such a node is unbounded.
     field_bounds: Optional[Callable] = None
+    # (P, children's bounds) -> (reach, radius) or None (unbounded children), for a domain node
+    # whose fields' bound holds only near its shape (Rotate: a turn moves a point by its distance
+    # from the origin times the angle): within `reach` of the origin the child's distance is
+    # divided by the step factor, whose sensitivities read P.reach; beyond it, the distance to
+    # the ball of `radius` about the origin, which holds the shape for every value of the field.
+    field_region: Optional[Callable] = None
 
     def param(self, name):
         for p in self.params:
@@ -307,12 +313,12 @@ def combine(name, label, doc, exactness, params, distance, material, glsl, glsl_
 
 def domain(name, label, doc, exactness, params, bounds, point=None, post=None, glsl_point="",
            glsl_post="", derived=(), copies=None, category="Domain", check=None, unbounded=None,
-           input_dims=None, dims=None, field_bounds=None):
+           input_dims=None, dims=None, field_bounds=None, field_region=None):
     return declare(name=name, label=label, category=category, role="domain", doc=doc,
                    exactness=exactness, params=tuple(params), inputs=("shape",), point=point,
                    post=post, glsl_point=glsl_point, glsl_post=glsl_post, derived=tuple(derived),
                    copies=copies, bounds=bounds, check=check, unbounded=unbounded,
-                   input_dims=input_dims, dims=dims, field_bounds=field_bounds)
+                   input_dims=input_dims, dims=dims, field_bounds=field_bounds, field_region=field_region)
 
 
 def value_node(name, label, doc, params, outputs, value, glsl_value, interval=None, varying=False):

@@ -10,6 +10,7 @@ from . import height_grid
 from .catalog import CATALOG
 from .fields import convert, following, implicit_positions
 from .nodes.primitives import box_distance
+from .vec import length
 from .program import (FAR, BoundBlock, CellLoop, DistStep, Fold, Gate, PointStep, PostStep, UnionBegin, ValueStep,
                       bound_margin, bound_slacks, lower)
 
@@ -35,6 +36,10 @@ class Evaluator:
         self.params = {n: self.types[n].resolve(analysis.params[n]) for n in self.program.nodes}
         # What the distance of a node whose size a field drives is multiplied by (fields.py)
         self.scale = {n: analysis.step_factor(n) for n in self.program.nodes}
+        # (reach, radius) of the nodes whose scaled distance holds only near their shape: beyond
+        # reach of the origin, the distance to the ball of radius stands in (catalog.field_region)
+        self.region = {n: analysis.region(n) for n in self.program.nodes
+                       if self.scale[n] is not None and self.types[n].field_region is not None}
         self.ctx = analysis.ctx
         self.implicit = {n: implicit_positions(self.types[n], graph.nodes[n]) for n in self.program.nodes}
         for n in self.program.nodes:
@@ -127,6 +132,11 @@ class Evaluator:
                 ds[s.out] = v
                 if s.fields:
                     ds[s.out] = self._scaled(s.node, ds[s.out], mat)
+                    if s.node in self.region:
+                        reach, radius = self.region[s.node]
+                        r = length(pts[s.point])
+                        if r > reach:
+                            ds[s.out] = (r - radius, v[1]) if mat else r - radius
             elif isinstance(s, BoundBlock):
                 c, h, margin = self.boxes[s.node]
                 p = pts[s.point]

@@ -152,6 +152,7 @@ class Analysis:
         self.constants = {}   # (value node id, output) -> value, where it does not vary
         self.problems = []
         self._intervals = {}
+        self._regions = {}
         self._run()
 
     # --- the walk -------------------------------------------------------------------------------
@@ -277,10 +278,29 @@ class Analysis:
                 I[p.name] = (tuple(v), tuple(v), 0.0) if isinstance(v, tuple) else (v, v, 0.0)
         return I
 
+    def region(self, node_id):
+        """(reach, radius) of a node whose fields' bound holds only near its shape
+        (catalog.NodeType.field_region), from its child's bounds; None where it has none, or
+        the child has no finite box."""
+        if node_id in self._regions:
+            return self._regions[node_id]
+        node = self.graph.nodes[node_id]
+        t = CATALOG[node.type]
+        out = None
+        if t.field_region is not None and node.inputs.get("shape") in self.graph.nodes:
+            child = node.inputs["shape"]
+            out = t.field_region(t.resolve(self.params[node_id]), {"shape": self.graph.node_bounds(child, self)[child]})
+        self._regions[node_id] = out
+        return out
+
     def lipschitz(self, node_id):
-        """The Lipschitz bound of a shape node's distance over its own: 1 + sum of sensitivity x L."""
+        """The Lipschitz bound of a shape node's distance over its own: 1 + sum of sensitivity x L
+        (within its region's reach, for a node that has one: its sensitivities read P.reach)."""
         t = CATALOG[self.graph.nodes[node_id].type]
         P = t.resolve(self.params[node_id])
+        if t.field_region is not None:
+            region = self.region(node_id)
+            P.reach = INF if region is None else region[0]
         total = 1.0
         for name, (s, o, sk, dk) in self.varying.get(node_id, {}).items():
             sens = sensitivity(t.param(name), P)
@@ -334,6 +354,14 @@ class Analysis:
                 continue
             if self.step_factor(node_id) == 0.0:
                 P = t.resolve(self.params[node_id])
+                if t.field_region is not None:
+                    if self.region(node_id) is None:
+                        out.append(Problem(node_id, f"{t.label} can take a field that varies over space only on a "
+                                                    "shape with finite bounds (its bound holds near the shape): "
+                                                    "bound the shape, or drive it by a value that does not depend "
+                                                    "on Position"))
+                        continue
+                    P.reach = self.region(node_id)[0]
                 per_cell = [n for n in varying if sensitivity(t.param(n), P) == INF
                             and convert_interval(self.interval(*varying[n][:2]), *varying[n][2:])[2] > 0.0]
                 if per_cell:

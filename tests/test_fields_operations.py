@@ -1,5 +1,6 @@
-"""Fields that vary over space on the sizes of booleans (sdf_nodes/nodes/booleans.py) and on the
-offsets of Translate and Profile Transform (sdf_nodes/nodes/domain.py, profiles.py).
+"""Fields that vary over space on the sizes of booleans (sdf_nodes/nodes/booleans.py), on the
+offsets of Translate and Profile Transform and on Rotate's angles (sdf_nodes/nodes/domain.py,
+profiles.py).
 
 The booleans' sensitivities are checked by finite differences with every other declared one
 (tests/test_sensitivities.py); here they are also checked to be tight (a lower declaration
@@ -25,8 +26,8 @@ from test_fields import dense_depth, sphere_trace
 from test_sensitivities import SPAN, declared, graph_for, moved, random_params
 
 # Every parameter this work newly lets a field that varies over space drive.
-OFFSETS = {"translate": ("offset",), "profile_transform": ("x", "y")}
-NEW = [(n, p) for n, p in declared() if CATALOG[n].role == "combine" or p in OFFSETS.get(n, ())]
+MOVES = {"translate": ("offset",), "profile_transform": ("x", "y"), "rotate": ("rotation",)}
+NEW = [(n, p) for n, p in declared() if CATALOG[n].role == "combine" or p in MOVES.get(n, ())]
 NEW_TYPES = sorted({n for n, _ in NEW})
 # The profiles declared approx overestimate by up to sqrt(2) at constant sizes already
 # (tests/test_operations.py): a field keeps them within that.
@@ -36,12 +37,12 @@ APPROX = math.sqrt(2.0)
 def waves(g, node, params, rng):
     """Each of `params` of `node` driven by base + amplitude sin(4 x_axis + phase): a size about
     one and a half times its default, amplitude 0.6 x that (a Lipschitz bound of 2.4 x base); an
-    offset 0.1 + 0.25 sin (a bound of 1; a float filling a vector, sqrt(3))."""
+    offset or angles 0.1 + 0.25 sin (a bound of 1; a float filling a vector, sqrt(3))."""
     g.add("pos", "position")
     g.add("xyz", "separate_xyz", vector=Link("pos"))
     t = CATALOG[g.nodes[node].type]
     for k, name in enumerate(params):
-        if name in OFFSETS.get(t.name, ()):
+        if name in MOVES.get(t.name, ()):
             base, amplitude = 0.1, 0.25
         else:
             base = 1.5 * t.param(name).default + 0.05
@@ -91,6 +92,8 @@ def test_a_field_on_a_new_parameter_gives_a_step_factor_shown_on_the_node(name):
     an = g.fields()
     t = CATALOG[name]
     P = t.resolve(an.params["n"])
+    if t.field_region is not None:
+        P.reach = an.region("n")[0]
     expected = 1.0 + sum(sensitivity(t.param(p), P) * convert_interval(an.interval(f"w{k}", "value"), "float",
                                                                       LINKABLE[t.param(p).kind])[2]
                          for k, p in enumerate(p for n, p in NEW if n == name))
@@ -129,7 +132,7 @@ def test_the_reported_distance_never_exceeds_the_dense_step_distance(name):
 
 
 @pytest.mark.parametrize("name", ["smooth_union", "stairs_subtraction", "groove", "tongue", "translate",
-                                  "profile_transform"])
+                                  "profile_transform", "rotate"])
 def test_sphere_tracing_a_fielded_operation_finds_the_dense_step_depth(name):
     g = fielded(name)
     ev, f = raw(g)
@@ -149,7 +152,10 @@ def test_sphere_tracing_a_fielded_operation_finds_the_dense_step_depth(name):
     assert found >= 4
 
 
-@pytest.mark.parametrize("name, param", NEW, ids=[f"{n}.{p}" for n, p in NEW])
+GLOBAL = [(n, p) for n, p in NEW if CATALOG[n].field_region is None]  # the rotation's: below
+
+
+@pytest.mark.parametrize("name, param", GLOBAL, ids=[f"{n}.{p}" for n, p in GLOBAL])
 def test_the_declared_sensitivity_is_reached(name, param):
     """Finite differences of the distance in the parameter come within 5% of the declared
     sensitivity: a lower one would fail tests/test_sensitivities.py's check that it bounds them."""
@@ -188,8 +194,48 @@ def cell_blend(kind="smooth_union", size="k", top=0.6):
     return g
 
 
+def test_the_rotations_sensitivity_is_reached_at_gimbal_lock():
+    """At θy = π/2 the X and Z axes of Rz·Ry·Rx line up, and angles moving along (-1, 0, 1)
+    turn the point about Z at sqrt(2) times their rate: a ball's distance then changes at
+    sqrt(2) |p| per radian (within 1%), where |p| is large beside the ball's offset from p."""
+    theta = (0.0, math.pi / 2, 0.0)
+    delta = 1e-5
+    moved_theta = (theta[0] - delta / math.sqrt(2.0), theta[1], theta[2] + delta / math.sqrt(2.0))
+    p = (-0.05, 1.0, 0.0)  # beside the ball's centre (0, 1, 0), on the circle's tangent
+    d = []
+    for angles in (theta, moved_theta):
+        g = Graph()
+        g.add("c", "sphere", center=[0.0, 1.0, 0.0], radius=0.02)  # y: unmoved by the turn about y
+        g.output = g.add("n", "rotate", shape="c", rotation=list(angles))
+        d.append(Evaluator(g).distance(p))
+    t = CATALOG["rotate"]
+    P = t.resolve({"rotation": theta})
+    P.reach = math.sqrt(sum(x * x for x in p))
+    s = sensitivity(t.param("rotation"), P)
+    assert 0.99 <= abs(d[1] - d[0]) / delta / s <= 1.0 + 1e-4
+
+
+def test_a_rotation_by_a_field_uses_the_ball_beyond_its_reach_and_needs_a_bounded_shape():
+    g = fielded("rotate")
+    an = g.fields()
+    reach, radius = an.region("n")
+    lo, hi = g.node_bounds(None, an)["c"]
+    assert radius == pytest.approx(max(math.sqrt(sum(x * x for x in (a, b, c))) for a in (lo[0], hi[0])
+                                       for b in (lo[1], hi[1]) for c in (lo[2], hi[2])))
+    assert reach > radius
+    ev = Evaluator(g)
+    for p in ((0.0, 0.0, 2.0), (1.5, -1.5, 0.3), tuple((reach + 1e-3) * x for x in _unit((1.0, 2.0, 3.0)))):
+        r = math.sqrt(sum(x * x for x in p))
+        assert r > reach and ev.distance(p) == pytest.approx(r - radius)
+    g = Graph()
+    g.add("c", "plane")
+    g.output = g.add("n", "rotate", shape="c")
+    waves(g, "n", ["rotation"], random.Random(1))
+    assert any("only on a shape with finite bounds" in pr.message for pr in g.validate() if pr.node == "n")
+
+
 @pytest.mark.parametrize("name", NEW_TYPES)
-def test_a_booleans_box_is_unbounded_where_a_field_varies_over_space(name):
+def test_the_box_is_unbounded_where_a_field_varies_over_space(name):
     """A stand-in's box distance could exceed the scaled distance there (primitives keep the same rule)."""
     g = fielded(name)
     lo, hi = g.node_bounds(None, g.fields())["n"]

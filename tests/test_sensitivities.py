@@ -145,9 +145,12 @@ def test_a_declared_sensitivity_bounds_the_distances_change(name, param):
         d1, d2 = _distance_fn(g1), _distance_fn(g2)
         if d1 is None or d2 is None:
             continue
-        s = max(sensitivity(p, g1.resolved("n")), sensitivity(p, g2.resolved("n")))
+        P1, P2 = g1.resolved("n"), g2.resolved("n")
         for _ in range(10):
             q = tuple(rng.uniform(-SPAN, SPAN) for _ in range(3))
+            if t.field_region is not None:  # a sensitivity within reach of the origin: at q, |q|'s
+                P1.reach = P2.reach = math.sqrt(sum(x * x for x in q))
+            s = max(sensitivity(p, P1), sensitivity(p, P2))
             change = abs(d2(q) - d1(q))
             worst = max(worst, change / step)
             assert change <= s * step * (1.0 + 1e-6) + TOL, (name, param, v, w, q, change / step, s)
@@ -172,8 +175,8 @@ def test_a_sensitivity_is_declared_only_where_the_evaluators_scale_the_distance(
 
 
 @pytest.mark.parametrize("name, param, inputs", [
-    ("columns_union", "radius", ("a", "b")), ("stairs_union", "count", ("a", "b")), ("rotate", "rotation", ("shape",)),
-    ("repeat", "period", ("shape",)), ("scale", "factor", ("shape",)), ("ellipsoid", "radii", ()),
+    ("columns_union", "radius", ("a", "b")), ("stairs_union", "count", ("a", "b")),
+    ("transform", "rotation", ("shape",)), ("repeat", "period", ("shape",)), ("scale", "factor", ("shape",)), ("ellipsoid", "radii", ()),
 ])
 def test_a_field_on_a_parameter_without_a_sensitivity_is_refused_on_the_node(name, param, inputs):
     g = Graph()

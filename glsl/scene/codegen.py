@@ -190,6 +190,11 @@ class _Generator:
             # since the bound moves with the numbers of the value nodes
             P.field_scale = scale
             entries.append(("field_scale", "float"))
+            if t.field_region is not None:
+                # beyond reach of the origin, the distance to the ball of radius that holds the
+                # shape stands in (catalog.NodeType.field_region): uniforms, from the child's box
+                P.field_reach, P.field_radius = self.analysis.region(node_id) or (1e30, 0.0)
+                entries += [("field_reach", "float"), ("field_radius", "float")]
         if t.role == "value":
             refs.update(self._value_templates(t, P))
         for p in t.params:
@@ -401,6 +406,10 @@ class _Generator:
                     expr = self.fill(t.glsl_post, s.node, dict(fx, d=src, p=f"p{s.point}")) if t.glsl_post else src
                     if scale:
                         expr = f"({expr}) * {scale}"
+                    if scale and "field_reach" in self.refs[s.node]:
+                        r = self.refs[s.node]
+                        expr = (f"(length(p{s.point}) > {r['field_reach']} ? length(p{s.point}) - {r['field_radius']} "
+                                f": {expr})")
                     if material:
                         expr = f"vec4({expr}, {dv}{s.arg}.yzw)"
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")

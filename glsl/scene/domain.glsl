@@ -1,6 +1,16 @@
 // Domain operations. p* returns the point moved into the child's space (hg_sdf's naming).
 // Rounding uses floor(x + 0.5) rather than round(), whose choice at .5 GLSL leaves open.
 
+// Blender's XYZ Euler rotation R = Rz·Ry·Rx (euler_xyz_matrix in sdf_nodes/vec.py): for Rotate
+// where a field gives the angles, its inverse is computed per point from them.
+mat3 eulerXyzMatrix(vec3 a) {
+    vec3 c = cos(a);
+    vec3 s = sin(a);
+    return mat3(c.z * c.y, s.z * c.y, -s.y,
+                c.z * s.y * s.x - s.z * c.x, s.z * s.y * s.x + c.z * c.x, c.y * s.x,
+                c.z * s.y * c.x + s.z * s.x, s.z * s.y * c.x - c.z * s.x, c.y * c.x);
+}
+
 // --- repetition (sdf_nodes/repetition.py has the reasoning and the CPU twin) ------------------
 // A repetition is the union of copies of its shape. rep*Own gives p in its own cell's copy's
 // frame, evaluated first. rep*Next then gives the next copy to evaluate, q being p in its frame:

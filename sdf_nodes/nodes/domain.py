@@ -55,10 +55,20 @@ def _radial_xy(b):
 # offset moves it at most as fast as the offset (1): q = p - t(p) is (1 + L_t)-Lipschitz, and
 # the child's distance at q divided by 1 + L_t is a bound. Translate has no post step of its
 # own, so lowering gives it one that only scales (fields.Analysis.scales_moved_point); Transform
-# scales in its own. A rotation moves the point by |p - c| x the angle's change, a scale by
-# |p| x the change over the factor squared, a period by the cell index x the change: none is
-# bounded by the parameters alone, so rotations, scales, periods, twist and bend rates declare
-# none and a field that varies over space is refused on them.
+# scales in its own.
+# Rotate: q = R(θ)ᵀp moves by |ω × q| <= |ω| |p| for an angular velocity ω = J(θ) dθ, where J's
+# columns are the unit axes of Rz·Ry·Rx (z, Rz y, Rz Ry x): JᵀJ has eigenvalues 1 and 1 ± sin θy,
+# so |ω| <= sqrt(2) |dθ|, and q is (1 + sqrt(2) |p| L)-Lipschitz. That holds only where |p| is
+# bounded: within `reach` of the origin (a little past the ball of `radius` that holds the
+# child's box, which every turn keeps, |q| = |p|) the distance is divided by 1 + sqrt(2) reach L;
+# beyond, |p| - radius stands in (catalog.NodeType.field_region). A child with no finite box
+# leaves the field refused (no Lipschitz bound, said on the node).
+# Not declared, so refused where a field varies over space: Transform's rotation (about its
+# location, under its scale), Scale's factor (d = s d_c(p/s) moves by d_c(p/s) ∇s as well, which
+# grows with the distance to the shape, and by |p| L / s: a bound needs the field's least factor
+# and a region as the rotation's; not done), periods (a point moves by the cell index x the
+# change), twist and bend rates (by the height or length x the change: a region would bound them
+# as it does the rotation; not done).
 
 
 def _translate_field_bounds(P, I, c):
@@ -81,13 +91,37 @@ def _rotation_matrices(P):
     return euler_xyz_matrix(*P.rotation)
 
 
+def _ball_radius(b):
+    """The radius about the origin of the ball that holds box b, or None where b is infinite."""
+    return max(math.sqrt(sum(x * x for x in c)) for c in _corners(b)) if _is_finite_box(b) else None
+
+
+def _rotate_region(P, c):
+    radius = _ball_radius(c["shape"])
+    # a margin past the ball, so a ray that the ball's distance brings to `reach` steps on
+    return None if radius is None else (1.05 * radius + 1e-3, radius)
+
+
+def _rotate_field_bounds(P, I, c):
+    """Every turn keeps the shape in the ball about the origin that holds its box: that ball's
+    box, where the angles are constant in each copy (a Cell's); unbounded where they vary over
+    space (the distance is divided by the step factor then, and can be less than the box's)."""
+    radius = _ball_radius(c["shape"])
+    if I["rotation"][2] != 0.0 or radius is None:
+        return _unbounded()
+    return ((-radius,) * 3, (radius,) * 3)
+
+
 domain("rotate", "Rotate",
        "Rotates the shape by Euler XYZ angles in radians, as Blender rotates an object: d(R⁻¹p), R = Rz·Ry·Rx.",
        "exact",
-       [Param("rotation", "vec3", (0.0, 0.0, 0.0), subtype="EULER")],
+       [Param("rotation", "vec3", (0.0, 0.0, 0.0), subtype="EULER",
+              sensitivity=lambda P: math.sqrt(2.0) * P.reach)],
        lambda P, c: _map_bounds(c["shape"], lambda v: mat3_mul(euler_xyz_matrix(*P.rotation), v)),
        point=lambda p, P: mat3_mul(P.inverse, p), glsl_point="{inverse} * {p}",
-       derived=[Derived("inverse", "mat3", lambda P: mat3_transpose(euler_xyz_matrix(*P.rotation)))])
+       derived=[Derived("inverse", "mat3", lambda P: mat3_transpose(euler_xyz_matrix(*P.rotation)),
+                        glsl="transpose(eulerXyzMatrix({rotation}))")],
+       field_bounds=_rotate_field_bounds, field_region=_rotate_region)
 
 domain("scale", "Scale", "Scales the shape uniformly: d(p / s)·s.", "exact",
        [Param("factor", "float", 1.0, 1e-6, None)],

@@ -10,9 +10,9 @@ from . import height_grid
 from .catalog import CATALOG
 from .fields import convert, following, implicit_positions
 from .nodes.primitives import box_distance
-from .vec import length
 from .program import (FAR, BoundBlock, CellLoop, DistStep, Fold, Gate, PointStep, PostStep, UnionBegin, ValueStep,
                       bound_margin, bound_slacks, lower)
+from .vec import length
 
 
 COPIES = ("lazy", "all", "previous")

@@ -23,11 +23,12 @@ from ..vec import clamp, vmix
 # (1 - (u1 + u2)/|u| where r > min(a, b)); stairs 1 - 1/n (the step term is the minimum only
 # where |a - b| <= r, so its wave's period index m = floor(x / (2r/n)) is in [-n, 0], and its
 # derivative in r is -1 - m/n or m/n by the side of the wave: at most 1 - 1/n where it is the
-# minimum, 0 for one step, which is min(a, b)); groove,
-# tongue and pipe 1; engrave 1/sqrt(2). tests/test_sensitivities.py checks each by finite
-# differences. Counts jump: none. Columns: none (refused, said on the node): the flutes' phase
-# moves by up to (b - a) / (2 c) times the radius's change, unbounded inside both shapes, and
-# the cut where both distances reach r is a step in the distance.
+# minimum, 0 for one step, which is min(a, b)); groove, tongue and pipe 1; engrave 1/sqrt(2).
+# tests/test_sensitivities.py checks each by finite differences, and
+# tests/test_fields_operations.py that each is reached. Counts jump: none. Columns: none
+# (refused, said on the node): the flutes' phase moves by up to (b - a) / (2 c) times the
+# radius's change, unbounded inside both shapes, and the cut where both distances reach r is
+# a step in the distance.
 K = Param("k", "float", 0.2, 0.0, None, doc="blend radius; 0 is the sharp operation", subtype="DISTANCE",
           sensitivity=0.25)
 
@@ -103,25 +104,25 @@ combine("intersection", "Intersection", "Only where both are: `max(a, b)`.", "bo
         lambda P, c: _overlap(c["a"], c["b"]))
 
 _sized("smooth_union", "Smooth Union",
-        "Union blended over `k`: `min(a,b) - h²k/4`, `h = max(k-|a-b|, 0)/k`.", "bound", [K],
-        lambda a, b, P: smin(a, b, P.k),
-        lambda ma, mb, P: (smin(ma[0], mb[0], P.k), vmix(mb[1], ma[1], blend_weight(ma[0], mb[0], P.k))),
-        "fOpSmoothUnion({a}, {b}, {k})", "mOpSmoothUnion({a}, {b}, {k})",
-        lambda P, c: _grow(_hull(c["a"], c["b"]), P.k * 0.25))
+       "Union blended over `k`: `min(a,b) - h²k/4`, `h = max(k-|a-b|, 0)/k`.", "bound", [K],
+       lambda a, b, P: smin(a, b, P.k),
+       lambda ma, mb, P: (smin(ma[0], mb[0], P.k), vmix(mb[1], ma[1], blend_weight(ma[0], mb[0], P.k))),
+       "fOpSmoothUnion({a}, {b}, {k})", "mOpSmoothUnion({a}, {b}, {k})",
+       lambda P, c: _grow(_hull(c["a"], c["b"]), P.k * 0.25))
 
 _sized("smooth_subtraction", "Smooth Subtraction", "Subtraction with its cut edge blended over `k`.",
-        "bound", [K],
-        lambda a, b, P: smax(a, -b, P.k),
-        lambda ma, mb, P: (smax(ma[0], -mb[0], P.k), ma[1]),
-        "fOpSmoothSubtract({a}, {b}, {k})", "mOpSmoothSubtract({a}, {b}, {k})",
-        lambda P, c: c["a"], negated_inputs=("b",))
+       "bound", [K],
+       lambda a, b, P: smax(a, -b, P.k),
+       lambda ma, mb, P: (smax(ma[0], -mb[0], P.k), ma[1]),
+       "fOpSmoothSubtract({a}, {b}, {k})", "mOpSmoothSubtract({a}, {b}, {k})",
+       lambda P, c: c["a"], negated_inputs=("b",))
 
 _sized("smooth_intersection", "Smooth Intersection", "Intersection with its edges blended over `k`.",
-        "bound", [K],
-        lambda a, b, P: smax(a, b, P.k),
-        lambda ma, mb, P: (smax(ma[0], mb[0], P.k), vmix(mb[1], ma[1], blend_weight(-ma[0], -mb[0], P.k))),
-        "fOpSmoothIntersect({a}, {b}, {k})", "mOpSmoothIntersect({a}, {b}, {k})",
-        lambda P, c: _overlap(c["a"], c["b"]))
+       "bound", [K],
+       lambda a, b, P: smax(a, b, P.k),
+       lambda ma, mb, P: (smax(ma[0], mb[0], P.k), vmix(mb[1], ma[1], blend_weight(-ma[0], -mb[0], P.k))),
+       "fOpSmoothIntersect({a}, {b}, {k})", "mOpSmoothIntersect({a}, {b}, {k})",
+       lambda P, c: _overlap(c["a"], c["b"]))
 
 
 # Edge profiles after the formulas of hg_sdf (Mercury's GLSL library), each a curve in the plane
@@ -260,22 +261,22 @@ def _family(key, label, what, exact_u, exact_si, radius, extra, fu, fs, fi, glsl
         return [getattr(P, n) for n in names]
 
     _sized(f"{key}_union", f"{label} Union", f"Union, the seam {what}.", exact_u, params,
-            lambda a, b, P: fu(a, b, *vals(P)),
-            lambda ma, mb, P: (fu(ma[0], mb[0], *vals(P)), color_union(ma, mb, P)),
-            f"fOpUnion{glsl_name}({{a}}, {{b}}, {args})", f"mOpUnion{glsl_name}({{a}}, {{b}}, {args})",
-            lambda P, c: _blend_union_bounds(c["a"], c["b"], P.radius))
+           lambda a, b, P: fu(a, b, *vals(P)),
+           lambda ma, mb, P: (fu(ma[0], mb[0], *vals(P)), color_union(ma, mb, P)),
+           f"fOpUnion{glsl_name}({{a}}, {{b}}, {args})", f"mOpUnion{glsl_name}({{a}}, {{b}}, {args})",
+           lambda P, c: _blend_union_bounds(c["a"], c["b"], P.radius))
     _sized(f"{key}_subtraction", f"{label} Subtraction", f"`a` with `b` cut away, the cut edge {what}.",
-            exact_si, params,
-            lambda a, b, P: fs(a, b, *vals(P)),
-            lambda ma, mb, P: (fs(ma[0], mb[0], *vals(P)), ma[1]),
-            f"fOpSubtract{glsl_name}({{a}}, {{b}}, {args})", f"mOpSubtract{glsl_name}({{a}}, {{b}}, {args})",
-            lambda P, c: c["a"], negated_inputs=("b",))
+           exact_si, params,
+           lambda a, b, P: fs(a, b, *vals(P)),
+           lambda ma, mb, P: (fs(ma[0], mb[0], *vals(P)), ma[1]),
+           f"fOpSubtract{glsl_name}({{a}}, {{b}}, {args})", f"mOpSubtract{glsl_name}({{a}}, {{b}}, {args})",
+           lambda P, c: c["a"], negated_inputs=("b",))
     _sized(f"{key}_intersection", f"{label} Intersection", f"Intersection, its edges {what}.",
-            exact_si, params,
-            lambda a, b, P: fi(a, b, *vals(P)),
-            lambda ma, mb, P: (fi(ma[0], mb[0], *vals(P)), color_inter(ma, mb, P)),
-            f"fOpIntersect{glsl_name}({{a}}, {{b}}, {args})", f"mOpIntersect{glsl_name}({{a}}, {{b}}, {args})",
-            lambda P, c: _overlap(c["a"], c["b"]))
+           exact_si, params,
+           lambda a, b, P: fi(a, b, *vals(P)),
+           lambda ma, mb, P: (fi(ma[0], mb[0], *vals(P)), color_inter(ma, mb, P)),
+           f"fOpIntersect{glsl_name}({{a}}, {{b}}, {args})", f"mOpIntersect{glsl_name}({{a}}, {{b}}, {args})",
+           lambda P, c: _overlap(c["a"], c["b"]))
 
 
 # Flat-faced profiles keep the sharp rule (the nearer or the bounding surface's colour), so the
@@ -307,32 +308,32 @@ HALF_WIDTH = Param("half_width", "float", 0.05, 0.0, None, doc="half the width, 
                    subtype="DISTANCE", sensitivity=1.0)
 
 _sized("groove", "Groove", "A slot `depth` deep and `2 half_width` wide cut into `a` along `b`'s surface.",
-        "bound", [_depth(1.0), HALF_WIDTH],
-        lambda a, b, P: groove(a, b, P.depth, P.half_width),
-        lambda ma, mb, P: (groove(ma[0], mb[0], P.depth, P.half_width), ma[1]),
-        "fOpGroove({a}, {b}, {depth}, {half_width})", "mOpGroove({a}, {b}, {depth}, {half_width})",
-        lambda P, c: c["a"], negated_inputs=("b",))
+       "bound", [_depth(1.0), HALF_WIDTH],
+       lambda a, b, P: groove(a, b, P.depth, P.half_width),
+       lambda ma, mb, P: (groove(ma[0], mb[0], P.depth, P.half_width), ma[1]),
+       "fOpGroove({a}, {b}, {depth}, {half_width})", "mOpGroove({a}, {b}, {depth}, {half_width})",
+       lambda P, c: c["a"], negated_inputs=("b",))
 
 _sized("tongue", "Tongue", "A ridge `height` high and `2 half_width` wide added to `a` along `b`'s surface.",
-        "bound", [Param("height", "float", 0.1, 0.0, None, doc="how far out of `a`", subtype="DISTANCE", sensitivity=1.0),
-         HALF_WIDTH],
-        lambda a, b, P: tongue(a, b, P.height, P.half_width),
-        lambda ma, mb, P: (tongue(ma[0], mb[0], P.height, P.half_width), ma[1]),
-        "fOpTongue({a}, {b}, {height}, {half_width})", "mOpTongue({a}, {b}, {height}, {half_width})",
-        lambda P, c: _hull_with(c["a"], _overlap(_grow(c["a"], P.height), _grow(c["b"], P.half_width))))
+       "bound", [Param("height", "float", 0.1, 0.0, None, doc="how far out of `a`", subtype="DISTANCE", sensitivity=1.0),
+        HALF_WIDTH],
+       lambda a, b, P: tongue(a, b, P.height, P.half_width),
+       lambda ma, mb, P: (tongue(ma[0], mb[0], P.height, P.half_width), ma[1]),
+       "fOpTongue({a}, {b}, {height}, {half_width})", "mOpTongue({a}, {b}, {height}, {half_width})",
+       lambda P, c: _hull_with(c["a"], _overlap(_grow(c["a"], P.height), _grow(c["b"], P.half_width))))
 
 _sized("engrave", "Engrave", "A V-groove `depth` deep, walls at 45 degrees, cut into `a` along `b`'s surface.",
-        "approx", [_depth(SQRT_HALF)],
-        lambda a, b, P: engrave(a, b, P.depth),
-        lambda ma, mb, P: (engrave(ma[0], mb[0], P.depth), ma[1]),
-        "fOpEngrave({a}, {b}, {depth})", "mOpEngrave({a}, {b}, {depth})",
-        lambda P, c: c["a"], negated_inputs=("b",))
+       "approx", [_depth(SQRT_HALF)],
+       lambda a, b, P: engrave(a, b, P.depth),
+       lambda ma, mb, P: (engrave(ma[0], mb[0], P.depth), ma[1]),
+       "fOpEngrave({a}, {b}, {depth})", "mOpEngrave({a}, {b}, {depth})",
+       lambda P, c: c["a"], negated_inputs=("b",))
 
 _sized("pipe", "Pipe", "A tube of `radius` along the curve where both surfaces meet.", "approx",
-        [Param("radius", "float", 0.05, 0.0, None, doc="the tube's radius", subtype="DISTANCE", sensitivity=1.0)],
-        lambda a, b, P: pipe(a, b, P.radius),
-        lambda ma, mb, P: (pipe(ma[0], mb[0], P.radius), vmix(mb[1], ma[1], blend_weight(abs(ma[0]), abs(mb[0]), P.radius))),
-        "fOpPipe({a}, {b}, {radius})", "mOpPipe({a}, {b}, {radius})",
-        lambda P, c: _overlap(_grow(c["a"], P.radius), _grow(c["b"], P.radius)))
+       [Param("radius", "float", 0.05, 0.0, None, doc="the tube's radius", subtype="DISTANCE", sensitivity=1.0)],
+       lambda a, b, P: pipe(a, b, P.radius),
+       lambda ma, mb, P: (pipe(ma[0], mb[0], P.radius), vmix(mb[1], ma[1], blend_weight(abs(ma[0]), abs(mb[0]), P.radius))),
+       "fOpPipe({a}, {b}, {radius})", "mOpPipe({a}, {b}, {radius})",
+       lambda P, c: _overlap(_grow(c["a"], P.radius), _grow(c["b"], P.radius)))
 
 __all__ = ["smin", "smax", "UNBOUNDED"]

@@ -22,6 +22,7 @@ from sdf_nodes.fields import convert_interval, sensitivity
 from sdf_nodes.graph import Link
 from sdf_nodes.program import lower
 from test_bounds import expensive, same_side
+from test_export import check_all_formats
 from test_fields import dense_depth, sphere_trace
 from test_sensitivities import SPAN, declared, graph_for, moved, random_params
 
@@ -336,3 +337,10 @@ def test_the_gpu_agrees_with_the_cpu_on_fielded_operations_colours_included(rend
             assert abs(gm[0] - d) <= 2e-4 + 1e-4 * abs(d), (name, p, gm, d)
             if abs(gm[0] - d) < 1e-5:
                 assert gm[1:] == pytest.approx(colour, abs=1e-4), (name, p, gm, colour)
+
+
+@pytest.mark.parametrize("name", ["smooth_union", "round_subtraction", "translate", "profile_transform", "rotate"])
+def test_fielded_operations_export_valid_glsl(name):
+    """The scaled boolean, the post step that only scales, the region's test and the inverse
+    rotation computed per point, in every export format."""
+    check_all_formats(fielded(name))

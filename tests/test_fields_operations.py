@@ -2,13 +2,15 @@
 offsets of Translate and Profile Transform and on Rotate's angles (sdf_nodes/nodes/domain.py,
 profiles.py).
 
-The booleans' sensitivities are checked by finite differences with every other declared one
-(tests/test_sensitivities.py); here they are also checked to be tight (a lower declaration
-would fail there). End to end, for each newly allowed parameter: the distance the evaluators
-report never exceeds the distance to the surface found by dense steps along the steepest and
-random directions (for the profiles declared approx, never more than sqrt(2) times it, as at
-constant sizes), sphere tracing finds the dense-step depth, the node's bounds hold, and the GPU
-agrees with the CPU, colours included."""
+The sensitivities are checked by finite differences with every other declared one
+(tests/test_sensitivities.py); here they are also checked to be reached (a lower declaration
+would fail there; the rotation's at gimbal lock, where it is). End to end, for each newly
+allowed parameter: the distance the evaluators report never exceeds the distance to the
+surface found by dense steps along the steepest and random directions (for the profiles
+declared approx, never more than sqrt(2) times it, as at constant sizes), sphere tracing finds
+the dense-step depth, the box is unbounded where a field varies over space and holds the
+largest size or every offset a Cell gives per copy, bounding volumes keep every point's side,
+the GPU agrees with the CPU, colours included, and every export format compiles."""
 import math
 import random
 import zlib
@@ -56,8 +58,8 @@ def waves(g, node, params, rng):
 
 
 def fielded(name):
-    """Node `name` (output "n") over a sphere and a box, a wave on each newly allowed param, the
-    inputs coloured apart."""
+    """Node `name` (output "n") over test_sensitivities.graph_for's inputs (a sphere and a box;
+    a box; a rectangle, extruded), a wave on each newly allowed param, the inputs coloured apart."""
     rng = random.Random(zlib.crc32(name.encode()))
     g = graph_for(name, {}, rng)
     for child, colour in (("a", [0.9, 0.2, 0.1]), ("b", [0.1, 0.3, 0.9]), ("c", [0.1, 0.3, 0.9])):

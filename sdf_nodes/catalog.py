@@ -221,11 +221,12 @@ class NodeType:
     # (P, I, children) -> bounds, for a node whose parameters a field drives (I as for interval):
     # without it such a node is unbounded.
     field_bounds: Optional[Callable] = None
-    # (P, children's bounds) -> (reach, radius) or None (unbounded children), for a domain node
-    # whose fields' bound holds only near its shape (Rotate: a turn moves a point by its distance
-    # from the origin times the angle): within `reach` of the origin the child's distance is
-    # divided by the step factor, whose sensitivities read P.reach; beyond it, the distance to
-    # the ball of `radius` about the origin, which holds the shape for every value of the field.
+    # (P, I, children's bounds) -> {"reach": .., "radius": .., other numbers}, or a string saying
+    # why there is none (said on the node), for a domain node whose fields' bound holds only near
+    # its shape (Rotate: a turn moves a point by its distance from the origin times the angle):
+    # within `reach` of the origin the distance is divided by the step factor, whose
+    # sensitivities read the dict's numbers as attributes of P; beyond it, the distance to the
+    # ball of `radius` about the origin, which holds the shape for every value of the fields.
     field_region: Optional[Callable] = None
 
     def param(self, name):

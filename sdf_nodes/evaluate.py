@@ -133,7 +133,7 @@ class Evaluator:
                 if s.fields:
                     ds[s.out] = self._scaled(s.node, ds[s.out], mat)
                     if s.node in self.region:
-                        reach, radius = self.region[s.node]
+                        reach, radius = self.region[s.node]["reach"], self.region[s.node]["radius"]
                         r = length(pts[s.point])
                         if r > reach:
                             ds[s.out] = (r - radius, v[1]) if mat else r - radius

@@ -279,9 +279,17 @@ class Analysis:
         return I
 
     def region(self, node_id):
-        """(reach, radius) of a node whose fields' bound holds only near its shape
-        (catalog.NodeType.field_region), from its child's bounds; None where it has none, or
-        the child has no finite box."""
+        """{"reach", "radius", ...} of a node whose fields' bound holds only near its shape
+        (catalog.NodeType.field_region), from its child's bounds and its fields' ranges; None
+        where it has none (region_problem says why)."""
+        got = self._region(node_id)
+        return got if isinstance(got, dict) else None
+
+    def region_problem(self, node_id):
+        got = self._region(node_id)
+        return got if isinstance(got, str) else None
+
+    def _region(self, node_id):
         if node_id in self._regions:
             return self._regions[node_id]
         node = self.graph.nodes[node_id]
@@ -289,9 +297,19 @@ class Analysis:
         out = None
         if t.field_region is not None and node.inputs.get("shape") in self.graph.nodes:
             child = node.inputs["shape"]
-            out = t.field_region(t.resolve(self.params[node_id]), {"shape": self.graph.node_bounds(child, self)[child]})
+            P = t.resolve(self.params[node_id])
+            out = t.field_region(P, self.param_intervals(node_id, P),
+                                 {"shape": self.graph.node_bounds(child, self)[child]})
         self._regions[node_id] = out
         return out
+
+    def _with_region(self, node_id, P):
+        """P with its region's numbers, which the sensitivities of such a node read (infinite
+        where it has none: no bound)."""
+        region = self.region(node_id) or {"reach": INF}
+        for k, v in region.items():
+            setattr(P, k, v)
+        return P
 
     def lipschitz(self, node_id):
         """The Lipschitz bound of a shape node's distance over its own: 1 + sum of sensitivity x L
@@ -299,8 +317,7 @@ class Analysis:
         t = CATALOG[self.graph.nodes[node_id].type]
         P = t.resolve(self.params[node_id])
         if t.field_region is not None:
-            region = self.region(node_id)
-            P.reach = INF if region is None else region[0]
+            P = self._with_region(node_id, P)
         total = 1.0
         for name, (s, o, sk, dk) in self.varying.get(node_id, {}).items():
             sens = sensitivity(t.param(name), P)
@@ -352,16 +369,16 @@ class Analysis:
             t = CATALOG.get(self.graph.nodes[node_id].type)
             if not varying or t is None or t.role == "value" or any(p.node == node_id for p in self.problems):
                 continue
+            if t.field_region is not None and any(t.param(n).kind != "color" for n in varying):
+                why = self.region_problem(node_id)
+                if why:  # its bound holds only near its shape: a field needs that region
+                    out.append(Problem(node_id, f"a field on {t.label} needs {why}: drive it by a value that "
+                                                "does not depend on Position or a Cell"))
+                    continue
             if self.step_factor(node_id) == 0.0:
                 P = t.resolve(self.params[node_id])
                 if t.field_region is not None:
-                    if self.region(node_id) is None:
-                        out.append(Problem(node_id, f"{t.label} can take a field that varies over space only on a "
-                                                    "shape with finite bounds (its bound holds near the shape): "
-                                                    "bound the shape, or drive it by a value that does not depend "
-                                                    "on Position"))
-                        continue
-                    P.reach = self.region(node_id)[0]
+                    P = self._with_region(node_id, P)
                 per_cell = [n for n in varying if sensitivity(t.param(n), P) == INF
                             and convert_interval(self.interval(*varying[n][:2]), *varying[n][2:])[2] > 0.0]
                 if per_cell:

@@ -95,8 +95,8 @@ def test_a_field_on_a_new_parameter_gives_a_step_factor_shown_on_the_node(name):
     an = g.fields()
     t = CATALOG[name]
     P = t.resolve(an.params["n"])
-    if t.field_region is not None:
-        P.reach = an.region("n")[0]
+    for k, v in (an.region("n") or {}).items():
+        setattr(P, k, v)
     expected = 1.0 + sum(sensitivity(t.param(p), P) * convert_interval(an.interval(f"w{k}", "value"), "float",
                                                                       LINKABLE[t.param(p).kind])[2]
                          for k, p in enumerate(p for n, p in NEW if n == name))
@@ -221,7 +221,7 @@ def test_the_rotations_sensitivity_is_reached_at_gimbal_lock():
 def test_a_rotation_by_a_field_uses_the_ball_beyond_its_reach_and_needs_a_bounded_shape():
     g = fielded("rotate")
     an = g.fields()
-    reach, radius = an.region("n")
+    reach, radius = an.region("n")["reach"], an.region("n")["radius"]
     lo, hi = g.node_bounds(None, an)["c"]
     assert radius == pytest.approx(max(math.sqrt(sum(x * x for x in (a, b, c))) for a in (lo[0], hi[0])
                                        for b in (lo[1], hi[1]) for c in (lo[2], hi[2])))
@@ -234,7 +234,7 @@ def test_a_rotation_by_a_field_uses_the_ball_beyond_its_reach_and_needs_a_bounde
     g.add("c", "plane")
     g.output = g.add("n", "rotate", shape="c")
     waves(g, "n", ["rotation"], random.Random(1))
-    assert any("only on a shape with finite bounds" in pr.message for pr in g.validate() if pr.node == "n")
+    assert any("needs a shape with finite bounds" in pr.message for pr in g.validate() if pr.node == "n")
 
 
 @pytest.mark.parametrize("name", NEW_TYPES)

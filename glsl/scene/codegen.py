@@ -193,7 +193,8 @@ class _Generator:
             if t.field_region is not None:
                 # beyond reach of the origin, the distance to the ball of radius that holds the
                 # shape stands in (catalog.NodeType.field_region): uniforms, from the child's box
-                P.field_reach, P.field_radius = self.analysis.region(node_id) or (1e30, 0.0)
+                region = self.analysis.region(node_id) or {"reach": 1e30, "radius": 0.0}
+                P.field_reach, P.field_radius = region["reach"], region["radius"]
                 entries += [("field_reach", "float"), ("field_radius", "float")]
         if t.role == "value":
             refs.update(self._value_templates(t, P))

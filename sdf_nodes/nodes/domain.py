@@ -64,11 +64,14 @@ def _radial_xy(b):
 # beyond, |p| - radius stands in (catalog.NodeType.field_region). A child with no finite box
 # leaves the field refused (no Lipschitz bound, said on the node).
 # Not declared, so refused where a field varies over space: Transform's rotation (about its
-# location, under its scale), Scale's factor (d = s d_c(p/s) moves by d_c(p/s) ∇s as well, which
-# grows with the distance to the shape, and by |p| L / s: a bound needs the field's least factor
-# and a region as the rotation's; not done), periods (a point moves by the cell index x the
-# change), twist and bend rates (by the height or length x the change: a region would bound them
-# as it does the rotation; not done).
+# location, under its scale: not done); Scale's factor: d = s d_c(q), q = p/s, moves with s by
+# d_c(q) - q·∇d_c(q), which for an exact child is -z·∇d_c (z the nearest surface point: at most
+# the child's ball radius) but for a child that is only a 1-Lipschitz bound can reach
+# |d_c(q)| + |q| <= 2|q| + that radius; a region as the rotation's, with the field's least factor
+# above 0, would make 2 reach / s_min + radius provably safe, but no node builds a child that
+# comes near it, so no test could show such a declaration tight (a lower one failing): left
+# refused. Periods (a point moves by the cell index x the change), twist and bend rates (by the
+# height or length x the change: a region would bound them as it does the rotation; not done).
 
 
 def _translate_field_bounds(P, I, c):
@@ -96,10 +99,14 @@ def _ball_radius(b):
     return max(math.sqrt(sum(x * x for x in c)) for c in _corners(b)) if _is_finite_box(b) else None
 
 
-def _rotate_region(P, c):
-    radius = _ball_radius(c["shape"])
+def _region(radius):
     # a margin past the ball, so a ray that the ball's distance brings to `reach` steps on
-    return None if radius is None else (1.05 * radius + 1e-3, radius)
+    return {"reach": 1.05 * radius + 1e-3, "radius": radius}
+
+
+def _rotate_region(P, I, c):
+    radius = _ball_radius(c["shape"])
+    return "a shape with finite bounds (its bound holds near the shape)" if radius is None else _region(radius)
 
 
 def _rotate_field_bounds(P, I, c):

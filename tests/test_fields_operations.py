@@ -283,6 +283,33 @@ def test_an_offset_a_cell_gives_per_copy_keeps_the_copy_exact_and_its_box_every_
         assert lazy.distance(p) == pytest.approx(every.distance(p), abs=1e-12), p
 
 
+def cell_turned():
+    """A box off the origin turned about Z by a Cell's random angle per copy, repeated."""
+    g = Graph()
+    g.add("c", "cell", seed=9)
+    g.add("r", "map_range", value=Link("c", "random"), to_min=0.0, to_max=3.0)
+    g.add("a", "combine_xyz", z=Link("r"))
+    g.add("s", "box", center=[0.25, 0.0, 0.0], half_size=[0.2, 0.1, 0.1], color=Link("a", "vector"))
+    g.add("n", "rotate", shape="s", rotation=Link("a", "vector"))
+    g.output = g.add("rep", "repeat", shape="n", period=[1.0, 1.0, 0.0])
+    return g
+
+
+def test_angles_a_cell_gives_per_copy_keep_the_copy_exact_and_its_box_the_ball():
+    g = cell_turned()
+    assert g.validate() == []
+    an = g.fields()
+    assert an.step_factor("n") is None
+    radius = math.sqrt(0.45 ** 2 + 0.1 ** 2 + 0.1 ** 2)
+    lo, hi = g.node_bounds(None, an)["n"]
+    assert [*lo, *hi] == pytest.approx([-radius] * 3 + [radius] * 3)
+    lazy, every = Evaluator(g), Evaluator(g, copies="all")
+    rng = random.Random(6)
+    for _ in range(300):
+        p = (rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-0.6, 0.6))
+        assert lazy.distance(p) == pytest.approx(every.distance(p), abs=1e-12), p
+
+
 def test_a_translate_without_a_field_keeps_no_post_step():
     """The step lowering adds only scales: a Translate by numbers (or by a value folded in)
     has none, so its shader and its ray hooks below are as before."""
@@ -329,7 +356,8 @@ def test_columns_radius_and_counts_stay_refused_and_say_why():
 def test_the_gpu_agrees_with_the_cpu_on_fielded_operations_colours_included(renderer):
     rng = random.Random(29)
     pts = [tuple(rng.uniform(-1.2, 1.2) for _ in range(3)) for _ in range(64)]
-    graphs = [(name, fielded(name)) for name in NEW_TYPES] + [("per cell k", cell_blend())]
+    graphs = [(name, fielded(name)) for name in NEW_TYPES] + [("per cell k", cell_blend()),
+                                                              ("per cell angles", cell_turned())]
     for name, g in graphs:
         ev = Evaluator(g)
         gpu_d, gpu_m = renderer.probe(g, pts, with_material=True)

@@ -75,6 +75,8 @@ class Param:
     # varies over space may drive it. The code generator scales the distance by
     # 1 / (1 + sum of sensitivity x the field's Lipschitz bound), so it stays a bound.
     sensitivity: Optional[float] = None
+    # Where none is declared: why (said on the node when a field that varies over space drives it)
+    no_field: str = ""
     # False: never an input socket (a value the add-on fills in, as Object Info's from its object)
     link: bool = True
     # "position": unlinked, the value is the point evaluated, in the space of the node the value
@@ -219,6 +221,13 @@ class NodeType:
     # (P, I, children) -> bounds, for a node whose parameters a field drives (I as for interval):
     # without it such a node is unbounded.
     field_bounds: Optional[Callable] = None
+    # (P, I, children's bounds) -> {"reach": .., "radius": .., other numbers}, or a string saying
+    # why there is none (said on the node), for a domain node whose fields' bound holds only near
+    # its shape (Rotate: a turn moves a point by its distance from the origin times the angle):
+    # within `reach` of the origin the distance is divided by the step factor, whose
+    # sensitivities read the dict's numbers as attributes of P; beyond it, the distance to the
+    # ball of `radius` about the origin, which holds the shape for every value of the fields.
+    field_region: Optional[Callable] = None
 
     def param(self, name):
         for p in self.params:
@@ -296,21 +305,21 @@ def profile(name, label, doc, exactness, params, distance, glsl, bounds, check=N
 
 
 def combine(name, label, doc, exactness, params, distance, material, glsl, glsl_material, bounds,
-            category="Booleans", negated_inputs=None):
+            category="Booleans", negated_inputs=None, field_bounds=None):
     return declare(name=name, label=label, category=category, role="combine", doc=doc,
                    exactness=exactness, params=tuple(params), inputs=("a", "b"),
                    distance=distance, material=material, glsl=glsl, glsl_material=glsl_material,
-                   bounds=bounds, negated_inputs=negated_inputs, dims=None)
+                   bounds=bounds, negated_inputs=negated_inputs, dims=None, field_bounds=field_bounds)
 
 
 def domain(name, label, doc, exactness, params, bounds, point=None, post=None, glsl_point="",
            glsl_post="", derived=(), copies=None, category="Domain", check=None, unbounded=None,
-           input_dims=None, dims=None, field_bounds=None):
+           input_dims=None, dims=None, field_bounds=None, field_region=None):
     return declare(name=name, label=label, category=category, role="domain", doc=doc,
                    exactness=exactness, params=tuple(params), inputs=("shape",), point=point,
                    post=post, glsl_point=glsl_point, glsl_post=glsl_post, derived=tuple(derived),
                    copies=copies, bounds=bounds, check=check, unbounded=unbounded,
-                   input_dims=input_dims, dims=dims, field_bounds=field_bounds)
+                   input_dims=input_dims, dims=dims, field_bounds=field_bounds, field_region=field_region)
 
 
 def value_node(name, label, doc, params, outputs, value, glsl_value, interval=None, varying=False):

@@ -12,6 +12,7 @@ from .fields import convert, following, implicit_positions
 from .nodes.primitives import box_distance
 from .program import (FAR, BoundBlock, CellLoop, DistStep, Fold, Gate, PointStep, PostStep, UnionBegin, ValueStep,
                       bound_margin, bound_slacks, lower)
+from .vec import length
 
 
 COPIES = ("lazy", "all", "previous")
@@ -35,6 +36,10 @@ class Evaluator:
         self.params = {n: self.types[n].resolve(analysis.params[n]) for n in self.program.nodes}
         # What the distance of a node whose size a field drives is multiplied by (fields.py)
         self.scale = {n: analysis.step_factor(n) for n in self.program.nodes}
+        # (reach, radius) of the nodes whose scaled distance holds only near their shape: beyond
+        # reach of the origin, the distance to the ball of radius stands in (catalog.field_region)
+        self.region = {n: analysis.region(n) for n in self.program.nodes
+                       if self.scale[n] is not None and self.types[n].field_region is not None}
         self.ctx = analysis.ctx
         self.implicit = {n: implicit_positions(self.types[n], graph.nodes[n]) for n in self.program.nodes}
         for n in self.program.nodes:
@@ -115,15 +120,23 @@ class Evaluator:
                         ds[s.out] = (d, P.color) if mat else d
                     if s.fields:
                         ds[s.out] = self._scaled(s.node, ds[s.out], mat)
-                elif mat:
-                    ds[s.out] = t.material(ds[s.args[0]], ds[s.args[1]], P)
                 else:
-                    ds[s.out] = t.distance(ds[s.args[0]], ds[s.args[1]], P)
+                    a, b = ds[s.args[0]], ds[s.args[1]]
+                    ds[s.out] = t.material(a, b, P) if mat else t.distance(a, b, P)
+                    if s.fields:  # a boolean's size a field drives: its own distance, as a primitive's
+                        ds[s.out] = self._scaled(s.node, ds[s.out], mat)
             elif isinstance(s, PostStep):
                 v = ds[s.arg]
-                ds[s.out] = (t.post(v[0], pts[s.point], P), v[1]) if mat else t.post(v, pts[s.point], P)
+                if t.post is not None:  # else only the step factor's (a point moved by a field)
+                    v = (t.post(v[0], pts[s.point], P), v[1]) if mat else t.post(v, pts[s.point], P)
+                ds[s.out] = v
                 if s.fields:
                     ds[s.out] = self._scaled(s.node, ds[s.out], mat)
+                    if s.node in self.region:
+                        reach, radius = self.region[s.node]["reach"], self.region[s.node]["radius"]
+                        r = length(pts[s.point])
+                        if r > reach:
+                            ds[s.out] = (r - radius, v[1]) if mat else r - radius
             elif isinstance(s, BoundBlock):
                 c, h, margin = self.boxes[s.node]
                 p = pts[s.point]

@@ -152,6 +152,7 @@ class Analysis:
         self.constants = {}   # (value node id, output) -> value, where it does not vary
         self.problems = []
         self._intervals = {}
+        self._regions = {}
         self._run()
 
     # --- the walk -------------------------------------------------------------------------------
@@ -196,8 +197,9 @@ class Analysis:
                         elif self.varies[link.node]:
                             varying[name] = (link.node, out, kinds[out], param_value_kind(p))
                             if t.role != "value" and p.kind != "color" and p.sensitivity is None:
-                                m = (f"parameter {name} cannot vary over space ({t.label} cannot keep its distance "
-                                     f"safe then): link a value that does not depend on Position")
+                                why = p.no_field or f"{t.label} cannot keep its distance safe then"
+                                m = (f"parameter {name} cannot vary over space ({why}): link a value that does "
+                                     "not depend on Position")
                         elif (link.node, out) in self.constants:
                             params[name] = _fit(p, convert(self.constants[(link.node, out)], kinds[out],
                                                            param_value_kind(p)))
@@ -276,10 +278,46 @@ class Analysis:
                 I[p.name] = (tuple(v), tuple(v), 0.0) if isinstance(v, tuple) else (v, v, 0.0)
         return I
 
+    def region(self, node_id):
+        """{"reach", "radius", ...} of a node whose fields' bound holds only near its shape
+        (catalog.NodeType.field_region), from its child's bounds and its fields' ranges; None
+        where it has none (region_problem says why)."""
+        got = self._region(node_id)
+        return got if isinstance(got, dict) else None
+
+    def region_problem(self, node_id):
+        got = self._region(node_id)
+        return got if isinstance(got, str) else None
+
+    def _region(self, node_id):
+        if node_id in self._regions:
+            return self._regions[node_id]
+        node = self.graph.nodes[node_id]
+        t = CATALOG[node.type]
+        out = None
+        if t.field_region is not None and node.inputs.get("shape") in self.graph.nodes:
+            child = node.inputs["shape"]
+            P = t.resolve(self.params[node_id])
+            out = t.field_region(P, self.param_intervals(node_id, P),
+                                 {"shape": self.graph.node_bounds(child, self)[child]})
+        self._regions[node_id] = out
+        return out
+
+    def _with_region(self, node_id, P):
+        """P with its region's numbers, which the sensitivities of such a node read (infinite
+        where it has none: no bound)."""
+        region = self.region(node_id) or {"reach": INF}
+        for k, v in region.items():
+            setattr(P, k, v)
+        return P
+
     def lipschitz(self, node_id):
-        """The Lipschitz bound of a shape node's distance over its own: 1 + sum of sensitivity x L."""
+        """The Lipschitz bound of a shape node's distance over its own: 1 + sum of sensitivity x L
+        (within its region's reach, for a node that has one: its sensitivities read P.reach)."""
         t = CATALOG[self.graph.nodes[node_id].type]
         P = t.resolve(self.params[node_id])
+        if t.field_region is not None:
+            P = self._with_region(node_id, P)
         total = 1.0
         for name, (s, o, sk, dk) in self.varying.get(node_id, {}).items():
             sens = sensitivity(t.param(name), P)
@@ -290,6 +328,18 @@ class Analysis:
                 continue  # constant where it is evaluated (a Cell's value, in each copy)
             total += INF if L == INF or sens == INF else sens * L
         return total
+
+    def scales_moved_point(self, node_id):
+        """Whether a domain node with no post step of its own needs one: a field that varies
+        over space moves its point (Translate's offset, q = p - t(p), (1 + L)-Lipschitz), so the
+        child's distance there is divided by the step factor, as a modifier's (lowering adds
+        the step, sdf_nodes/program.py). Decided by the links alone, so the shader's text
+        does not change with the numbers."""
+        t = CATALOG[self.graph.nodes[node_id].type]
+        if t.role != "domain" or t.post is not None or t.copies is not None:
+            return False
+        return any(t.param(n).kind != "color" and t.param(n).sensitivity is not None
+                   for n in self.varying.get(node_id, {}))
 
     def step_factor(self, node_id):
         """What a shape node whose parameters vary over space multiplies its distance by, so
@@ -319,8 +369,16 @@ class Analysis:
             t = CATALOG.get(self.graph.nodes[node_id].type)
             if not varying or t is None or t.role == "value" or any(p.node == node_id for p in self.problems):
                 continue
+            if t.field_region is not None and any(t.param(n).kind != "color" for n in varying):
+                why = self.region_problem(node_id)
+                if why:  # its bound holds only near its shape: a field needs that region
+                    out.append(Problem(node_id, f"a field on {t.label} needs {why}: drive it by a value that "
+                                                "does not depend on Position or a Cell"))
+                    continue
             if self.step_factor(node_id) == 0.0:
                 P = t.resolve(self.params[node_id])
+                if t.field_region is not None:
+                    P = self._with_region(node_id, P)
                 per_cell = [n for n in varying if sensitivity(t.param(n), P) == INF
                             and convert_interval(self.interval(*varying[n][:2]), *varying[n][2:])[2] > 0.0]
                 if per_cell:

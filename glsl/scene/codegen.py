@@ -190,6 +190,12 @@ class _Generator:
             # since the bound moves with the numbers of the value nodes
             P.field_scale = scale
             entries.append(("field_scale", "float"))
+            if t.field_region is not None:
+                # beyond reach of the origin, the distance to the ball of radius that holds the
+                # shape stands in (catalog.NodeType.field_region): uniforms, from the child's box
+                region = self.analysis.region(node_id) or {"reach": 1e30, "radius": 0.0}
+                P.field_reach, P.field_radius = region["reach"], region["radius"]
+                entries += [("field_reach", "float"), ("field_radius", "float")]
         if t.role == "value":
             refs.update(self._value_templates(t, P))
         for p in t.params:
@@ -392,12 +398,19 @@ class _Generator:
                         args = {name: f"{dv}{a}" for name, a in zip(t.inputs, s.args)}
                         args.update(fx)
                         expr = self.fill(t.glsl_material if material else t.glsl, s.node, args)
+                        if scale:  # a boolean's size a field drives: its own distance, as a primitive's
+                            expr = f"sdfScaleDistance({expr}, {scale})" if material else f"({expr}) * {scale}"
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")
                 elif isinstance(s, program_mod.PostStep):
                     src = f"{dv}{s.arg}.x" if material else f"{dv}{s.arg}"
-                    expr = self.fill(t.glsl_post, s.node, dict(fx, d=src, p=f"p{s.point}"))
+                    # no post of its own: only the step factor's (a point moved by a field)
+                    expr = self.fill(t.glsl_post, s.node, dict(fx, d=src, p=f"p{s.point}")) if t.glsl_post else src
                     if scale:
                         expr = f"({expr}) * {scale}"
+                    if scale and "field_reach" in self.refs[s.node]:
+                        r = self.refs[s.node]
+                        expr = (f"(length(p{s.point}) > {r['field_reach']} ? length(p{s.point}) - {r['field_radius']} "
+                                f": {expr})")
                     if material:
                         expr = f"vec4({expr}, {dv}{s.arg}.yzw)"
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")

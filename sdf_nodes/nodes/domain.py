@@ -51,30 +51,84 @@ def _radial_xy(b):
 
 # --- translate, rotate, scale, transform -----------------------------------------------------
 
-# Sensitivities (sdf_nodes/fields.py), declared only on nodes with a post step (the evaluators
-# scale a domain node's distance there; Translate has none, so its offset, of sensitivity 1,
-# declares none yet). The child's distance is 1-Lipschitz in its point, so an offset moves it at
-# most as fast as the offset (1). A rotation moves the point by |p| x the angle, a scale by |p| x
-# the change over the factor squared, a period by the cell index x the change: none is bounded
-# by the parameters alone, so rotations, scales, periods, twist and bend rates declare none and
-# a field that varies over space is refused on them.
+# Sensitivities (sdf_nodes/fields.py). The child's distance is 1-Lipschitz in its point, so an
+# offset moves it at most as fast as the offset (1): q = p - t(p) is (1 + L_t)-Lipschitz, and
+# the child's distance at q divided by 1 + L_t is a bound. Translate has no post step of its
+# own, so lowering gives it one that only scales (fields.Analysis.scales_moved_point); Transform
+# scales in its own.
+# Rotate: q = R(θ)ᵀp moves by |ω × q| <= |ω| |p| for an angular velocity ω = J(θ) dθ, where J's
+# columns are the unit axes of Rz·Ry·Rx (z, Rz y, Rz Ry x): JᵀJ has eigenvalues 1 and 1 ± sin θy,
+# so |ω| <= sqrt(2) |dθ|, and q is (1 + sqrt(2) |p| L)-Lipschitz. That holds only where |p| is
+# bounded: within `reach` of the origin (a little past the ball of `radius` that holds the
+# child's box, which every turn keeps, |q| = |p|) the distance is divided by 1 + sqrt(2) reach L;
+# beyond, |p| - radius stands in (catalog.NodeType.field_region). A child with no finite box
+# leaves the field refused (no Lipschitz bound, said on the node).
+# Not declared, so refused where a field varies over space: Transform's rotation (about its
+# location, under its scale: not done); Scale's factor: d = s d_c(q), q = p/s, moves with s by
+# d_c(q) - q·∇d_c(q), which for an exact child is -z·∇d_c (z the nearest surface point: at most
+# the child's ball radius) but for a child that is only a 1-Lipschitz bound can reach
+# |d_c(q)| + |q| <= 2|q| + that radius; a region as the rotation's, with the field's least factor
+# above 0, would make 2 reach / s_min + radius provably safe, but no node builds a child that
+# comes near it, so no test could show such a declaration tight (a lower one failing): left
+# refused. Periods (a point moves by the cell index x the change), twist and bend rates (by the
+# height or length x the change: a region would bound them as it does the rotation; not done).
+
+
+def _translate_field_bounds(P, I, c):
+    """Bounds where a field drives the offset: the child's moved by every offset in its range,
+    where that is constant in each copy (a Cell's); unbounded where it varies over space (the
+    distance is divided by the step factor then, and can be less than the box's)."""
+    lo, hi, L = I["offset"]
+    if L != 0.0 or not _is_finite_box(c["shape"]) or not all(math.isfinite(x) for x in (*lo, *hi)):
+        return _unbounded()
+    return (add(c["shape"][0], lo), add(c["shape"][1], hi))
+
+
 domain("translate", "Translate", "Moves the shape by `offset`.", "exact",
-       [Param("offset", "vec3", (0.0, 0.0, 0.0), subtype="TRANSLATION")],
+       [Param("offset", "vec3", (0.0, 0.0, 0.0), subtype="TRANSLATION", sensitivity=1.0)],
        lambda P, c: _shift(c["shape"], P.offset),
-       point=lambda p, P: sub(p, P.offset), glsl_point="{p} - {offset}")
+       point=lambda p, P: sub(p, P.offset), glsl_point="{p} - {offset}", field_bounds=_translate_field_bounds)
 
 
 def _rotation_matrices(P):
     return euler_xyz_matrix(*P.rotation)
 
 
+def _ball_radius(b):
+    """The radius about the origin of the ball that holds box b, or None where b is infinite."""
+    return max(math.sqrt(sum(x * x for x in c)) for c in _corners(b)) if _is_finite_box(b) else None
+
+
+def _region(radius):
+    # a margin past the ball, so a ray that the ball's distance brings to `reach` steps on
+    return {"reach": 1.05 * radius + 1e-3, "radius": radius}
+
+
+def _rotate_region(P, I, c):
+    radius = _ball_radius(c["shape"])
+    return "a shape with finite bounds (its bound holds near the shape)" if radius is None else _region(radius)
+
+
+def _rotate_field_bounds(P, I, c):
+    """Every turn keeps the shape in the ball about the origin that holds its box: that ball's
+    box, where the angles are constant in each copy (a Cell's); unbounded where they vary over
+    space (the distance is divided by the step factor then, and can be less than the box's)."""
+    radius = _ball_radius(c["shape"])
+    if I["rotation"][2] != 0.0 or radius is None:
+        return _unbounded()
+    return ((-radius,) * 3, (radius,) * 3)
+
+
 domain("rotate", "Rotate",
        "Rotates the shape by Euler XYZ angles in radians, as Blender rotates an object: d(R⁻¹p), R = Rz·Ry·Rx.",
        "exact",
-       [Param("rotation", "vec3", (0.0, 0.0, 0.0), subtype="EULER")],
+       [Param("rotation", "vec3", (0.0, 0.0, 0.0), subtype="EULER",
+              sensitivity=lambda P: math.sqrt(2.0) * P.reach)],
        lambda P, c: _map_bounds(c["shape"], lambda v: mat3_mul(euler_xyz_matrix(*P.rotation), v)),
        point=lambda p, P: mat3_mul(P.inverse, p), glsl_point="{inverse} * {p}",
-       derived=[Derived("inverse", "mat3", lambda P: mat3_transpose(euler_xyz_matrix(*P.rotation)))])
+       derived=[Derived("inverse", "mat3", lambda P: mat3_transpose(euler_xyz_matrix(*P.rotation)),
+                        glsl="transpose(eulerXyzMatrix({rotation}))")],
+       field_bounds=_rotate_field_bounds, field_region=_rotate_region)
 
 domain("scale", "Scale", "Scales the shape uniformly: d(p / s)·s.", "exact",
        [Param("factor", "float", 1.0, 1e-6, None)],

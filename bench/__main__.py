@@ -11,8 +11,8 @@ import platform
 import sys
 import time
 
-from . import (bounds, cell_city, compile_bench, editing, handwritten, heightfield_methods, mesh_bake, mesh_sampling,
-               relax, repetition, rest_fold, scale, viewport_frame, viewport_progressive)
+from . import (bounds, cell_city, city_speed, compile_bench, editing, handwritten, heightfield_methods, mesh_bake,
+               mesh_sampling, relax, repetition, rest_fold, scale, seed_city, viewport_frame, viewport_progressive)
 from .scenes import demo_graphs
 
 
@@ -48,6 +48,8 @@ BENCHES = {
     "generated_vs_handwritten": lambda env: handwritten.run(env.renderer, progress=env.progress),
     "repetition": lambda env: repetition.run(env.renderer, progress=env.progress),
     "bounds": lambda env: bounds.run(env.renderer, progress=env.progress),
+    "seed_city": lambda env: seed_city.run(env.renderer, progress=env.progress),
+    "city_speed": lambda env: city_speed.run(env.renderer, progress=env.progress),
     "scale": lambda env: scale.run(env.renderer, progress=env.progress),
     "viewport_frame": lambda env: viewport_frame.run(env.renderer, env.demos, progress=env.progress),
     "viewport_progressive": lambda env: viewport_progressive.run(env.demos, progress=env.progress),

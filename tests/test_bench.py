@@ -6,7 +6,7 @@ import random
 
 import pytest
 
-from bench import bounds, handwritten, repetition, scale
+from bench import bounds, city_speed, handwritten, repetition, scale, seed_city
 from bench.timing import image_diff
 from glsl.scene import codegen
 from glsl.render.renderer import GLSL_VERSION, shading_source
@@ -105,3 +105,45 @@ def test_bounds_bench_compares_the_same_pictures(renderer):
     assert {(r["scene"], r["variant"]) for r in res["rows"]} == {("city", m) for m in bounds.MODES}
     rows = {r["variant"]: r for r in res["rows"]}
     assert rows["unions"]["same_image"] and rows["all"]["same_image"]
+
+
+@pytest.mark.parametrize("variant", ["handwritten", "generated"])
+def test_seed_city_twin_passes_glslang(variant, tmp_path):
+    src = seed_city.handwritten_source() if variant == "handwritten" else codegen.generate(seed_city.city()).source
+    ok, log = validate_glsl("\n".join([GLSL_VERSION, src, shading_source()]), "frag", tmp_path)
+    assert ok, log
+
+
+@pytest.mark.gpu
+def test_seed_city_twin_is_the_demo(renderer):
+    """The hand-written seed city against the generated one, distance and colour at points over
+    its lots, their borders and the facades, then the bench's pictures at a tiny size."""
+    g = seed_city.city()
+    P = g.nodes["building"].params
+    rnd = random.Random(11)
+    pts = [(rnd.uniform(-30, 30), rnd.uniform(-30, 30), rnd.uniform(-1, 15)) for _ in range(600)]
+    for _ in range(900):  # near the facades, where the windows and the rooms are
+        u, z, off, side = rnd.uniform(-1.1, 1.1), rnd.uniform(0, 13), rnd.uniform(-0.9, 0.9), rnd.choice((-1, 1))
+        x, y = (u * P["width"] / 2, side * (P["depth"] / 2 + off)) if rnd.random() < 0.5 else \
+            (side * (P["width"] / 2 + off), u * P["depth"] / 2)
+        pts.append((x + 14.0 * rnd.randint(-2, 2), y + 10.0 * rnd.randint(-2, 2), z))
+    gen_d, gen_m = renderer.probe(g, pts, with_material=True)
+    d, m = renderer.probe(g, pts, with_material=True, scene_source=seed_city.handwritten_source())
+    worst = max(abs(a - b) for a, b in zip(gen_d, d))
+    assert worst < 1e-5, f"distances differ by {worst} m"
+    bad = [i for i, (a, b) in enumerate(zip(gen_m, m)) if max(abs(x - y) for x, y in zip(a[1:], b[1:])) > 1e-6]
+    assert len(bad) <= len(pts) // 500, f"colours differ at {len(bad)} points, e.g. {pts[bad[0]]}"
+    res = seed_city.run(renderer, size=(32, 18), repeats=1, progress=lambda msg: None, compile_times=False)
+    assert {r["variant"] for r in res["rows"]} == {"generated_final", "generated_live", "handwritten", "own_cell_final"}
+    assert res["same_image"] and all(r["steps"] > 0 for r in res["rows"])
+
+
+@pytest.mark.gpu
+def test_city_speed_bench_compares_the_same_city(renderer):
+    res = city_speed.run(renderer, size=(32, 18), repeats=1, progress=lambda msg: None)
+    rows = {(r["path"], r["variant"]): r for r in res["rows"]}
+    assert set(rows) == {(p, v) for p, vs in city_speed.configs(renderer).items() for v in vs}
+    assert rows["live", "today"]["copies"] == "previous" and rows["live", "today"]["params"] == "block"
+    assert rows["live", "new_rest"]["params"] == "constants" and rows["live", "new_rest"]["copies"] == renderer.copies
+    assert res["same_image"] and all(r["steps"] > 0 for r in res["rows"])
+    assert all(res[f"{p}_{t}"] > 0 for p in ("live", "final") for t in ("repetition", "bounds"))

@@ -149,6 +149,10 @@ class Copies:
     # previous) gets it the same way; glsl_index is its twin ({p}, {q} and the layout's uniforms).
     index: Optional[Callable] = None
     glsl_index: str = "vec3(0.0)"
+    # vec3: {p} in the frame of its own cell's copy, where that copy is provably the nearest (a
+    # shape mirror-symmetric about its cell's centre and inside its cell: NodeType.mirror); ""
+    # where the node has no such case. The folded shader evaluates that copy alone (codegen).
+    glsl_own_only: str = ""
 
 
 @dataclass(frozen=True)
@@ -197,6 +201,10 @@ class NodeType:
     cost: int = 1
     # True when no parameter values give the shape finite bounds (a plane, infinite repetition).
     unbounded: bool = False
+    # The axes ("xy", "xyz") across which the shape is mirror-symmetric about the centre of its
+    # bounds, whatever its parameters: a repetition of it, centred in its cells and inside them,
+    # needs no neighbour (glsl/scene/codegen.py, folded shaders).
+    mirror: str = ""
     # Inputs whose distance the node negates (subtraction's cutter): far from their bounds they
     # may be left out, but not replaced by the smaller distance to the bounds.
     negated_inputs: tuple = ()
@@ -278,13 +286,13 @@ def declare(**kw):
 
 def primitive(name, label, doc, exactness, params, distance, glsl, bounds, derived=(),
               category="Primitives", check=None, material=None, glsl_material="", cost=None,
-              unbounded=None, field_bounds=None):
+              unbounded=None, field_bounds=None, mirror=None):
     assert (material is None) == (not glsl_material), name  # both twins or neither
     return declare(name=name, label=label, category=category, role="primitive", doc=doc,
                    exactness=exactness, params=tuple(params) + (COLOR,), distance=distance,
                    glsl=glsl, bounds=bounds, derived=tuple(derived), check=check,
                    material=material, glsl_material=glsl_material, cost=cost, unbounded=unbounded,
-                   field_bounds=field_bounds)
+                   field_bounds=field_bounds, mirror=mirror)
 
 
 def profile(name, label, doc, exactness, params, distance, glsl, bounds, check=None, cost=None):

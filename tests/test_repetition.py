@@ -209,3 +209,67 @@ def test_city_picture_is_the_previous_one(renderers):
     b = renderers["previous"].render(g, 64, 36, interactive=True)
     mean, worst, off = image_diff(a, b)
     assert mean < 0.05 and off == 0, (mean, worst, off)
+
+
+# --- the own copy alone, in folded shaders ----------------------------------------------------
+
+# Shapes mirror-symmetric about their cell's centre and inside it (the own copy is the nearest:
+# the folded shader evaluates it alone), and shapes that are not (the search stays).
+CENTRED = [
+    ("repeat", "building", dict(width=7.8, depth=5.3, storeys=3, windows_x=3, windows_y=2, arch=1.0,
+                                hole_radius=0.8), dict(period=[14, 10, 0])),
+    ("repeat_neighbors", "box", dict(center=[0.0, 0.0, 0.3], half_size=[0.5, 0.2, 0.3]), dict(period=[1.0, 1.0, 0])),
+    ("repeat_limited", "sphere", dict(center=[0.0, 0.0, 0.0], radius=0.4), dict(period=[1, 1.2, 1], count=[3, 2, 2])),
+    ("repeat", "box", dict(center=[0.0, 0.0, 0.0], half_size=[0.5, 0.6, 0.2]), dict(period=[1.0, 1.2, 0.4])),
+]
+NOT_CENTRED = [
+    ("repeat", "building", dict(center=[0.001, 0.0, 0.0], width=7.8, depth=5.3), dict(period=[14, 10, 0])),
+    ("repeat", "box", dict(center=[0.0, 0.0, 0.0], half_size=[0.6, 0.2, 0.2]), dict(period=[1.0, 1.0, 0])),
+    ("repeat", "building", dict(width=7.8, depth=5.3), dict(period=[14, 10, 3])),  # not symmetric in Z
+    ("repeat_limited", "sphere", dict(center=[0.0, 0.2, 0.0], radius=0.4), dict(period=[1, 1.2, 0], count=[3, 2, 1])),
+]
+
+
+def centred(kind, child_type, child, params):
+    g = Graph()
+    g.add("c", child_type, **child)
+    g.output = g.add("r", kind, shape="c", **params)
+    return g.check()
+
+
+@pytest.mark.parametrize("case", CENTRED + NOT_CENTRED)
+def test_folded_shaders_evaluate_the_own_copy_alone_where_it_is_the_nearest(case):
+    from glsl.scene import codegen
+    g = centred(*case)
+    folded, block = codegen.generate(g, params="constants").source, codegen.generate(g, params="block").source
+    own_only = "repLinearNext" not in folded
+    assert own_only == (case in CENTRED)
+    # With the numbers in the uniform block the text must not depend on them: the search stays.
+    assert "repLinearNext" in block
+
+
+def field_points(n, reach, seed=5):
+    rnd = random.Random(seed)
+    return [tuple(rnd.uniform(-r, r) for r in reach) for _ in range(n)]
+
+
+@pytest.mark.gpu
+@pytest.mark.parametrize("case", CENTRED)
+def test_the_own_copy_alone_is_the_nearest_copy(renderer, case):
+    """The folded shader with the own copy alone against the nearest of the copies placed from
+    the definition (CPU), at points inside and between the copies and past a limited row's ends;
+    the search's value there is that, or a bound below it where the copies past its window are
+    nearer by their boxes."""
+    from glsl.scene import codegen
+    g = centred(*case)
+    period = g.nodes["r"].params["period"]
+    reach = [3.5 * p if p else 2.0 for p in period]
+    if case[1] == "building":
+        reach[2] = 12.0
+    pts = field_points(400, reach)
+    gpu = renderer.probe(g, pts, scene_source=codegen.generate(g, params="constants").source)
+    lazy, shape, P = Evaluator(g), Evaluator(g, "c"), g.resolved("r")
+    for p, a in zip(pts, gpu):
+        nearest = min(shape.distance(q) for q in all_copies(case[0], P, p))
+        assert a == pytest.approx(nearest, abs=2e-4, rel=1e-4), (p, a, nearest)
+        assert a >= lazy.distance(p) - 2e-4 - 1e-4 * abs(a), p

@@ -133,6 +133,7 @@ class _Generator:
         repeats = [n for n in self.program.nodes if CATALOG[graph.nodes[n].type].copies is not None
                    and copies != "previous"]
         node_bounds = graph.node_bounds(root, self.analysis) if bounded or repeats else {}
+        self.node_bounds = node_bounds
         slacks = program_mod.bound_slacks(graph, root, self.analysis) if bounded else {}
         for idx, node_id in enumerate(self.program.nodes):
             self.refs[node_id] = self._node_refs(idx, node_id)
@@ -321,6 +322,33 @@ class _Generator:
                 stack.extend(b for b in (getattr(s, "body", None),) if b)
         return False
 
+    def _own_copy_nearest(self, loop):
+        """Whether a repetition's own copy is the nearest of all wherever the point is, so that
+        the folded shader may evaluate it alone (Copies.glsl_own_only): the repeated shape is one
+        primitive with constant parameters, mirror-symmetric (NodeType.mirror) about the centre
+        of its bounds on every repeated axis, that centre on the cell's centre and the bounds
+        inside the cell. Then the copy across any cell border is the own copy's mirror image in
+        that border, which the point is on the own side of, and so never nearer; the copies
+        beyond are farther still. Only where the numbers are in the text: with the uniform block
+        an edit that moves the shape off-centre must not change the shader's text."""
+        if self.params_mode != "constants" or self.copies != "lazy" or len(loop.body) != 1:
+            return False
+        t = CATALOG[self.graph.nodes[loop.node].type]
+        step = loop.body[0]
+        if not t.copies.glsl_own_only or not isinstance(step, program_mod.DistStep) or step.fields \
+                or step.point != loop.cell or step.node != self.graph.nodes[loop.node].inputs.get("shape"):
+            return False
+        mirror = CATALOG[self.graph.nodes[step.node].type].mirror
+        period = t.resolve(self.analysis.params[loop.node]).period
+        lo, hi = self.node_bounds[step.node]
+        for axis, name in enumerate("xyz"):
+            if period[axis] == 0.0:
+                continue
+            half = 0.5 * abs(period[axis])
+            if name not in mirror or lo[axis] != -hi[axis] or hi[axis] > half:
+                return False
+        return True
+
     def ray_steps(self):
         """DistSteps whose node has a trace and whose distance reaches the result through
         ray-safe combiners only, at the query point itself (no domain operation between)."""
@@ -443,6 +471,16 @@ class _Generator:
                     comb = f"mOpUnion({dv}{s.out}, {res})" if material else f"min({dv}{s.out}, {res})"
                     lines.append(f"{pad}    {dv}{s.out} = {comb};")
                     lines.append(f"{pad}}}")
+                    continue
+                elif isinstance(s, program_mod.CellLoop) and self._own_copy_nearest(s):
+                    # The own copy is the nearest: it alone, no search. The distance is the one the
+                    # search finds, or above it where the search stops at the bound of the copies
+                    # past its window (both bounds; the same surfaces).
+                    line_nodes.append((len(lines), s.node))
+                    own = self.fill(t.copies.glsl_own_only, s.node, {"p": f"p{s.src}"})
+                    lines.append(f"{pad}vec3 p{s.cell} = {own};")
+                    emit(s.body, indent)
+                    lines.append(f"{pad}{dtype} {dv}{s.out} = {dv}{s.result};")
                     continue
                 elif isinstance(s, program_mod.CellLoop):
                     # The copies past the candidates bound the result from the start; the own

@@ -375,7 +375,9 @@ primitive(
     field_bounds=_building_field_bounds,
     material=lambda p, P: building_material(*_building_args(p, P), P.color, P.interior_color),
     glsl_material=f"mBuilding({BUILDING_ARGS}, {{color}}, {{interior_color}})",
-    category="Building", cost=20)
+    # Its windows and rooms are centred clamped cells, its stairwell at the centre: mirror
+    # symmetric in X and Y about the footprint's centre (not in Z: the arches).
+    category="Building", cost=20, mirror="xy")
 
 __all__ = ["repeat_clamped", "window_profile", "window_rows", "window_grid", "floors", "building",
            "building_material", "building_height", "fit_count", "fit_window"]

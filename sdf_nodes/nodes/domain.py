@@ -143,12 +143,14 @@ PERIOD = Param("period", "vec3", (2.0, 2.0, 0.0), 0.0, None,
 
 
 def _lattice(count, previous, limited=False):
-    """The Copies of a lattice repetition; count(P): copies per axis, or None for no end."""
+    """The Copies of a lattice repetition; count(P): copies per axis, or None for no end. Its own
+    cell alone is pRepeat's, clamped to the row where the row ends (pRepeatLimited)."""
     return Copies(lambda P, box: repetition.linear_layout(P.period, count(P), box), repetition.LINEAR_UNIFORMS,
                   repetition.linear_candidates, repetition.LINEAR_OWN, repetition.LINEAR_NEXT,
                   repetition.LINEAR_BEYOND, repetition.LINEAR_COPY, previous,
                   lambda p, q, P: repetition.linear_index(p, q, P.period, count(P)),
-                  repetition.LINEAR_INDEX.format(count="{count}" if limited else "vec3(0.0)"))
+                  repetition.LINEAR_INDEX.format(count="{count}" if limited else "vec3(0.0)"),
+                  "pRepeatLimited({p}, {period}, {count})" if limited else "pRepeat({p}, {period})")
 
 
 def repeat_neighbor_points(p, period):

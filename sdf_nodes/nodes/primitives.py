@@ -47,7 +47,7 @@ primitive(
     [MOVING_CENTER, Param("radius", "float", 0.5, 0.0, None, subtype="DISTANCE", sensitivity=1.0)],
     _sphere, "fSphere({p} - {center}, {radius})",
     lambda P, _: centered_bounds(P.center, (P.radius,) * 3),
-    field_bounds=_centered_field_bounds(lambda I: (I["radius"][1],) * 3, "radius"))
+    field_bounds=_centered_field_bounds(lambda I: (I["radius"][1],) * 3, "radius"), mirror="xyz")
 
 
 # --- box ----------------------------------------------------------------------------------------
@@ -64,7 +64,7 @@ primitive(
     lambda p, P: box_distance(sub(p, P.center), P.half_size),
     "fBox({p} - {center}, {half_size})",
     lambda P, _: centered_bounds(P.center, P.half_size),
-    field_bounds=_centered_field_bounds(lambda I: I["half_size"][1], "half_size"))
+    field_bounds=_centered_field_bounds(lambda I: I["half_size"][1], "half_size"), mirror="xyz")
 
 
 # --- round box ----------------------------------------------------------------------------------

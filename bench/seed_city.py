@@ -10,9 +10,11 @@ shading (raymarch.glsl, main_renderer.glsl) with the same settings and camera.
   generated_live   the generated code reading its numbers from the uniform block: what a live
                    viewport frame runs (aim: at most 1.5x)
   handwritten      the twin (constants, as a hand-writer types them)
-  own_cell_final   diagnostic: the generated constants with copies="previous", the own cell only
-                   as the seed measures it (not a bound for shapes off-centre in their cells):
-                   generated_final / own_cell_final is the price of checking the neighbours
+  searched_final   diagnostic: the same city with the building 1 um off its lot's centre, so that
+                   the generator cannot prove the own copy the nearest and folds the search of
+                   the neighbours' boxes (sdf_nodes/repetition.py) into the shader: what the
+                   final path ran before it evaluated a centred symmetric shape's own copy alone
+                   (searched_final / generated_final is the factor of that specialisation)
 
 The pictures must be the same (mean difference under 1/255)."""
 import os
@@ -41,15 +43,25 @@ def handwritten_source():
         return f.read()
 
 
+def off_centre(graph, offset=1e-6):
+    """The city with its building `offset` metres off its lot's centre along X: below float32's
+    resolution at the city's coordinates, enough to defeat the proof that the own copy is the
+    nearest (glsl/scene/codegen.py _own_copy_nearest)."""
+    g = graph.copy()
+    c = list(g.nodes["building"].params.get("center", (0.0, 0.0, 0.0)))
+    g.nodes["building"].params["center"] = [c[0] + offset, c[1], c[2]]
+    return g.check()
+
+
 def variants(renderer, graph):
     """{name: (scene_source or None, interactive)}; None: the renderer's own generated code."""
-    def folded(copies):
-        return codegen.generate(graph, params="constants", bounds=renderer.bounds, copies=copies).source
+    def folded(g):
+        return codegen.generate(g, params="constants", bounds=renderer.bounds, copies=renderer.copies).source
     return {
-        "generated_final": (folded(renderer.copies), False),
+        "generated_final": (folded(graph), False),
         "generated_live": (None, True),
         "handwritten": (handwritten_source(), False),
-        "own_cell_final": (folded("previous"), False),
+        "searched_final": (folded(off_centre(graph)), False),
     }
 
 
@@ -80,7 +92,7 @@ def run(renderer, size=SIZE, repeats=5, progress=print, compile_times=True):
             "device": renderer.device, "bounds": renderer.bounds, "copies": renderer.copies,
             "ratio_final_over_handwritten": final, "ratio_live_over_handwritten": live,
             "factor_uniform_block": t["generated_live"]["frame"] / t["generated_final"]["frame"],
-            "factor_neighbour_check": t["generated_final"]["frame"] / t["own_cell_final"]["frame"],
+            "factor_own_copy_alone": t["searched_final"]["frame"] / t["generated_final"]["frame"],
             "same_image": same, "max_mean_abs_diff_255": max(r["mean_abs_diff_255"] for r in rows),
             "rows": rows,
             "aim": f"generated / hand-written <= {AIM_FINAL} final (folded), <= {AIM_LIVE} live (block), same picture",

@@ -134,7 +134,7 @@ def test_seed_city_twin_is_the_demo(renderer):
     bad = [i for i, (a, b) in enumerate(zip(gen_m, m)) if max(abs(x - y) for x, y in zip(a[1:], b[1:])) > 1e-6]
     assert len(bad) <= len(pts) // 500, f"colours differ at {len(bad)} points, e.g. {pts[bad[0]]}"
     res = seed_city.run(renderer, size=(32, 18), repeats=1, progress=lambda msg: None, compile_times=False)
-    assert {r["variant"] for r in res["rows"]} == {"generated_final", "generated_live", "handwritten", "own_cell_final"}
+    assert {r["variant"] for r in res["rows"]} == {"generated_final", "generated_live", "handwritten", "searched_final"}
     assert res["same_image"] and all(r["steps"] > 0 for r in res["rows"])
 
 

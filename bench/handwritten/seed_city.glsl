@@ -6,8 +6,10 @@
 //
 // Only the own cell is measured, as the seed does. That is exact here: the building is mirror
 // symmetric about its cell's centre lines and lies inside its cell, so the copy across a cell
-// border is the own copy's reflection in that border, and never nearer. The generated code does
-// not know that and checks the neighbours' boxes (sdf_nodes/repetition.py).
+// border is the own copy's reflection in that border, and never nearer. The generator proves the
+// same from the node's declared symmetry where the numbers are folded in (glsl/scene/codegen.py
+// _own_copy_nearest); reading them from the uniform block, it searches the neighbours' boxes
+// (sdf_nodes/repetition.py), since an edit could move the building off-centre.
 //
 // It must render the same picture as the generated shader: bench/seed_city.py and
 // tests/test_bench.py compare the two. Edit the demo and this file together.

@@ -25,7 +25,7 @@ from sdf_nodes import Graph
 from .scenes import ROOT
 from .timing import cold_compile, image_diff, side_by_side_frames
 
-SIZE = (320, 180)
+SIZE = (640, 360)
 SCENE = os.path.join(ROOT, "demos", "seed", "10-repeating-two-axes.json")
 SHADER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "handwritten", "seed_city.glsl")
 SAME_MEAN_255 = 1.0  # the "same picture": a mean difference under one grey level

@@ -95,11 +95,19 @@ bool repLinearNext(vec3 p, vec3 period, vec3 count, vec3 lo, vec3 hi, vec3 wlo0,
     repLinearWindow(c, cell, count, wlo0, whi0, wlo1, whi1, wlo, whi);
     vec3 size = whi - wlo + 1.0;
     float others = repLinearOthers(c, period, lo, hi, wlo, whi, max(size.x, max(size.y, size.z)));
+    // No other candidate is nearer: done, the own cell's point and the best unchanged. Returned
+    // early rather than by a loop of no trips: on llvmpipe the folded city's frame takes 0.84 of
+    // the time this way (160x90, side by side), the same picture.
+    if (others >= best) {
+        q = c;
+        last = vec2(best, -1.0);
+        return false;
+    }
     float nearest = best;
     float found = -1.0;
     vec3 pick = vec3(0.0);
     vec3 j = vec3(0.0);  // candidate i's place in the window
-    for (int i = 0; i < int(others < best ? cells : 0.0); i++) {
+    for (int i = 0; i < int(cells); i++) {
         if (j.z >= size.z) break;
         vec3 o = wlo + j;
         // The own cell was taken first: pushed past any best.

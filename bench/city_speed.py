@@ -55,7 +55,7 @@ def configs(renderer):
     }
 
 
-def run(renderer, size=SIZE, repeats=3, progress=print):
+def run(renderer, size=SIZE, repeats=5, progress=print):
     w, h = size
     graph = Graph.load(CITY)
     graph.check()

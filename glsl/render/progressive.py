@@ -262,7 +262,7 @@ class ProgressiveFrame:
     of them by program (Frame.program_key), so another scene never inherits this one's."""
 
     def __init__(self, renderer, graph, width, height, camera=None, settings=None, root=None,
-                 samples=1, budget=0.1, lowest=16, cost=None, show_every=1.0):
+                 samples=1, budget=0.1, lowest=16, cost=None, show_every=1.0, params="block"):
         self.renderer = renderer
         self.width, self.height = width, height
         self.samples = max(1, int(samples))
@@ -270,7 +270,7 @@ class ProgressiveFrame:
         self.show_every = show_every
         compiles = renderer.compiles
         self._args = (graph, width, height, camera, settings, root)
-        self.frame = prepare_frame(renderer, *self._args)
+        self.frame = prepare_frame(renderer, *self._args, params=params)
         self._costs = cost if isinstance(cost, dict) else None
         if self._costs is not None:  # cost models by program: the scene's, found or begun
             cost = self._costs.setdefault(self.frame.program_key, CostModel())

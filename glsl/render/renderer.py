@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from .._siblings import sdf_nodes
 from . import camera as camera_mod
 from ..heightfield import textures as hf_textures
-from ..scene import codegen, library
+from ..scene import codegen, interpreter, library
 
 settings_mod = sdf_nodes.settings
 
@@ -313,6 +313,10 @@ class Renderer:
         # (about 2 s) on any frame that size or larger. Interactive renders never recompile.
         self.fold = software if fold == "auto" else bool(fold)
         self.copies = copies
+        # Opcodes the interpreter variant of any graph carries beyond the graph's own (params
+        # "interpreted"): the server sets them to those of the variant it has compiled, so a
+        # later graph that needs no other finds that program (interpreter.py).
+        self.interpreter_keys = frozenset()
 
     # --- resources ------------------------------------------------------------------------------
 
@@ -453,17 +457,27 @@ class Renderer:
                               f"{limit // 1024} KiB (GL_MAX_UNIFORM_BLOCK_SIZE); use repetition instead of "
                               "copies, or group shapes")
 
+    def scene_code(self, graph, root=None, params="block"):
+        """The scene's Compiled: generated code, or with params "interpreted" the interpreter's
+        source with its opcodes and those of interpreter_keys (glsl/scene/interpreter.py;
+        raises interpreter.Unsupported for a graph it cannot run)."""
+        if params == "interpreted":
+            if self.copies != "lazy":
+                raise interpreter.Unsupported(f"the interpreter searches repetitions lazily, not {self.copies!r}")
+            return interpreter.generate(graph.check(), root, bounds=self.bounds, keys=self.interpreter_keys)[0]
+        return codegen.generate(graph.check(), root, params=params, bounds=self.bounds, copies=self.copies)
+
     def generate(self, graph, root=None, params="block"):
         """The scene's code as this renderer compiles it: (Compiled, the fragment shader's
         source, the key its program is cached by)."""
-        compiled = codegen.generate(graph.check(), root, params=params, bounds=self.bounds, copies=self.copies)
+        compiled = self.scene_code(graph, root, params)
         source = "\n".join([GLSL_VERSION, compiled.source, shading_source()])
         return compiled, source, codegen.hashlib.sha1(source.encode()).hexdigest()
 
     @_gl
     def compile(self, graph, root=None, params="block", slot=None):
         compiled, source, _ = self.generate(graph, root, params)
-        if params == "block":
+        if params in ("block", "interpreted"):
             self._check_limits(compiled)
         self._program(source, compiled, slot)
         return compiled, source
@@ -545,13 +559,13 @@ class Renderer:
     # --- probing ------------------------------------------------------------------------------
 
     @_gl
-    def probe(self, graph, points, root=None, with_material=False, scene_source=None):
+    def probe(self, graph, points, root=None, with_material=False, scene_source=None, params="block"):
         """Distances of the compiled map() at points, computed on the GPU and read back.
         with_material also returns mapMaterial's (distance, r, g, b) per point. scene_source:
-        as for render(), code to probe instead of the graph's."""
+        as for render(), code to probe instead of the graph's; params "interpreted": the
+        interpreter's map() running the graph's program."""
         if scene_source is None:
-            graph.check()
-            compiled = codegen.generate(graph, root, params="block", bounds=self.bounds, copies=self.copies)
+            compiled = self.scene_code(graph, root, params)
             self._check_limits(compiled)
             source = "\n".join([GLSL_VERSION, compiled.source, PROBE_MAIN])
         else:

@@ -6,6 +6,10 @@ import sys
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+# Render processes started by the suite (and the Blenders it runs) do not prepare the
+# interpreter after each scene's compile: hundreds of scenes would each start a helper that
+# compiles at the same time as the tests. The tests of it ask for it in their view messages.
+os.environ.setdefault("SDF_RAYMARCH_INTERPRETER", "0")
 # The Python that child processes (bpy scripts, the CLI, the demo job) run: the environment
 # running the suite, so tools/versions.sh's suites try their own bpy; .venv's from elsewhere.
 PYTHON = sys.executable if sys.prefix != sys.base_prefix else os.path.join(ROOT, ".venv", "bin", "python")

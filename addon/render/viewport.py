@@ -154,6 +154,8 @@ class ViewportState:
         self.job_started = 0.0
         self.status = None           # "Compiling shader…" from the process, for the newest job
         self.rest = None             # the newest job's folding at rest: "compiling", "switched", ...
+        self.upgrade = None          # drawn by the interpreter (a shape edit): "compiling", "switched", "off"
+        self.interpreter = None      # the interpreter made ready for shape edits: "compiling", "ready", "off"
         self.paused = False
         self.draw_failure = None
         self.frames_shown = 0
@@ -221,6 +223,7 @@ def request_frame(state, context, depsgraph, vs, scene_camera_view=True):
     state.first_shown = None
     state.status = None
     state.rest = None
+    state.upgrade = None
     svc.send({"op": "view", "channel": state.channel, "job": state.job, "graph": state.graph_key,
               "base_dir": graph.base_dir, "frame": graph.frame, "fps": graph.fps, "settings": state.settings,
               "camera": camera,
@@ -247,8 +250,10 @@ def take_events(state, accept=True):
             newest = e
         elif kind == "status" and e.get("job") == state.job:
             state.status = e.get("text")
-        elif kind == "rest" and e.get("job") == state.job:
-            state.rest = e.get("state")
+        elif kind in ("rest", "upgrade") and e.get("job") == state.job:
+            setattr(state, kind, e.get("state"))
+        elif kind == "interpreter":
+            state.interpreter = e.get("state")
         elif kind == "error" and e.get("job") == state.job:
             state.render_error = f"SDF Raymarch: {e['message']}"
             state.status = None
@@ -306,6 +311,10 @@ def status_text(state):
     # The frame waits while the render process's helper compiles the resting view's faster
     # shader (glsl/service/server.py RestFold): say why nothing moves.
     faster = " · compiling a faster shader…" if state.rest == "compiling" and f.job == state.job else ""
+    # A shape edit drawn by the interpreter: its first picture came at once, the rest waits for
+    # the edit's own shader.
+    if state.upgrade == "compiling" and f.job == state.job:
+        faster = " · compiling the edited tree's shader…"
     return f"SDF: {res} · {what} · {elapsed:.1f} s{faster}"
 
 

@@ -29,6 +29,7 @@ import traceback
 from .._siblings import sdf_nodes
 from ..render import progressive
 from ..render import renderer as renderer_mod
+from ..scene import interpreter
 from . import protocol, warm
 from .messages import read_camera, read_graph
 
@@ -43,6 +44,11 @@ COMPILE_ESTIMATE = 2.0
 # slower than this was a compile, which must not happen twice: folding at rest stops.
 SLOW_LOAD = 0.5
 LOG = bool(os.environ.get("SDF_RAYMARCH_LOG_TIMINGS"))
+# Whether a view whose program had to be compiled has the interpreter made ready for the next
+# change of its tree's shape (RestInterpreter); a view message's rest options say otherwise
+# ({"interpreter": false}). "0" turns it off for the process (the test suite, whose hundreds
+# of scenes would each start a helper).
+INTERPRETER = os.environ.get("SDF_RAYMARCH_INTERPRETER", "1") != "0"
 SHOW_EVERY = 1.0   # seconds between pictures handed over while one pass is under way
 
 
@@ -68,6 +74,10 @@ class Server:
         self.warmer = warm.Warmer(self._post)    # the helper that compiles folded programs
         self.rest_off = None                     # why folding at rest stopped, once it did
         self.compile_estimate = COMPILE_ESTIMATE
+        # The opcodes of the interpreter variant compiled in the renderer's "interpreter" slot
+        # (glsl/scene/interpreter.py), or None before one is: a view whose program is not
+        # compiled and whose opcodes it has draws with it at once (view_job).
+        self.interpreter_keys = None
         self._reader = threading.Thread(target=self._read, name="sdf-service-reader", daemon=True)
 
     # --- messages -------------------------------------------------------------------------------
@@ -303,6 +313,21 @@ def _compiling(server, channel, job):
     return on_compile
 
 
+def _interpreted(server, r, graph):
+    """Whether a view draws with the interpreter: its own program is not compiled, and the
+    interpreter variant held compiled runs its program (the shape of the tree changed, into
+    one whose opcodes that variant has)."""
+    if server.interpreter_keys is None:
+        return False
+    r.interpreter_keys = server.interpreter_keys
+    try:
+        if r.has_program(graph, interactive=True):
+            return False
+        return r.slot_holds("interpreter", r.generate(graph, None, "interpreted")[2])
+    except interpreter.Unsupported:
+        return False
+
+
 def view_job(server, m):
     """A progressive viewport frame."""
     channel, job = m["channel"], m["job"]
@@ -310,12 +335,13 @@ def view_job(server, m):
     graph = read_graph(m)
     r = server.renderer()
     r.on_compile = _compiling(server, channel, job)
+    interpreted = _interpreted(server, r, graph)
     try:
         pf = progressive.ProgressiveFrame(
             r, graph, int(m["width"]), int(m["height"]), camera=read_camera(m.get("camera")),
             settings=m.get("settings"), samples=int(m.get("samples", 1)),
             budget=float(m.get("budget", 0.1)), lowest=int(m.get("lowest", 16)), cost=server.costs,
-            show_every=float(m.get("show_every", SHOW_EVERY)))
+            show_every=float(m.get("show_every", SHOW_EVERY)), params="interpreted" if interpreted else "block")
     finally:
         r.on_compile = None
     prepare = time.perf_counter() - t0
@@ -325,11 +351,15 @@ def view_job(server, m):
               f"{len(pf.passes)} passes", file=sys.stderr, flush=True)
     yield None
     rest = RestFold(server, m, pf)
+    upgrade = Upgrade(server, m, pf, rest) if interpreted else None
     seq = 0
     for pic in pf.steps():
         if pic is None:
             yield None
-            yield from rest.between_draws()
+            if upgrade is not None and not upgrade.done:
+                yield from upgrade.between_draws()
+            else:
+                yield from rest.between_draws()
             continue
         t1 = time.perf_counter()
         # Coarse pictures go over enlarged to about half the view's resolution, so Blender's
@@ -351,11 +381,128 @@ def view_job(server, m):
                      "sample": pic.sample, "samples": pf.samples, "final": pic.final,
                      "elapsed": pic.elapsed, "prepare": prepare, "compiled": pf.warmed, "copy": copy,
                      "queued": m.get("queued"), "accepted": m.get("accepted"),
-                     "sent": time.time(), "stats": pic.stats, "folded": pf.switched is not None,
+                     "sent": time.time(), "stats": pic.stats,
+                     "folded": pf.frame.compiled is not None and pf.frame.compiled.params == "constants",
+                     "program": pf.frame.compiled.params if pf.frame.compiled is not None else "source",
                      "pass_stats": pf.pass_stats if pic.final else None})
         rest.shown = True
         yield None
-        yield from rest.between_draws()
+        if upgrade is not None and not upgrade.done:
+            yield from upgrade.between_draws()
+        else:
+            yield from rest.between_draws()
+    if pf.warmed or interpreted:
+        yield from RestInterpreter(server, m, graph).run()
+
+
+def compiled_by_helper(server, key, message, stable=False):
+    """A generator step: has the helper compile program `key` (warm.Warmer.request) and waits,
+    drawing nothing, until Mesa's cache holds it. Returns None then, else why not."""
+    server.warmer.request(key, message, stable=stable)
+    while key not in server.warmer.results:
+        if server.warmer.key != key:
+            return "another program took the compiling helper"
+        yield WAIT
+    answer = server.warmer.results[key]
+    if answer.get("error") or not answer.get("cached"):
+        return answer.get("error") or "Mesa's shader cache gave no hit"
+    return None
+
+
+class Upgrade:
+    """A view drawn with the interpreter (the tree's shape changed) switches to its own
+    program: once its first picture went out, a helper compiles that program (warm.py) while
+    nothing here draws, as RestFold's compile; the frame then draws on with it, the same samples
+    (ProgressiveFrame.switch), and may fold at rest later. It says where it is in "upgrade"
+    messages: "compiling", "switched" (with the times), "off" (why it stays interpreted)."""
+
+    def __init__(self, server, m, pf, rest):
+        self.server, self.m, self.pf, self.rest = server, m, pf, rest
+        self.done = False
+
+    def _say(self, state, **extra):
+        self.server.send({"type": "upgrade", "channel": self.m["channel"], "job": self.m["job"],
+                          "state": state, **extra})
+
+    def between_draws(self):
+        s, pf = self.server, self.pf
+        if not self.rest.shown:
+            return
+        self.done = True
+        key = pf.variant_key("block")
+        t0 = s.clock()
+        if not s.renderer().has_program(pf._args[0]):
+            reason = s.rest_fold_reason()
+            if reason is not None:
+                self._say("off", reason=reason)
+                return
+            self._say("compiling", key=key)
+            why = yield from compiled_by_helper(s, key, dict(self.m, params="block"))
+            if why:
+                self._say("off", reason=why)
+                return
+        t1 = time.perf_counter()
+        frame = pf.variant("block")
+        link = time.perf_counter() - t1
+        yield None  # a job that came meanwhile goes first
+        t2 = time.perf_counter()
+        progressive.warm(frame)
+        first_draw = time.perf_counter() - t2
+        pf.switch(frame)
+        self._say("switched", key=key, link=link, first_draw=first_draw, waited=s.clock() - t0,
+                  compile=s.warmer.results.get(key, {}).get("cold"))
+
+
+class RestInterpreter:
+    """Once a view that had to compile its program has drawn its frame, the interpreter
+    variant with that program's opcodes (and the common vocabulary's, and those of the
+    variant held before: interpreter.vocabulary()) is compiled by the helper at rest and
+    loaded here, so the next change of the tree's shape draws at once (view_job). Only where
+    the helper's compile reaches this process (Mesa's cache, as RestFold). It says where it is
+    in "interpreter" messages: "compiling", "ready" (with the times), "off"."""
+
+    def __init__(self, server, m, graph):
+        self.server, self.m, self.graph = server, m, graph
+
+    def _say(self, state, **extra):
+        self.server.send({"type": "interpreter", "channel": self.m["channel"], "job": self.m["job"],
+                          "state": state, **extra})
+
+    def run(self):
+        s = self.server
+        opts = self.m.get("rest") or {}
+        if not opts.get("interpreter", INTERPRETER) or s.rest_fold_reason() is not None:
+            return
+        r = s.renderer()
+        try:
+            enc = interpreter.encode(self.graph.check(), None, bounds=r.bounds)
+        except interpreter.Unsupported as e:
+            self._say("off", reason=str(e))
+            return
+        held = s.interpreter_keys or frozenset()
+        if held and enc.keys <= held:
+            return
+        want = held | enc.keys | interpreter.vocabulary()
+        r.interpreter_keys = want
+        key = r.generate(self.graph, None, "interpreted")[2]
+        after = float(opts.get("after", REST_AFTER))
+        while s.clock() - self.m["accepted_at"] < after:
+            yield WAIT
+        self._say("compiling", key=key, opcodes=len(want))
+        why = yield from compiled_by_helper(s, key, dict(self.m, params="interpreted", width=1, height=1,
+                                                         interpreter_keys=warm.keys_text(want)), stable=True)
+        if why:
+            self._say("off", reason=why)
+            return
+        answer = s.warmer.results[key]
+        t0 = time.perf_counter()
+        frame = progressive.prepare_frame(r, self.graph, 1, 1, params="interpreted", slot="interpreter")
+        link = time.perf_counter() - t0
+        yield None
+        t1 = time.perf_counter()
+        progressive.warm(frame)
+        s.interpreter_keys = want
+        self._say("ready", key=key, link=link, first_draw=time.perf_counter() - t1, compile=answer.get("cold"))
 
 
 class RestFold:

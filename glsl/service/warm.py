@@ -25,6 +25,7 @@ tried). Not a second render process drawing the refinement itself: it would need
 canvas and running mean both ways, region by region, and hold a second city program for as
 long as it draws.
 """
+import ast
 import os
 import signal
 import subprocess
@@ -48,11 +49,21 @@ def cache_disabled():
                for name in ("MESA_SHADER_CACHE_DISABLE", "MESA_GLSL_CACHE_DISABLE"))
 
 
+def keys_text(keys):
+    """Opcode keys (glsl/scene/interpreter.py) as a message field."""
+    return repr(sorted(keys))
+
+
+def read_keys(text):
+    return frozenset(ast.literal_eval(text)) if text else frozenset()
+
+
 def _time_warm(renderer, m, graph, camera):
     from ..render import progressive
     t0 = time.perf_counter()
     frame = progressive.prepare_frame(renderer, graph, int(m["width"]), int(m["height"]),
-                                      camera=camera, settings=m.get("settings"), params="constants")
+                                      camera=camera, settings=m.get("settings"),
+                                      params=m.get("params") or "constants")
     progressive.warm(frame)
     return frame, time.perf_counter() - t0
 
@@ -64,6 +75,7 @@ def warm(m):
     graph = read_graph(m)
     camera = read_camera(m.get("camera"))
     with renderer_mod.Renderer() as r:
+        r.interpreter_keys = read_keys(m.get("interpreter_keys"))
         frame, cold = _time_warm(r, m, graph, camera)
         if frame.program_key != m["key"]:
             return {"error": "the helper generated another program than the render process"}
@@ -128,17 +140,21 @@ class Warmer:
         self.started = 0         # helpers started (stats)
         self.paused = False      # stopped (SIGSTOP) while a job draws
         self.cancelled = 0       # helpers killed because an edit made their program useless
+        self.stable = False      # the helper's program is the same for any graph's numbers
 
     @property
     def busy(self):
         return self._proc is not None and self._proc.poll() is None
 
-    def request(self, key, message):
+    def request(self, key, message, stable=False):
         """Have the helper compile program `key` for a view message (unless it does already
-        or did)."""
+        or did). The message's "params" say which variant ("constants" unless given; with
+        "interpreted", its "interpreter_keys"). stable: the program does not depend on the
+        graph's numbers (the interpreter's), so a new view does not make it stale."""
         if key in self.results or (self.busy and self.key == key):
             return
         self.cancel()
+        self.stable = stable
         root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
         argv = protocol.boot_argv(list(sys.path), root, protocol.PACKAGE, "glsl.service.warm")
         proc = subprocess.Popen([sys.executable, *argv],
@@ -146,7 +162,9 @@ class Warmer:
         self._proc, self.key, self.graph = proc, key, message.get("graph")
         self.paused = False
         self.started += 1
-        job = {k: message.get(k) for k in ("graph", "base_dir", "settings", "camera", "width", "height")}
+        job = {k: message.get(k) for k in ("graph", "base_dir", "settings", "camera", "width", "height",
+                                           "params", "interpreter_keys")}
+        job.update({k: message[k] for k in ("frame", "fps") if k in message})  # Scene Time's
         try:
             proc.stdin.write(protocol.encode(dict(job, key=key, parent=os.getpid())))
             proc.stdin.close()
@@ -183,7 +201,7 @@ class Warmer:
         """A new view arrived: a helper compiling for another graph (another parameter, another
         node) compiles a program nobody will draw; it is stopped now, so the edit has the
         cores. A move of the view changes no program: that compile goes on."""
-        if self.busy and graph_text != self.graph:
+        if self.busy and graph_text != self.graph and not self.stable:
             self.cancel()
             self.cancelled += 1
 

@@ -11,8 +11,9 @@ import platform
 import sys
 import time
 
-from . import (bounds, cell_city, city_speed, compile_bench, editing, handwritten, heightfield_methods, mesh_bake,
-               mesh_sampling, relax, repetition, rest_fold, scale, seed_city, viewport_frame, viewport_progressive)
+from . import (bounds, cell_city, city_speed, compile_bench, editing, handwritten, heightfield_methods, interpreter,
+               mesh_bake, mesh_sampling, relax, repetition, rest_fold, scale, seed_city, viewport_frame,
+               viewport_progressive)
 from .scenes import demo_graphs
 
 
@@ -58,6 +59,7 @@ BENCHES = {
     "mesh_bake": lambda env: mesh_bake.run(env.renderer, progress=env.progress),
     "mesh_sampling": lambda env: mesh_sampling.run(env.renderer, progress=env.progress),
     "cell_city": lambda env: cell_city.run(env.renderer, progress=env.progress),
+    "interpreter": lambda env: interpreter.run(env.renderer, env.demo("city.json").copy(), progress=env.progress),
 }
 
 

@@ -2,7 +2,7 @@
 against a full recompile of the same scene, on the city demo, whose shader is large enough
 that a compile is felt. The recompile is a real one: bench/__main__.py turns Mesa's shader
 cache off, and the program cache is cleared before each."""
-from .timing import side_by_side
+from .timing import counting_compiles, side_by_side
 
 # A viewport's reduced size while a slider moves: small enough that the compile, not the
 # frame, decides whether an edit feels immediate.
@@ -17,11 +17,7 @@ def run(renderer, graph, node, param, values, size=SIZE, repeats=5, label=None):
     compiles = {"edit": 0, "recompile": 0}
 
     def counted(name, fn):
-        def go():
-            before = renderer.compiles
-            fn()
-            compiles[name] += renderer.compiles - before
-        return go
+        return counting_compiles(renderer, compiles, name, fn)
 
     def edit():
         state["i"] += 1

@@ -69,3 +69,12 @@ def image_diff(a, b):
         off += px > 1.0 / 255.0
     n = len(ca) // 4
     return 255.0 * total / (3 * n), 255.0 * worst, off / n
+
+
+def counting_compiles(renderer, counts, name, fn):
+    """fn, adding the shader programs renderer links during each call to counts[name]."""
+    def go():
+        before = renderer.compiles
+        fn()
+        counts[name] += renderer.compiles - before
+    return go

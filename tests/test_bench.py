@@ -6,7 +6,7 @@ import random
 
 import pytest
 
-from bench import bounds, city_speed, handwritten, repetition, scale, seed_city
+from bench import bounds, city_speed, handwritten, interpreter as interpreter_bench, repetition, scale, seed_city
 from bench.timing import image_diff
 from glsl.scene import codegen
 from glsl.render.renderer import GLSL_VERSION, shading_source
@@ -105,6 +105,12 @@ def test_bounds_bench_compares_the_same_pictures(renderer):
     assert {(r["scene"], r["variant"]) for r in res["rows"]} == {("city", m) for m in bounds.MODES}
     rows = {r["variant"]: r for r in res["rows"]}
     assert rows["unions"]["same_image"] and rows["all"]["same_image"]
+
+
+def test_interpreter_bench_draws_the_edit_without_a_compile_and_the_same_picture(renderer):
+    res = interpreter_bench.run(renderer, edit_size=(16, 9), frame_size=(32, 18), repeats=1, progress=lambda m: None)
+    assert res["compiles_per_interpreted_edit"] == 0 and res["compiles_per_recompile"] == 1
+    assert res["same_picture_mean_difference"] < 0.01
 
 
 @pytest.mark.parametrize("variant", ["handwritten", "generated"])

@@ -2,12 +2,18 @@
 enum choice of each structural parameter once, for tests that compare it with the compiled
 shader: each node in a subtree of its own, translated to a cell of a grid, so that probe points
 around each cell meet it."""
+import os
+
 from sdf_nodes import Graph
 from sdf_nodes.catalog import CATALOG
 from sdf_nodes.graph import Link
 from glsl.scene import interpreter
 
 SPACING = 4.0
+DEMOS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "demos")
+# What the nodes that read files are given (every variant of the rest of their parameters).
+FILES = {"heightfield": {"image": os.path.join(DEMOS, "terrain_height.png"), "size": [3.0, 3.0, 1.0]},
+         "mesh_grid": {"grid": os.path.join(DEMOS, "bust.sdfgrid")}}
 
 
 def _variants(t):
@@ -23,7 +29,7 @@ def _subtree(g, prefix, t, choice):
     """Add a subtree that uses node type t with `choice`; returns its top node (a 3D shape)."""
     n = f"{prefix}_{t.name}"
     if t.role == "primitive":
-        top = g.add(n, t.name, **choice)
+        top = g.add(n, t.name, **dict(FILES.get(t.name, {}), **choice))
     elif t.role == "combine":
         a = g.add(f"{n}_a", "sphere", radius=0.8, color=[0.9, 0.2, 0.1])
         b = g.add(f"{n}_b", "box", center=[0.5, 0.2, 0.1], half_size=[0.6, 0.5, 0.7], color=[0.1, 0.3, 0.9])

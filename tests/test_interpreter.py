@@ -46,7 +46,7 @@ def test_every_node_type_and_enum_choice_runs_as_compiled(renderer, role):
 
 
 @pytest.mark.parametrize("name", ["seed_repeated_booleans", "building", "city", "blob", "pulse",
-                                  "varied_city", "rock", "cell_city"])
+                                  "varied_city", "rock", "cell_city", "terrain", "facade", "bust"])
 def test_the_demos_run_as_compiled(renderer, name):
     g = demos.load(name)
     rnd = random.Random(3)
@@ -81,6 +81,11 @@ def test_field_graphs_run_as_compiled(renderer, g, seed):
     assert_same(renderer, g, [tuple(rnd.uniform(-2.0, 2.0) for _ in range(3)) for _ in range(64)])
 
 
+@pytest.fixture
+def renderer_image(renderer):
+    return lambda g, params: renderer.render(g, 96, 54, interactive=True, params=params)
+
+
 def test_the_picture_is_the_compiled_shaders(renderer):
     g = demos.load("city")
     a = renderer.render(g, 96, 54, interactive=True)
@@ -89,10 +94,24 @@ def test_the_picture_is_the_compiled_shaders(renderer):
     assert sum(diff) / len(diff) < 1e-4 and max(diff) < 0.02, (sum(diff) / len(diff), max(diff))
 
 
-def test_graphs_it_cannot_run_are_refused_with_the_reason():
-    for name, why in [("terrain", "samples a texture"), ("facade", "polylines"), ("bust", "samples a texture")]:
-        with pytest.raises(interpreter.Unsupported, match=why):
-            interpreter.encode(demos.load(name).check())
+def test_a_heightfield_draws_as_compiled_without_its_ray_search(renderer_image):
+    """The interpreter has no ray hooks (a heightfield's own search along the camera ray): it
+    sphere-traces the heightfield's bound, to the same surface but for rays that graze it,
+    which run out of steps sooner (measured: 0.81/255 on average). The issue's "same picture"
+    is a mean difference under 1/255."""
+    g = demos.load("terrain")
+    a = renderer_image(g, "block")
+    b = renderer_image(g, "interpreted")
+    diff = [abs(x - y) for x, y in zip(a.color, b.color)]
+    assert sum(diff) / len(diff) < 1.0 / 255, sum(diff) / len(diff)
+
+
+def test_a_repetition_searching_too_many_copies_is_refused():
+    g = Graph()
+    w = g.add("w", "window_grid")
+    g.output = g.add("r", "repeat", shape=w, period=[1.0, 1.0, 1.0])
+    with pytest.raises(interpreter.Unsupported, match="copies"):
+        interpreter.encode(g.check())
 
 
 def test_a_program_that_outgrows_the_block_is_refused():

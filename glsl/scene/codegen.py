@@ -243,35 +243,8 @@ class _Generator:
         def elem(i):
             return f"{BLOCK_ARRAY}[{arr.slot} + {i}]" if self.params_mode == "block" else f"{arr.name}[{i}]"
         fname = f"sdfPolylines{idx}"
-        self.functions.append("\n".join([
-            f"// node {idx}: up to {cap} entries, pieces of polylines (sdf_nodes/polylines.py)",
-            f"vec2 {fname}(vec2 p) {{",
-            f"    vec3 n = {self._ref(counts)};",
-            "    vec2 best = vec2(3e38);  // least squared distances: to closed segments, to open ones",
-            "    bool inside = false;",
-            "    int i = 0;",
-            "    while (i < int(n.x)) {",
-            f"        vec4 box = {elem('i')};",
-            f"        vec4 info = {elem('i + 1')};",
-            "        int m = int(info.x);",
-            "        bool closed = info.y > 0.5;",
-            "        i += 2;",
-            "        bool near = curveBoxDistance2(p, box) < (closed ? best.x : best.y);",
-            "        bool across = closed && p.y >= box.y && p.y <= box.w && p.x <= box.z;",
-            "        if (near || across) {",
-            "            for (int k = 0; k < m; k++) {",
-            f"                vec4 s = {elem('i + k')};",
-            "                if (closed && curveCrosses(p, s)) inside = !inside;",
-            "                if (near) {",
-            "                    float d2 = curveSegmentDistance2(p, s);",
-            "                    if (closed) best.x = min(best.x, d2); else best.y = min(best.y, d2);",
-            "                }",
-            "            }",
-            "        }",
-            "        i += m;",
-            "    }",
-            "    return vec2(n.y > 0.5 ? (inside ? -1.0 : 1.0) * sqrt(best.x) : 1e20, n.z > 0.5 ? sqrt(best.y) : 1e20);",
-            "}"]))
+        self.functions.append(f"// node {idx}: up to {cap} entries, pieces of polylines (sdf_nodes/polylines.py)\n"
+                              + polylines_function(fname, self._ref(counts), elem))
         return fname
 
     def _value_templates(self, t, P):
@@ -529,6 +502,39 @@ class _Generator:
 
         emit(self.program.steps, 1)
         return lines, line_nodes, f"{dv}{self.program.result}"
+
+
+def polylines_function(fname, counts, elem):
+    """The GLSL function `vec2 fname(vec2 p)` over a polylines param's pieces (_Generator._polylines):
+    counts, the expression of its vec3 (entries, any closed, any open); elem(i), of its i-th vec4."""
+    return "\n".join([
+        f"vec2 {fname}(vec2 p) {{",
+        f"    vec3 n = {counts};",
+        "    vec2 best = vec2(3e38);  // least squared distances: to closed segments, to open ones",
+        "    bool inside = false;",
+        "    int i = 0;",
+        "    while (i < int(n.x)) {",
+        f"        vec4 box = {elem('i')};",
+        f"        vec4 info = {elem('i + 1')};",
+        "        int m = int(info.x);",
+        "        bool closed = info.y > 0.5;",
+        "        i += 2;",
+        "        bool near = curveBoxDistance2(p, box) < (closed ? best.x : best.y);",
+        "        bool across = closed && p.y >= box.y && p.y <= box.w && p.x <= box.z;",
+        "        if (near || across) {",
+        "            for (int k = 0; k < m; k++) {",
+        f"                vec4 s = {elem('i + k')};",
+        "                if (closed && curveCrosses(p, s)) inside = !inside;",
+        "                if (near) {",
+        "                    float d2 = curveSegmentDistance2(p, s);",
+        "                    if (closed) best.x = min(best.x, d2); else best.y = min(best.y, d2);",
+        "                }",
+        "            }",
+        "        }",
+        "        i += m;",
+        "    }",
+        "    return vec2(n.y > 0.5 ? (inside ? -1.0 : 1.0) * sqrt(best.x) : 1e20, n.z > 0.5 ? sqrt(best.y) : 1e20);",
+        "}"])
 
 
 def _bounded_nodes(steps):

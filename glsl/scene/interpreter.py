@@ -16,12 +16,14 @@ encode() turns a graph into the block's contents: the instructions (registers al
 linear scan over the flattened program, loops keeping what crosses them live), then the frames
 (each node's parameters in its type's frame layout, the values the code generator computes:
 its Uniforms, so both agree by construction). A graph the interpreter cannot run (a node type
-that samples textures or carries polylines, more registers or slots than the shader has) gets
+that samples textures, more registers or slots than the shader has, a run llvmpipe would cut) gets
 Unsupported with the reason; the viewport then compiles as before.
 
-Not here: the ray hooks (a heightfield's own search, codegen._ray_hooks) and the stand-in
-boxes' variants other than the program's; repetitions search lazily (copies="lazy"), the
-viewport's mode.
+Textures (a heightfield's, a mesh grid's) are uniforms of the variant by slot (texture_name:
+the j-th node that samples them), bound by the renderer as the compiled shader's; a Curve's
+pieces sit at the end of its frame. Not here: the ray hooks (a heightfield's own search,
+codegen._ray_hooks: the interpreter sphere-traces its bound); repetitions search lazily
+(copies="lazy"), the viewport's mode.
 """
 import functools
 import zlib
@@ -68,6 +70,8 @@ def frame_layout(type_name):
     if t.field_region is not None:
         entries += [("field_reach", "float"), ("field_radius", "float")]
     entries += [(p.name, p.glsl_type) for p in t.params if not p.structural and not p.array]
+    # a polylines param: its counts here, its pieces after the frame's fixed part (array_slot)
+    entries += [(p.name + "_counts", "vec3") for p in t.params if p.array]
     entries += [(d.name, d.glsl_type) for d in t.derived]
     if t.copies is not None:
         entries += list(t.copies.uniforms)
@@ -79,7 +83,36 @@ def frame_layout(type_name):
 
 
 def frame_size(type_name):
+    """The slots of a node type's frame before its polylines' pieces (array_slot)."""
     return max(k + codegen.SLOTS[g] for k, g in frame_layout(type_name).values())
+
+
+def array_slot(type_name):
+    """Where a node's polylines' pieces begin in its frame: after the fixed part. A type has
+    at most one polylines param (supported_type)."""
+    return frame_size(type_name)
+
+
+def _polylines_name(type_name, param):
+    return f"sdfIPolylines_{type_name}_{param}"
+
+
+def _polylines_functions(keys):
+    """The loop over each polylines param of the node types in keys (codegen.polylines_function,
+    reading the current node's frame)."""
+    out = {}
+    for key in keys:
+        if key[0] == "generic":
+            continue
+        t = CATALOG[key[1]]
+        for p in t.params:
+            if p.array:
+                k = frame_layout(t.name)[p.name + "_counts"][0]
+                base = array_slot(t.name)
+                name = _polylines_name(t.name, p.name)
+                out[name] = codegen.polylines_function(name, f"sdf_params[sdfIB + {k}].xyz",
+                                                      lambda i, base=base: f"sdf_params[sdfIB + {base} + {i}]")
+    return [out[n] for n in sorted(out)]
 
 
 def _frame_ref(k, gtype):
@@ -114,10 +147,8 @@ def _overrides_source():
 
 def supported_type(t):
     """Why the interpreter cannot run node type t, or None."""
-    if t.samplers or t.texture_uniforms or t.texture_param:
-        return "it samples a texture"
-    if any(p.array for p in t.params):
-        return "it carries polylines"
+    if sum(p.array for p in t.params) > 1:
+        return "it carries more than one list of polylines"
     return None
 
 
@@ -125,7 +156,41 @@ def _fill(template, refs):
     return codegen._TEMPLATE_FIELD.sub(lambda m: refs[m.group(1)], template)
 
 
-def _refs(t, choice, overrides, following):
+@functools.lru_cache(maxsize=None)
+def _keyed_structural(type_name):
+    """The structural parameters that choose a node type's text: those with a list of choices
+    that its templates name ({name} or {Name}); all of them where a template is made by code
+    (a value node's). A file's path (an image, a mesh grid) chooses none: it is a texture."""
+    t = CATALOG[type_name]
+    st = [p for p in t.params if p.structural and p.choices]
+    texts = [t.glsl, t.glsl_material, t.glsl_point, t.glsl_post] + [d.glsl for d in t.derived]
+    if t.copies is not None:
+        c = t.copies
+        texts += [c.glsl_own, c.glsl_next, c.glsl_beyond, c.glsl_index]
+    values = list((t.glsl_value or {}).values())
+    if any(callable(v) for v in values):
+        return tuple(p.name for p in st)
+    texts += values
+    named = set(codegen._TEMPLATE_FIELD.findall("\n".join(texts)))
+    return tuple(p.name for p in st if p.name in named or p.name[:1].upper() + p.name[1:] in named)
+
+
+def choice_of(t, P):
+    """A node's structural values that its opcodes are keyed by (_keyed_structural)."""
+    return tuple(sorted((name, getattr(P, name)) for name in _keyed_structural(t.name)))
+
+
+def texture_roles(t):
+    """(role, GLSL type) of what a node type samples: its samplers, its vec4s of numbers."""
+    return [(r, t.sampler_type) for r in t.samplers] + [(r, "vec4") for r in t.texture_uniforms]
+
+
+def texture_name(j, role):
+    """The uniform of texture slot j's role (the j-th node that samples textures)."""
+    return f"sdfIT{j}_{role}"
+
+
+def _refs(t, choice, overrides, following, texture=None):
     """{template name: GLSL} for node type t with `choice` of its structural parameters, the
     `overrides` taken from sdfIA<j> and the `following` derived values computed in place."""
     P = t.resolve(dict(choice))
@@ -134,6 +199,11 @@ def _refs(t, choice, overrides, following):
         v = str(getattr(P, name))
         refs[name] = v
         refs[name[:1].upper() + name[1:]] = "".join(w.capitalize() for w in v.split("_"))
+    for p in t.params:
+        if p.array:
+            refs[p.name] = _polylines_name(t.name, p.name)
+    for role, _ in texture_roles(t):
+        refs[role] = texture_name(texture, role)
     layout = frame_layout(t.name)
     for j, name in enumerate(overrides):
         refs[name] = _override_ref(j, layout[name][1])
@@ -186,7 +256,8 @@ def opcode_text(key):
         return _generic_text(key[1])
     kind, tname, choice, extra, overrides, following = key
     t = CATALOG[tname]
-    P, refs = _refs(t, choice, overrides, following)
+    # extra: a value node's output; for a node that samples textures, its texture slot
+    P, refs = _refs(t, choice, overrides, following, extra if texture_roles(t) else None)
     scale = refs["field_scale"]
 
     def fill(template, **regs):
@@ -270,7 +341,14 @@ def source(keys):
         return "\n".join([f"{pad}if (op < {items[mid][0]}) {{", dispatch(items[:mid], material, pad + "    "),
                           f"{pad}}} else {{", dispatch(items[mid:], material, pad + "    "), f"{pad}}}"])
     text_d, text_m = dispatch(ops, False), dispatch(ops, True)
-    lib = "\n\n".join(library.functions()[n] for n in library.used_in(text_d + "\n" + text_m))
+    declared = {}
+    for key in keys:
+        if key[0] != "generic" and texture_roles(CATALOG[key[1]]):
+            for role, gtype in texture_roles(CATALOG[key[1]]):
+                declared[texture_name(key[3], role)] = f"uniform {gtype} {texture_name(key[3], role)};"
+    helpers = "\n\n".join([*(declared[n] for n in sorted(declared)), *_polylines_functions(keys)])
+    lib = "\n\n".join(library.functions()[n] for n in library.used_in("\n".join((text_d, text_m, helpers))))
+    lib = "\n\n".join(x for x in (lib, helpers) if x)
     defines = [f"#define SDF_I_SLOTS {SLOTS}",
                f"#define SDF_I_POINTS {REGISTERS['p']}", f"#define SDF_I_DISTANCES {REGISTERS['d']}",
                f"#define SDF_I_VALUES {REGISTERS['v']}", f"#define SDF_I_LOOPS {LOOPS}",
@@ -295,6 +373,7 @@ class Encoded:
     slots: int             # slots used
     nodes: list            # node ids in index order (codegen's)
     registers: dict        # registers used per file
+    textures: list         # codegen.TextureSlot per texture the program samples (its texture_name)
 
 
 class _Emitter:
@@ -308,6 +387,7 @@ class _Emitter:
         self.labels = {}
         self.keys = set()
         self.depth = 0
+        self.texture_slots = {}   # node id -> its texture slot (texture_name)
 
     def op(self, key, *operands, frame=None):
         """An instruction: opcode key, operands, and the node whose frame it reads (None: none)."""
@@ -333,7 +413,7 @@ class _Emitter:
         node = self.graph.nodes[s.node]
         t = CATALOG[node.type]
         P = t.resolve(self.gen.analysis.params[s.node])
-        choice = tuple(sorted((p.name, getattr(P, p.name)) for p in t.params if p.structural))
+        choice = choice_of(t, P)
         overrides = []
         for name, (var, src, dst) in sorted((getattr(s, "fields", None) or {}).items()):
             if src == dst or (src != "float" and dst != "float"):
@@ -365,7 +445,10 @@ class _Emitter:
             elif isinstance(s, program_mod.DistStep):
                 if len(s.args) > 4:
                     raise Unsupported(f"{t.name} has more than four inputs")
-                self.node_step(s, "distance", None, ("d", s.out), ("p", s.point), *[("d", a) for a in s.args],
+                texture = None
+                if texture_roles(t):
+                    texture = self.texture_slots.setdefault(s.node, len(self.texture_slots))
+                self.node_step(s, "distance", texture, ("d", s.out), ("p", s.point), *[("d", a) for a in s.args],
                                scaled=scaled)
             elif isinstance(s, program_mod.PostStep):
                 self.node_step(s, "post", None, ("d", s.out), ("p", s.point), ("d", s.arg), scaled=scaled)
@@ -482,7 +565,8 @@ def encode(graph, root=None, bounds=False):
     for _, _, frame in em.code:
         if frame is not None and frame not in frames:
             frames[frame] = slot
-            slot += frame_size(graph.nodes[frame[0]].type)
+            slot += frame_size(graph.nodes[frame[0]].type) + sum(
+                u.length for u in values.get(frame[0], {}).values() if u.length)
     if slot > SLOTS:
         raise Unsupported(f"the program and its numbers need {slot} of the interpreter's {SLOTS} slots")
     data = array("f", bytes(16 * SLOTS))
@@ -501,6 +585,10 @@ def encode(graph, root=None, bounds=False):
     for (node_id, scaled), base in frames.items():
         layout = frame_layout(graph.nodes[node_id].type)
         mine = values.get(node_id, {})
+        for u in mine.values():
+            if u.length:  # the polylines' pieces
+                at = 4 * (base + array_slot(graph.nodes[node_id].type))
+                data[at:at + len(u.value)] = array("f", u.value)
         for name, (k, gtype) in layout.items():
             u = mine.get(name)
             if name in ("field_scale", "field_reach", "field_radius") and not (u is not None and scaled):
@@ -516,7 +604,10 @@ def encode(graph, root=None, bounds=False):
                     data[at + 4 * col:at + 4 * col + 3] = array("f", vals[3 * col:3 * col + 3])
             else:
                 data[at:at + len(vals)] = array("f", vals)
-    return Encoded(frozenset(em.keys), data, slot, gen.program.nodes, used)
+    textures = [codegen.TextureSlot(texture_name(j, role), node_id, role, gtype)
+                for node_id, j in em.texture_slots.items()
+                for role, gtype in texture_roles(CATALOG[graph.nodes[node_id].type])]
+    return Encoded(frozenset(em.keys), data, slot, gen.program.nodes, used, textures)
 
 
 def generate(graph, root=None, bounds=False, keys=frozenset()):
@@ -526,7 +617,7 @@ def generate(graph, root=None, bounds=False, keys=frozenset()):
     enc = encode(graph, root, bounds)
     source_keys = frozenset(keys) | enc.keys
     block = codegen.Uniform("program", "vec4", tuple(enc.data), None, "program", 0)
-    return codegen.Compiled(source(source_keys), [block], "interpreted", SLOTS, {}, enc.nodes), enc
+    return codegen.Compiled(source(source_keys), [block], "interpreted", SLOTS, {}, enc.nodes, enc.textures), enc
 
 
 # Node types whose opcodes every interpreter variant the viewport prepares carries, so adding one
@@ -545,8 +636,7 @@ def vocabulary():
     keys = set()
     for name in VOCABULARY:
         t = CATALOG[name]
-        P = t.resolve({})
-        choice = tuple(sorted((p.name, getattr(P, p.name)) for p in t.params if p.structural))
+        choice = choice_of(t, t.resolve({}))
         kinds = {"primitive": ("distance",), "combine": ("distance",)}.get(t.role, ())
         if t.role == "domain":
             kinds = tuple(k for k, has in (("point", t.glsl_point), ("post", t.glsl_post)) if has)

@@ -179,14 +179,20 @@ def test_an_edit_during_the_folded_compile_is_drawn_at_once(proc, tmp_path, monk
     proc.now += 0.6
     proc.wait_for(rest_of(edit, "switched"), "the edit's switch")
     assert proc.stats()["warm_helpers"] == 2
-    # Moved again after the switch: the folded program is held, the next rest switches at once.
+    # Moved again after the switch: the folded program is held, so the moved view draws with
+    # it from its first picture, with no compile and no rest to wait for.
+    before = proc.stats()["compiles"]
     moved_again = view(proc, edited(graph, 1.2), camera_shift=1.0)
-    proc.wait_for(frame_of(moved_again), "the moved view's picture")
-    proc.now += 0.6
-    proc.wait_for(rest_of(moved_again, "switched"), "the switch without a compile")
+    pic = proc.wait_for(frame_of(moved_again), "the moved view's picture")
+    assert pic["folded"] and not pic["compiled"] and pic["program"] == "constants"
+    assert proc.stats()["compiles"] == before
     assert not [m for m in proc.messages if m.get("type") == "rest" and m["job"] == moved_again
                 and m["state"] == "compiling"]
     assert proc.stats()["warm_helpers"] == 2
+    # An edit of a parameter then goes back to the block program at once.
+    edit_again = view(proc, edited(graph, 1.3), camera_shift=1.0)
+    pic = proc.wait_for(frame_of(edit_again), "the edit's picture")
+    assert not pic["folded"] and pic["program"] == "block"
 
 
 def _state(pid):

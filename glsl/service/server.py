@@ -78,6 +78,9 @@ class Server:
         # (glsl/scene/interpreter.py), or None before one is: a view whose program is not
         # compiled and whose opcodes it has draws with it at once (view_job).
         self.interpreter_keys = None
+        # (graph text, its time key) whose folded program the renderer's "rest" slot holds: a
+        # view of it moved since it rested draws folded from its first picture (view_job).
+        self.folded_for = None
         self._reader = threading.Thread(target=self._read, name="sdf-service-reader", daemon=True)
 
     # --- messages -------------------------------------------------------------------------------
@@ -328,6 +331,16 @@ def _interpreted(server, r, graph):
         return False
 
 
+def _folded_held(server, r, graph, m):
+    """Whether the program with this graph's numbers folded is held compiled (its view rested
+    before, and only the view moved since): the frame draws with it from the start."""
+    if not (m.get("rest") or {}).get("fold", True) or server.rest_fold_reason() is not None:
+        return False
+    if server.folded_for != (m.get("graph"), sdf_nodes.fields.time_key(graph)):
+        return False
+    return r.slot_holds("rest", r.generate(graph, None, "constants")[2])
+
+
 def view_job(server, m):
     """A progressive viewport frame."""
     channel, job = m["channel"], m["job"]
@@ -336,12 +349,13 @@ def view_job(server, m):
     r = server.renderer()
     r.on_compile = _compiling(server, channel, job)
     interpreted = _interpreted(server, r, graph)
+    folded = not interpreted and _folded_held(server, r, graph, m)
     try:
         pf = progressive.ProgressiveFrame(
             r, graph, int(m["width"]), int(m["height"]), camera=read_camera(m.get("camera")),
             settings=m.get("settings"), samples=int(m.get("samples", 1)),
             budget=float(m.get("budget", 0.1)), lowest=int(m.get("lowest", 16)), cost=server.costs,
-            show_every=float(m.get("show_every", SHOW_EVERY)), params="interpreted" if interpreted else "block")
+            show_every=float(m.get("show_every", SHOW_EVERY)), params="interpreted" if interpreted else "constants" if folded else "block")
     finally:
         r.on_compile = None
     prepare = time.perf_counter() - t0
@@ -520,6 +534,9 @@ class RestFold:
       first draw's compile), each a draw's worth, and the frame draws on with it
       (ProgressiveFrame.switch): the same samples, so the picture refines on where it was.
 
+    A view moved after the switch, its tree and numbers unchanged, starts with the folded
+    program held in the "rest" slot (view_job, _folded_held): it has nothing to switch.
+
     It says where it is in "rest" messages: "compiling", "switched" (with the times: the
     link and first draw here, the helper's compile, rest_to_switch from the moment the frame
     was found resting), "off" (with why), "cancelled" (another viewport's program took the
@@ -531,6 +548,8 @@ class RestFold:
         self.after = float(opts.get("after", REST_AFTER))
         self.min_work = opts.get("min_work")  # seconds left that make folding worth it
         self.state = "block" if opts.get("fold", True) else "off"
+        if pf.frame.compiled is not None and pf.frame.compiled.params == "constants":
+            self.state = "folded"   # drawn folded from the start (view_job: only the view moved)
         self.shown = False  # the job's first picture went out
 
     def _say(self, state, **extra):
@@ -588,6 +607,7 @@ class RestFold:
         if link + first_draw > SLOW_LOAD:
             s.stop_folding(f"the folded program took {link + first_draw:.2f} s to load from Mesa's cache")
         pf.switch(frame)
+        s.folded_for = (self.m.get("graph"), sdf_nodes.fields.time_key(pf._args[0]))
         self._say("switched", key=key, link=link, first_draw=first_draw,
                   rest_to_switch=s.clock() - rested,
                   compile=s.warmer.results.get(key, {}).get("cold"), passes_before=pf.switched[0])

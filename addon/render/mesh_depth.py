@@ -11,11 +11,11 @@ batch until its geometry changes. The SDF picture then compares its depth with t
 draws an SDF in front of one over EEVEE's or Cycles' picture of it.
 
 Drawing the batches is a few Python calls per mesh object and redraw; building one reads the
-mesh with foreach_get (C speed), once per geometry change.
+mesh with foreach_get and hands the arrays to the GPU module as buffers (C speed), once per
+geometry change.
 """
 import bpy
 import gpu
-from gpu_extras.batch import batch_for_shader
 
 from ..node_tree import mesh_object
 
@@ -56,12 +56,21 @@ def _batch(obj):
     got = mesh_object.evaluated_arrays(obj)
     batch = None
     if got is not None and len(got[1]):
-        co, tris = got
-        coords = [tuple(co[i:i + 3]) for i in range(0, len(co), 3)]
-        indices = [tuple(tris[i:i + 3]) for i in range(0, len(tris), 3)]
-        batch = batch_for_shader(shader(), "TRIS", {"pos": coords}, indices=indices)
+        batch = _triangles_batch(*got)
     _batches[name] = batch
     return batch
+
+
+def _triangles_batch(co, tris):
+    """A batch of triangles from flat vertex and index arrays, handed to the GPU module as
+    buffers of (n, 3) items: no Python object per vertex (a list of tuples took 50 to 100 ms
+    on the main thread for 100k vertices)."""
+    fmt = gpu.types.GPUVertFormat()
+    fmt.attr_add(id="pos", comp_type="F32", len=3, fetch_mode="FLOAT")
+    vbo = gpu.types.GPUVertBuf(fmt, len(co) // 3)
+    vbo.attr_fill("pos", memoryview(co).cast("B").cast("f", [len(co) // 3, 3]))
+    ibo = gpu.types.GPUIndexBuf(type="TRIS", seq=memoryview(tris).cast("B").cast("i", [len(tris) // 3, 3]))
+    return gpu.types.GPUBatch(type="TRIS", buf=vbo, elem=ibo)
 
 
 def _target(region):

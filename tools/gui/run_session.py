@@ -185,10 +185,14 @@ def run_session(script_text, blend=None, timeout=90, name="session", zip_path=No
         if os.path.isdir(art):
             shutil.rmtree(art)
         os.makedirs(art)
+        # a crash's backtrace, when there was one: Blender names it after the open file
+        # (blender.crash.txt, scene.crash.txt for scene.blend)
+        crashes = sorted(os.path.join("tmp", n) for n in os.listdir(os.path.join(sess, "tmp"))
+                         if n.endswith(".crash.txt")) if os.path.isdir(os.path.join(sess, "tmp")) else []
         for f in ("blender.log", "install.log", "xvfb.log", "status.json", "timings.txt",
-                  "script.py", "tmp/blender.crash.txt"):
+                  "script.py", *crashes):
             if os.path.exists(os.path.join(sess, f)):
-                shutil.copy(os.path.join(sess, f), art)  # a crash's backtrace, when there was one
+                shutil.copy(os.path.join(sess, f), art)
         with open(os.path.join(art, "session.log"), "w") as f:
             f.write(outer_log)
         shots = {}

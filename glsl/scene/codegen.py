@@ -199,13 +199,7 @@ class _Generator:
                 entries += [("field_reach", "float"), ("field_radius", "float")]
         if t.role == "value":
             refs.update(self._value_templates(t, P))
-        for p in t.params:
-            if p.structural:
-                refs[p.name] = str(getattr(P, p.name))
-                # {Method} in a template: the value as a part of a camelCase function name
-                # (relaxed_cone -> RelaxedCone), so hfTrace{Method} names hfTraceRelaxedCone.
-                refs[p.name[:1].upper() + p.name[1:]] = "".join(
-                    w.capitalize() for w in str(getattr(P, p.name)).split("_"))
+        refs.update(structural_refs(P, [p.name for p in t.params if p.structural]))
         for name, gtype in entries:
             value = _as_floats(gtype, getattr(P, name))
             u = Uniform(f"u{idx}_{name}", gtype, value, node_id, name, self.slot)
@@ -502,6 +496,18 @@ class _Generator:
 
         emit(self.program.steps, 1)
         return lines, line_nodes, f"{dv}{self.program.result}"
+
+
+def structural_refs(P, names):
+    """{template name: text} of structural parameters `names` of resolved parameters P: {name}
+    the value itself, {Name} the value as part of a camelCase function name (relaxed_cone ->
+    RelaxedCone), so hfTrace{Method} names hfTraceRelaxedCone."""
+    refs = {}
+    for name in names:
+        v = str(getattr(P, name))
+        refs[name] = v
+        refs[name[:1].upper() + name[1:]] = "".join(w.capitalize() for w in v.split("_"))
+    return refs
 
 
 def polylines_function(fname, counts, elem):

@@ -48,7 +48,6 @@ MAX_RUN = 1 << 15     # instructions one map() call may run (encode() refuses pr
 # and those scenes compile as before.
 MAX_COPIES = 256
 LEAF = 4              # cases per switch at the dispatch tree's leaves
-COMMON = ("field_scale", "bound_center", "bound_half", "bound_margin")
 
 
 class Unsupported(Exception):
@@ -195,10 +194,7 @@ def _refs(t, choice, overrides, following, texture=None):
     `overrides` taken from sdfIA<j> and the `following` derived values computed in place."""
     P = t.resolve(dict(choice))
     refs = {name: _frame_ref(k, g) for name, (k, g) in frame_layout(t.name).items()}
-    for name, _ in choice:
-        v = str(getattr(P, name))
-        refs[name] = v
-        refs[name[:1].upper() + name[1:]] = "".join(w.capitalize() for w in v.split("_"))
+    refs.update(codegen.structural_refs(P, [name for name, _ in choice]))
     for p in t.params:
         if p.array:
             refs[p.name] = _polylines_name(t.name, p.name)
@@ -213,25 +209,25 @@ def _refs(t, choice, overrides, following, texture=None):
     return P, refs
 
 
-GENERIC = ("end", "jump", "set_float", "set_vector", "set_float_vector", "set_vector_float",
-           "set_color_float", "move", "union_begin", "fold", "fold_first", "gate", "bound")
+VALUE_KINDS = ("float", "vec3", "color")   # sdf_nodes.fields.LINKABLE's kinds
+# set_<field's kind>_<parameter's kind>: value register o2 into override o1, converted as
+# sdf_nodes.fields.glsl_convert converts a field for the compiled shader; set_point: point
+# register o2 (an implicit position).
+GENERIC = ("end", *(f"set_{a}_{b}" for a in VALUE_KINDS for b in VALUE_KINDS), "set_point",
+           "move", "union_begin", "fold", "fold_first", "gate", "bound")
+
+
+def _set_text(src, dst):
+    value = sdf_nodes.fields.glsl_convert("sdfIV[o2].x" if src == "float" else "sdfIV[o2]", src, dst)
+    return f"sdfISet(o1, {f'vec3({value}, 0.0, 0.0)' if dst == 'float' else value});"
 
 
 def _generic_text(name):
-    """(distance case, material case) of a generic opcode. The set_* ones put value register o2
-    (converted from the field's kind to the parameter's, as sdf_nodes.fields.glsl_convert)
-    into override o1; set_vector also takes a point register (an implicit position)."""
-    lum = ", ".join(repr(w) for w in sdf_nodes.fields.LUMINANCE)
-    both = {
-        "end": "pc = -1;",
-        "jump": "pc = o1;",
-        "set_float": "sdfISet(o1, vec3(sdfIV[o2].x, 0.0, 0.0));",
-        "set_vector": "sdfISet(o1, o3 > 0 ? sdfIP[o2] : sdfIV[o2]);",
-        "set_float_vector": "sdfISet(o1, vec3(sdfIV[o2].x));",
-        "set_vector_float": "sdfISet(o1, vec3(dot(sdfIV[o2], vec3(1.0 / 3.0)), 0.0, 0.0));",
-        "set_color_float": f"sdfISet(o1, vec3(dot(sdfIV[o2], vec3({lum})), 0.0, 0.0));",
-        "move": "sdfID[o1] = sdfID[o2];",
-    }
+    """(distance case, material case) of a generic opcode."""
+    both = {"end": "pc = -1;", "set_point": "sdfISet(o1, sdfIP[o2]);", "move": "sdfID[o1] = sdfID[o2];"}
+    if name.startswith("set_") and name != "set_point":
+        src, dst = name[4:].split("_")
+        both[name] = _set_text(src, dst)
     if name in both:
         return both[name], both[name]
     layout = frame_layout("union")
@@ -416,17 +412,11 @@ class _Emitter:
         choice = choice_of(t, P)
         overrides = []
         for name, (var, src, dst) in sorted((getattr(s, "fields", None) or {}).items()):
-            if src == dst or (src != "float" and dst != "float"):
-                how = "set_float" if dst == "float" else "set_vector"
-            elif dst == "float":
-                how = "set_color_float" if src == "color" else "set_vector_float"
-            else:
-                how = "set_float_vector"
-            self.op(("generic", how), len(overrides), ("v", var), 0)
+            self.op(("generic", f"set_{src}_{dst}"), len(overrides), ("v", var))
             overrides.append(name)
         if isinstance(s, program_mod.ValueStep):
             for name in sdf_nodes.fields.implicit_positions(t, node):
-                self.op(("generic", "set_vector"), len(overrides), ("p", s.point), 1)
+                self.op(("generic", "set_point"), len(overrides), ("p", s.point))
                 overrides.append(name)
         if len(overrides) > OVERRIDES:
             raise Unsupported(f"a step of {t.name} has more than {OVERRIDES} parameters driven by fields")
@@ -545,7 +535,10 @@ def encode(graph, root=None, bounds=False):
         why = supported_type(CATALOG[graph.nodes[n].type])
         if why:
             raise Unsupported(f"node '{n}' ({graph.nodes[n].type}): {why}")
-    rep_cells = {u.node: u.value[0] for u in gen.uniforms if u.param == "rep_cells"}
+    values = {}   # node id -> {param: Uniform}: the numbers the code generator computed
+    for u in gen.uniforms:
+        values.setdefault(u.node, {})[u.param] = u
+    rep_cells = {n: v["rep_cells"].value[0] for n, v in values.items() if "rep_cells" in v}
     for n, cells in rep_cells.items():
         if cells > MAX_COPIES:
             raise Unsupported(f"node '{n}' searches {int(cells)} copies, more than the interpreter's {MAX_COPIES}")
@@ -557,9 +550,6 @@ def encode(graph, root=None, bounds=False):
     em.op(("generic", "end"), ("d", gen.program.result))
     regs, used, _ = _allocate(em.code, em.loops)
     # frames after the code, each node's values as the code generator computed them
-    values = {}
-    for u in gen.uniforms:
-        values.setdefault(u.node, {})[u.param] = u
     code_slots = 2 * len(em.code)
     frames, slot = {}, code_slots
     for _, _, frame in em.code:

@@ -314,7 +314,7 @@ class Renderer:
         self.fold = software if fold == "auto" else bool(fold)
         self.copies = copies
         # Opcodes the interpreter variant of any graph carries beyond the graph's own (params
-        # "interpreted"): the server sets them to those of the variant it has compiled, so a
+        # "interpreted"): the server sets them to those of the variant it has loaded, so a
         # later graph that needs no other finds that program (interpreter.py).
         self.interpreter_keys = frozenset()
 
@@ -457,20 +457,21 @@ class Renderer:
                               f"{limit // 1024} KiB (GL_MAX_UNIFORM_BLOCK_SIZE); use repetition instead of "
                               "copies, or group shapes")
 
-    def scene_code(self, graph, root=None, params="block"):
+    def scene_code(self, graph, root=None, params="block", interpreter_keys=None):
         """The scene's Compiled: generated code, or with params "interpreted" the interpreter's
-        source with its opcodes and those of interpreter_keys (glsl/scene/interpreter.py;
-        raises interpreter.Unsupported for a graph it cannot run)."""
+        source with its opcodes and those of interpreter_keys (default: the renderer's;
+        glsl/scene/interpreter.py; raises interpreter.Unsupported for a graph it cannot run)."""
         if params == "interpreted":
             if self.copies != "lazy":
                 raise interpreter.Unsupported(f"the interpreter searches repetitions lazily, not {self.copies!r}")
-            return interpreter.generate(graph.check(), root, bounds=self.bounds, keys=self.interpreter_keys)[0]
+            keys = self.interpreter_keys if interpreter_keys is None else interpreter_keys
+            return interpreter.generate(graph.check(), root, bounds=self.bounds, keys=keys)[0]
         return codegen.generate(graph.check(), root, params=params, bounds=self.bounds, copies=self.copies)
 
-    def generate(self, graph, root=None, params="block"):
+    def generate(self, graph, root=None, params="block", interpreter_keys=None):
         """The scene's code as this renderer compiles it: (Compiled, the fragment shader's
         source, the key its program is cached by)."""
-        compiled = self.scene_code(graph, root, params)
+        compiled = self.scene_code(graph, root, params, interpreter_keys)
         source = "\n".join([GLSL_VERSION, compiled.source, shading_source()])
         return compiled, source, codegen.hashlib.sha1(source.encode()).hexdigest()
 

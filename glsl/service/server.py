@@ -74,10 +74,6 @@ class Server:
         self.warmer = warm.Warmer(self._post)    # the helper that compiles folded programs
         self.rest_off = None                     # why folding at rest stopped, once it did
         self.compile_estimate = COMPILE_ESTIMATE
-        # The opcodes of the interpreter variant compiled in the renderer's "interpreter" slot
-        # (glsl/scene/interpreter.py), or None before one is: a view whose program is not
-        # compiled and whose opcodes it has draws with it at once (view_job).
-        self.interpreter_keys = None
         # (graph text, its time key) whose folded program the renderer's "rest" slot holds: a
         # view of it moved since it rested draws folded from its first picture (view_job).
         self.folded_for = None
@@ -316,13 +312,12 @@ def _compiling(server, channel, job):
     return on_compile
 
 
-def _interpreted(server, r, graph):
+def _interpreted(r, graph):
     """Whether a view draws with the interpreter: its own program is not compiled, and the
-    interpreter variant held compiled runs its program (the shape of the tree changed, into
-    one whose opcodes that variant has)."""
-    if server.interpreter_keys is None:
+    interpreter variant the renderer holds (its interpreter_keys, set by RestInterpreter)
+    runs its program (the shape of the tree changed, into one whose opcodes it has)."""
+    if not r.interpreter_keys:
         return False
-    r.interpreter_keys = server.interpreter_keys
     try:
         if r.has_program(graph, interactive=True):
             return False
@@ -348,14 +343,15 @@ def view_job(server, m):
     graph = read_graph(m)
     r = server.renderer()
     r.on_compile = _compiling(server, channel, job)
-    interpreted = _interpreted(server, r, graph)
+    interpreted = _interpreted(r, graph)
     folded = not interpreted and _folded_held(server, r, graph, m)
+    params = "interpreted" if interpreted else "constants" if folded else "block"
     try:
         pf = progressive.ProgressiveFrame(
             r, graph, int(m["width"]), int(m["height"]), camera=read_camera(m.get("camera")),
             settings=m.get("settings"), samples=int(m.get("samples", 1)),
             budget=float(m.get("budget", 0.1)), lowest=int(m.get("lowest", 16)), cost=server.costs,
-            show_every=float(m.get("show_every", SHOW_EVERY)), params="interpreted" if interpreted else "constants" if folded else "block")
+            show_every=float(m.get("show_every", SHOW_EVERY)), params=params)
     finally:
         r.on_compile = None
     prepare = time.perf_counter() - t0
@@ -493,12 +489,11 @@ class RestInterpreter:
         except interpreter.Unsupported as e:
             self._say("off", reason=str(e))
             return
-        held = s.interpreter_keys or frozenset()
+        held = r.interpreter_keys
         if held and enc.keys <= held:
             return
         want = held | enc.keys | interpreter.vocabulary()
-        r.interpreter_keys = want
-        key = r.generate(self.graph, None, "interpreted")[2]
+        key = r.generate(self.graph, None, "interpreted", interpreter_keys=want)[2]
         after = float(opts.get("after", REST_AFTER))
         while s.clock() - self.m["accepted_at"] < after:
             yield WAIT
@@ -510,12 +505,12 @@ class RestInterpreter:
             return
         answer = s.warmer.results[key]
         t0 = time.perf_counter()
+        r.interpreter_keys = want   # the variant the "interpreter" slot holds from now on
         frame = progressive.prepare_frame(r, self.graph, 1, 1, params="interpreted", slot="interpreter")
         link = time.perf_counter() - t0
         yield None
         t1 = time.perf_counter()
         progressive.warm(frame)
-        s.interpreter_keys = want
         self._say("ready", key=key, link=link, first_draw=time.perf_counter() - t1, compile=answer.get("cold"))
 
 

@@ -404,8 +404,7 @@ class _Generator:
                         expr = f"({expr}) * {scale}"
                     if scale and "field_reach" in self.refs[s.node]:
                         r = self.refs[s.node]
-                        expr = (f"(length(p{s.point}) > {r['field_reach']} ? length(p{s.point}) - {r['field_radius']} "
-                                f": {expr})")
+                        expr = beyond_field_region(f"p{s.point}", r["field_reach"], r["field_radius"], expr)
                     if material:
                         expr = f"vec4({expr}, {dv}{s.arg}.yzw)"
                     lines.append(f"{pad}{dtype} {dv}{s.out} = {expr};")
@@ -496,6 +495,12 @@ class _Generator:
 
         emit(self.program.steps, 1)
         return lines, line_nodes, f"{dv}{self.program.result}"
+
+
+def beyond_field_region(p, reach, radius, expr):
+    """A scaled distance expr where a field drives a turn (catalog.NodeType.field_region): past
+    `reach` of the origin, the distance to the ball of `radius` that holds the shape instead."""
+    return f"(length({p}) > {reach} ? length({p}) - {radius} : {expr})"
 
 
 def structural_refs(P, names):

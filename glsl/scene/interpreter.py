@@ -285,7 +285,7 @@ def opcode_text(key):
             # field's region the distance to the ball that holds the shape (codegen's)
             expr = f"({fill(t.glsl_post, p='sdfIP[o2]', d=d) if t.glsl_post else d}) * {scale}"
             if t.field_region is not None:
-                expr = f"(length(sdfIP[o2]) > {refs['field_reach']} ? length(sdfIP[o2]) - {refs['field_radius']} : {expr})"
+                expr = codegen.beyond_field_region("sdfIP[o2]", refs["field_reach"], refs["field_radius"], expr)
             texts.append(expr)
         return f"sdfID[o1] = {texts[0]};", f"sdfID[o1] = vec4({texts[1]}, sdfID[o3].yzw);"
     c = t.copies

@@ -234,6 +234,27 @@ def test_the_helper_is_stopped_while_the_render_process_draws(tmp_path, monkeypa
     assert answers == []
 
 
+def test_a_starved_helper_leaves_the_resting_view_drawing_on_unfolded(proc, tmp_path, monkeypatch):
+    """The helper never gets to its compile (held, as one starved by other work on the
+    machine): past the server's patience the view stops waiting, the helper is stopped and the
+    frame draws on to its end with the block program."""
+    monkeypatch.setenv(warm.HOLD, str(tmp_path / "never"))
+    job = view(proc, demos.load("seed_subtraction"), samples=6)
+    proc.wait_for(frame_of(job), "first picture")
+    proc.now += 0.6
+    proc.wait_for(rest_of(job, "compiling"), "the folded compile")
+    assert proc.srv.warmer.busy
+    proc.now += proc.srv.patience() - 0.6 - 1.0
+    proc.stats()  # a round through the loop: still waiting
+    assert proc.srv.warmer.busy and not [m for m in proc.messages if m.get("type") == "rest" and m["state"] == "off"]
+    proc.now += 2.0
+    off = proc.wait_for(rest_of(job, "off"), "the wait given up")
+    assert "longer than" in off["reason"]
+    last = proc.wait_for(frame_of(job, final=True), "the last picture")
+    assert last["program"] == "block" and not last["folded"]
+    assert not proc.srv.warmer.busy and proc.stats()["rest_off"] is None  # the next rest may fold
+
+
 def test_without_mesas_shader_cache_a_resting_view_keeps_the_block(proc, monkeypatch):
     monkeypatch.setenv("MESA_SHADER_CACHE_DISABLE", "true")
     job = view(proc, demos.load("seed_subtraction"))

@@ -50,6 +50,13 @@ LOG = bool(os.environ.get("SDF_RAYMARCH_LOG_TIMINGS"))
 # of scenes would each start a helper).
 INTERPRETER = os.environ.get("SDF_RAYMARCH_INTERPRETER", "1") != "0"
 SHOW_EVERY = 1.0   # seconds between pictures handed over while one pass is under way
+# How long a view waits, drawing nothing, for the helper's compile (RestFold, Upgrade): a few
+# times the last cold compile measured, never less than PATIENCE_MIN seconds. The helper runs
+# at the lowest priority, so other work on the machine can starve it (a nice-19 process beside
+# a busy nice-0 one gets about 1.5 % of a core); past this the view stops waiting rather than
+# stand still: an Upgrade compiles its program here, a RestFold draws on unfolded.
+PATIENCE_MIN = 20.0
+PATIENCE_FACTOR = 5.0
 
 
 WAIT = "wait"      # what a job yields while it cannot go on (no free segment)
@@ -151,6 +158,10 @@ class Server:
         if warm.cache_disabled():
             return "Mesa's shader cache is off (MESA_SHADER_CACHE_DISABLE)"
         return None
+
+    def patience(self):
+        """Seconds a view waits for the helper's compile (PATIENCE_MIN)."""
+        return max(PATIENCE_MIN, PATIENCE_FACTOR * self.compile_estimate)
 
     def stop_folding(self, reason):
         """Folding at rest cannot keep its promise here (no cache hit): never again in this
@@ -405,13 +416,20 @@ def view_job(server, m):
         yield from RestInterpreter(server, m, graph).run()
 
 
-def compiled_by_helper(server, key, message, stable=False):
+def compiled_by_helper(server, key, message, stable=False, patient=False):
     """A generator step: has the helper compile program `key` (warm.Warmer.request) and waits,
-    drawing nothing, until Mesa's cache holds it. Returns None then, else why not."""
+    drawing nothing, until Mesa's cache holds it. Returns None then, else why not: the
+    helper failed, the cache gave no hit, another program took the helper, or (unless
+    `patient`: nothing on screen waits for it) it took longer than the server's patience and
+    was stopped."""
     server.warmer.request(key, message, stable=stable)
+    since = server.clock()
     while key not in server.warmer.results:
         if server.warmer.key != key:
             return "another program took the compiling helper"
+        if not patient and server.clock() - since > server.patience():
+            server.warmer.cancel()
+            return f"the compiling helper took longer than {server.patience():.0f} s"
         yield WAIT
     answer = server.warmer.results[key]
     if answer.get("error") or not answer.get("cached"):
@@ -423,8 +441,13 @@ class Upgrade:
     """A view drawn with the interpreter (the tree's shape changed) switches to its own
     program: once its first picture went out, a helper compiles that program (warm.py) while
     nothing here draws, as RestFold's compile; the frame then draws on with it, the same samples
-    (ProgressiveFrame.switch), and may fold at rest later. It says where it is in "upgrade"
-    messages: "compiling", "switched" (with the times), "off" (why it stays interpreted)."""
+    (ProgressiveFrame.switch), and may fold at rest later. Where the helper cannot hand the
+    program over (it failed, Mesa's cache missed, it was starved past the server's patience)
+    the program is compiled here: the interpreter draws 13-27 times slower than the compiled
+    program on llvmpipe (bench interpreter), so a frame left to it would take minutes, and a
+    compile here holds only this process (seconds), never Blender. It says where it is in
+    "upgrade" messages: "compiling" (where="helper", or "here" with the reason), "switched"
+    (with the times and where)."""
 
     def __init__(self, server, m, pf, rest):
         self.server, self.m, self.pf, self.rest = server, m, pf, rest
@@ -441,16 +464,17 @@ class Upgrade:
         self.done = True
         key = pf.variant_key("block")
         t0 = s.clock()
+        where = "held"
         if not s.renderer().has_program(pf._args[0]):
-            reason = s.rest_fold_reason()
-            if reason is not None:
-                self._say("off", reason=reason)
-                return
-            self._say("compiling", key=key)
-            why = yield from compiled_by_helper(s, key, dict(self.m, params="block"))
+            where = "helper"
+            why = s.rest_fold_reason()
+            if why is None:
+                self._say("compiling", key=key, where=where)
+                why = yield from compiled_by_helper(s, key, dict(self.m, params="block"))
             if why:
-                self._say("off", reason=why)
-                return
+                where = "here"
+                self._say("compiling", key=key, where=where, reason=why)
+                yield None  # a job that came meanwhile goes first
         t1 = time.perf_counter()
         frame = pf.variant("block")
         link = time.perf_counter() - t1
@@ -459,7 +483,7 @@ class Upgrade:
         progressive.warm(frame)
         first_draw = time.perf_counter() - t2
         pf.switch(frame)
-        self._say("switched", key=key, link=link, first_draw=first_draw, waited=s.clock() - t0,
+        self._say("switched", key=key, where=where, link=link, first_draw=first_draw, waited=s.clock() - t0,
                   compile=s.warmer.results.get(key, {}).get("cold"))
 
 
@@ -499,7 +523,8 @@ class RestInterpreter:
             yield WAIT
         self._say("compiling", key=key, opcodes=len(want))
         why = yield from compiled_by_helper(s, key, dict(self.m, params="interpreted", width=1, height=1,
-                                                         interpreter_keys=warm.keys_text(want)), stable=True)
+                                                         interpreter_keys=warm.keys_text(want)),
+                                       stable=True, patient=True)
         if why:
             self._say("off", reason=why)
             return
@@ -581,6 +606,10 @@ class RestFold:
             while key not in s.warmer.results:
                 if s.warmer.key != key:  # another viewport's program took the helper
                     self._say("cancelled", key=key)
+                    return
+                if s.clock() - rested > s.patience():  # starved: draw on unfolded
+                    s.warmer.cancel()
+                    self._say("off", reason=f"the compiling helper took longer than {s.patience():.0f} s")
                     return
                 yield WAIT
             answer = s.warmer.results[key]

@@ -255,6 +255,42 @@ def test_a_starved_helper_leaves_the_resting_view_drawing_on_unfolded(proc, tmp_
     assert not proc.srv.warmer.busy and proc.stats()["rest_off"] is None  # the next rest may fold
 
 
+def test_the_helpers_cache_check_is_made_again_after_a_miss(monkeypatch):
+    """Mesa writes its cache from a thread of its own: a check at once after the compile can
+    miss on a loaded machine. The helper checks once more before it reports no hit."""
+    from glsl.render import renderer as renderer_mod
+
+    class NoGL:
+        interpreter_keys = None
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def clear_programs(self):
+            pass
+
+    class Frame:
+        program_key = "k"
+
+    def scripted(seconds):
+        it = iter(seconds)
+        monkeypatch.setattr(warm, "_time_warm", lambda r, m, g, c: (Frame(), next(it)))
+
+    monkeypatch.setattr(renderer_mod, "Renderer", NoGL)
+    monkeypatch.setattr(warm, "CACHE_WRITE_WAIT", 0.0)
+    m = {"graph": demos.load("seed_subtraction").dumps(), "key": "k"}
+    scripted([3.0, 2.9, 0.05])   # the first check came before the write
+    answer = warm.warm(m)
+    assert answer["cached"] and answer["check"] == 0.05
+    scripted([3.0, 2.9, 2.8])    # no cache
+    assert not warm.warm(m)["cached"]
+    scripted([3.0, 0.05])        # a hit at once: no second check
+    assert warm.warm(m)["cached"]
+
+
 def test_without_mesas_shader_cache_a_resting_view_keeps_the_block(proc, monkeypatch):
     monkeypatch.setenv("MESA_SHADER_CACHE_DISABLE", "true")
     job = view(proc, demos.load("seed_subtraction"))

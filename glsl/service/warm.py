@@ -40,6 +40,7 @@ from .messages import read_camera, read_graph
 # first, or less than HIT_SECONDS (a scene so small that it compiles in no time either way).
 HIT_FRACTION = 0.25
 HIT_SECONDS = 0.15
+CACHE_WRITE_WAIT = 1.0   # seconds before a check that missed is made again
 HOLD = "SDF_RAYMARCH_WARM_HOLD"  # tests: a file the helper waits for before it compiles
 
 
@@ -81,7 +82,17 @@ def warm(m):
             return {"error": "the helper generated another program than the render process"}
         r.clear_programs()
         _, check = _time_warm(r, m, graph, camera)
-    return {"cold": cold, "check": check, "cached": check < max(HIT_FRACTION * cold, HIT_SECONDS)}
+        if not _hit(cold, check):
+            # Mesa writes its cache from a thread of its own, so a check at once after the
+            # compile can come before the write (a miss on a loaded machine); once more later.
+            time.sleep(CACHE_WRITE_WAIT)
+            r.clear_programs()
+            _, check = _time_warm(r, m, graph, camera)
+    return {"cold": cold, "check": check, "cached": _hit(cold, check)}
+
+
+def _hit(cold, check):
+    return check < max(HIT_FRACTION * cold, HIT_SECONDS)
 
 
 def main():

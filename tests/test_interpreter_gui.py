@@ -50,6 +50,11 @@ def steps():
     g.record("status_while_compiling", module("addon.render.viewport").status_text(s))
     t_first = time.monotonic()
     g.record("converged_after", (yield from wait_for(converged, 600, 0.1)))
+    s = state()
+    g.record("notes", {k: {f: v for f, v in e.items() if f not in ("channel", "key")} for k, e in s.notes.items()})
+    g.record("last_frame", {k: v for k, v in s.frame.msg.items()
+                            if k in ("job", "program", "final", "pass", "passes", "elapsed", "stride")})
+    g.record("render_error", s.render_error)
     t_done = time.monotonic()
     s = state()
     g.record("upgrade", s.upgrade)
@@ -70,12 +75,14 @@ def test_a_shape_edit_draws_at_once_with_the_interpreter_then_its_own_shader():
     assert r.ok, r.summary()
     d = r.data
     assert d["converged_before"] and d["ready"] and d["interpreter"] == "ready", d
-    assert d["new_picture"] and d["converged_after"], d
+    why = str({k: d.get(k) for k in ("notes", "last_frame", "render_error", "first_picture_s", "upgrade")})
+    assert d["new_picture"] and d["converged_after"], why
     print(f"shape edit: first picture {d['first_picture_s']:.2f} s ({d['first']}), converged "
-          f"{d['converged_s']:.1f} s later, {d['final']}, longest main-thread gap {d['longest_gap_edit']:.3f} s "
+          f"{d['converged_s']:.1f} s later, {d['final']}, upgrade {d['notes'].get('upgrade')}, "
+          f"longest main-thread gap {d['longest_gap_edit']:.3f} s "
           f"(redraw alone {d['baseline_gap']:.3f} s); status meanwhile: {d['status_while_compiling']!r}")
     assert d["first"]["program"] == "interpreted" and d["first"]["compiled"] is False, d["first"]
-    assert d["upgrade"] == "switched" and d["final"]["program"] in ("block", "constants"), d  # folded at rest, or not yet
+    assert d["upgrade"] == "switched" and d["final"]["program"] in ("block", "constants"), why  # folded at rest, or not yet
     assert d["longest_gap_edit"] < max(0.25, 2.0 * d["baseline_gap"] + 0.1) + 1.0, d
     from sdf_nodes import demos
     graph = demos.load("city")

@@ -156,6 +156,7 @@ class ViewportState:
         self.rest = None             # the newest job's folding at rest: "compiling", "switched", ...
         self.upgrade = None          # drawn by the interpreter (a shape edit): "compiling", "switched", "off"
         self.interpreter = None      # the interpreter made ready for shape edits: "compiling", "ready", "off"
+        self.notes = {}              # the newest "rest", "upgrade" and "interpreter" messages, reasons and times with them
         self.paused = False
         self.draw_failure = None
         self.frames_shown = 0
@@ -224,6 +225,8 @@ def request_frame(state, context, depsgraph, vs, scene_camera_view=True):
     state.status = None
     state.rest = None
     state.upgrade = None
+    state.notes.pop("rest", None)
+    state.notes.pop("upgrade", None)
     svc.send({"op": "view", "channel": state.channel, "job": state.job, "graph": state.graph_key,
               "base_dir": graph.base_dir, "frame": graph.frame, "fps": graph.fps, "settings": state.settings,
               "camera": camera,
@@ -252,8 +255,10 @@ def take_events(state, accept=True):
             state.status = e.get("text")
         elif kind in ("rest", "upgrade") and e.get("job") == state.job:
             setattr(state, kind, e.get("state"))
+            state.notes[kind] = e
         elif kind == "interpreter":
             state.interpreter = e.get("state")
+            state.notes[kind] = e
         elif kind == "error" and e.get("job") == state.job:
             state.render_error = f"SDF Raymarch: {e['message']}"
             state.status = None

@@ -252,7 +252,20 @@ def test_a_starved_helper_leaves_the_resting_view_drawing_on_unfolded(proc, tmp_
     assert "longer than" in off["reason"]
     last = proc.wait_for(frame_of(job, final=True), "the last picture")
     assert last["program"] == "block" and not last["folded"]
-    assert not proc.srv.warmer.busy and proc.stats()["rest_off"] is None  # the next rest may fold
+    assert not proc.srv.warmer.busy and proc.stats()["rest_off"] is None
+    # For a while after, a resting view does not wait for a helper again (no stand-still at
+    # every rest on a machine that busy); then it tries again.
+    helpers = proc.stats()["warm_helpers"]
+    moved = view(proc, demos.load("seed_subtraction"), samples=6, camera_shift=0.5)
+    proc.wait_for(frame_of(moved), "the moved view's picture")
+    proc.now += 0.6
+    assert "too late" in proc.wait_for(rest_of(moved, "off"), "no wait")["reason"]
+    assert proc.stats()["warm_helpers"] == helpers
+    proc.now += server_mod.LATE_BACKOFF
+    again = view(proc, demos.load("seed_subtraction"), samples=6, camera_shift=1.0)
+    proc.wait_for(frame_of(again), "the next view's picture")
+    proc.now += 0.6
+    proc.wait_for(rest_of(again, "compiling"), "a folded compile again")
 
 
 def test_the_helpers_cache_check_is_made_again_after_a_miss(monkeypatch):

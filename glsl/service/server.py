@@ -57,6 +57,9 @@ SHOW_EVERY = 1.0   # seconds between pictures handed over while one pass is unde
 # stand still: an Upgrade compiles its program here, a RestFold draws on unfolded.
 PATIENCE_MIN = 20.0
 PATIENCE_FACTOR = 5.0
+# After a helper came too late, views do not wait for one for this long (seconds): on a machine
+# that busy each rest would otherwise stand still for the whole patience again.
+LATE_BACKOFF = 120.0
 
 
 WAIT = "wait"      # what a job yields while it cannot go on (no free segment)
@@ -81,6 +84,7 @@ class Server:
         self.warmer = warm.Warmer(self._post)    # the helper that compiles folded programs
         self.rest_off = None                     # why folding at rest stopped, once it did
         self.compile_estimate = COMPILE_ESTIMATE
+        self.helper_late_at = None               # when a view last gave up waiting for the helper
         # (graph text, its time key) whose folded program the renderer's "rest" slot holds: a
         # view of it moved since it rested draws folded from its first picture (view_job).
         self.folded_for = None
@@ -162,6 +166,19 @@ class Server:
     def patience(self):
         """Seconds a view waits for the helper's compile (PATIENCE_MIN)."""
         return max(PATIENCE_MIN, PATIENCE_FACTOR * self.compile_estimate)
+
+    def gave_up_on_helper(self):
+        """A view waited past the patience: the helper is stopped, and for LATE_BACKOFF
+        seconds no view waits for one (late_reason)."""
+        self.warmer.cancel()
+        self.helper_late_at = self.clock()
+        return f"the compiling helper took longer than {self.patience():.0f} s"
+
+    def late_reason(self):
+        """Why a view does not wait for the helper now (it came too late lately), or None."""
+        if self.helper_late_at is not None and self.clock() - self.helper_late_at < LATE_BACKOFF:
+            return f"the compiling helper came too late {self.clock() - self.helper_late_at:.0f} s ago"
+        return None
 
     def stop_folding(self, reason):
         """Folding at rest cannot keep its promise here (no cache hit): never again in this
@@ -428,8 +445,7 @@ def compiled_by_helper(server, key, message, stable=False, patient=False):
         if server.warmer.key != key:
             return "another program took the compiling helper"
         if not patient and server.clock() - since > server.patience():
-            server.warmer.cancel()
-            return f"the compiling helper took longer than {server.patience():.0f} s"
+            return server.gave_up_on_helper()
         yield WAIT
     answer = server.warmer.results[key]
     if answer.get("error") or not answer.get("cached"):
@@ -467,7 +483,7 @@ class Upgrade:
         where = "held"
         if not s.renderer().has_program(pf._args[0]):
             where = "helper"
-            why = s.rest_fold_reason()
+            why = s.rest_fold_reason() or s.late_reason()
             if why is None:
                 self._say("compiling", key=key, where=where)
                 why = yield from compiled_by_helper(s, key, dict(self.m, params="block"))
@@ -585,7 +601,7 @@ class RestFold:
         need = s.compile_estimate if self.min_work is None else float(self.min_work)
         if left is None or left <= need:
             return
-        reason = s.rest_fold_reason()
+        reason = s.rest_fold_reason() or s.late_reason()
         if reason is not None:
             self._say("off", reason=reason)
             return
@@ -608,8 +624,7 @@ class RestFold:
                     self._say("cancelled", key=key)
                     return
                 if s.clock() - rested > s.patience():  # starved: draw on unfolded
-                    s.warmer.cancel()
-                    self._say("off", reason=f"the compiling helper took longer than {s.patience():.0f} s")
+                    self._say("off", reason=s.gave_up_on_helper())
                     return
                 yield WAIT
             answer = s.warmer.results[key]

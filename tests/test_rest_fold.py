@@ -236,36 +236,53 @@ def test_the_helper_is_stopped_while_the_render_process_draws(tmp_path, monkeypa
 
 def test_a_starved_helper_leaves_the_resting_view_drawing_on_unfolded(proc, tmp_path, monkeypatch):
     """The helper never gets to its compile (held, as one starved by other work on the
-    machine): past the server's patience the view stops waiting, the helper is stopped and the
-    frame draws on to its end with the block program."""
+    machine): once it has run longer than the server's patience the view stops waiting, the
+    helper is stopped and the frame draws on with the block program. For a while after, a
+    resting view does not wait for a helper again; then it tries again."""
     monkeypatch.setenv(warm.HOLD, str(tmp_path / "never"))
-    job = view(proc, demos.load("seed_subtraction"), samples=6)
+    graph = demos.load("seed_subtraction")
+    job = view(proc, graph)
     proc.wait_for(frame_of(job), "first picture")
     proc.now += 0.6
     proc.wait_for(rest_of(job, "compiling"), "the folded compile")
-    assert proc.srv.warmer.busy
-    proc.now += proc.srv.patience() - 0.6 - 1.0
-    proc.stats()  # a round through the loop: still waiting
+    proc.stats()  # answered once the step that said so has begun its wait
+    proc.now += proc.srv.patience() - 1.0
+    proc.stats()
     assert proc.srv.warmer.busy and not [m for m in proc.messages if m.get("type") == "rest" and m["state"] == "off"]
     proc.now += 2.0
     off = proc.wait_for(rest_of(job, "off"), "the wait given up")
-    assert "longer than" in off["reason"]
-    last = proc.wait_for(frame_of(job, final=True), "the last picture")
-    assert last["program"] == "block" and not last["folded"]
-    assert not proc.srv.warmer.busy and proc.stats()["rest_off"] is None
-    # For a while after, a resting view does not wait for a helper again (no stand-still at
-    # every rest on a machine that busy); then it tries again.
+    assert "longer than" in off["reason"] and not proc.srv.warmer.busy
+    after = proc.wait_for(lambda m: frame_of(job)(m) and proc.index(m) > proc.index(off), "a picture after")
+    assert after["program"] == "block" and not after["folded"]
+    assert proc.stats()["rest_off"] is None
     helpers = proc.stats()["warm_helpers"]
-    moved = view(proc, demos.load("seed_subtraction"), samples=6, camera_shift=0.5)
+    moved = view(proc, graph, camera_shift=0.5)
     proc.wait_for(frame_of(moved), "the moved view's picture")
     proc.now += 0.6
     assert "too late" in proc.wait_for(rest_of(moved, "off"), "no wait")["reason"]
     assert proc.stats()["warm_helpers"] == helpers
     proc.now += server_mod.LATE_BACKOFF
-    again = view(proc, demos.load("seed_subtraction"), samples=6, camera_shift=1.0)
+    again = view(proc, graph, camera_shift=1.0)
     proc.wait_for(frame_of(again), "the next view's picture")
     proc.now += 0.6
     proc.wait_for(rest_of(again, "compiling"), "a folded compile again")
+
+
+def test_a_helper_stopped_while_another_job_draws_is_not_late():
+    """Patience counts the time the helper ran: stopped (Warmer.pause, another job draws), it
+    is not judged starved."""
+    now = [0.0]
+    w = warm.Warmer(lambda m: None, clock=lambda: now[0])
+    w._proc = type("Running", (), {"poll": lambda self: None, "send_signal": lambda self, sig: None})()
+    w._ran, w._running_since = 0.0, 0.0
+    now[0] = 5.0
+    w.pause()
+    now[0] = 500.0
+    assert w.ran() == 5.0
+    w.resume()
+    now[0] = 507.0
+    assert w.ran() == 12.0
+    w._proc = None
 
 
 def test_the_helpers_cache_check_is_made_again_after_a_miss(monkeypatch):

@@ -154,7 +154,7 @@ class ViewportState:
         self.job_started = 0.0
         self.status = None           # "Compiling shader…" from the process, for the newest job
         self.rest = None             # the newest job's folding at rest: "compiling", "switched", ...
-        self.upgrade = None          # drawn by the interpreter (a shape edit): "compiling", "switched", "off"
+        self.upgrade = None          # drawn by the interpreter (a shape edit): "compiling", "switched"
         self.interpreter = None      # the interpreter made ready for shape edits: "compiling", "ready", "off"
         self.notes = {}              # the newest "rest", "upgrade" and "interpreter" messages, reasons and times with them
         self.paused = False

@@ -81,7 +81,8 @@ class Server:
         self._renderer = None
         self.costs = {}                          # program key -> progressive.CostModel
         self.clock = time.monotonic              # what "resting" is measured by (tests replace it)
-        self.warmer = warm.Warmer(self._post)    # the helper that compiles folded programs
+        # the helper that compiles folded programs; its run time on this server's clock
+        self.warmer = warm.Warmer(self._post, clock=lambda: self.clock())
         self.rest_off = None                     # why folding at rest stopped, once it did
         self.compile_estimate = COMPILE_ESTIMATE
         self.helper_late_at = None               # when a view last gave up waiting for the helper
@@ -436,21 +437,30 @@ def view_job(server, m):
 def compiled_by_helper(server, key, message, stable=False, patient=False):
     """A generator step: has the helper compile program `key` (warm.Warmer.request) and waits,
     drawing nothing, until Mesa's cache holds it. Returns None then, else why not: the
-    helper failed, the cache gave no hit, another program took the helper, or (unless
-    `patient`: nothing on screen waits for it) it took longer than the server's patience and
-    was stopped."""
-    server.warmer.request(key, message, stable=stable)
-    since = server.clock()
+    helper could not start or failed, another program took it, or (unless `patient`: nothing
+    on screen waits for it) it ran longer than the server's patience and was stopped; a cache
+    miss stops folding for the process, as RestFold's does."""
+    try:
+        server.warmer.request(key, message, stable=stable)
+    except OSError as e:
+        return f"the compiling helper could not start: {e}"
     while key not in server.warmer.results:
         if server.warmer.key != key:
             return "another program took the compiling helper"
-        if not patient and server.clock() - since > server.patience():
+        if not patient and server.warmer.ran() > server.patience():
             return server.gave_up_on_helper()
         yield WAIT
     answer = server.warmer.results[key]
-    if answer.get("error") or not answer.get("cached"):
-        return answer.get("error") or "Mesa's shader cache gave no hit"
+    if answer.get("error"):
+        return answer["error"]
+    if not answer.get("cached"):
+        server.stop_folding(no_hit(answer))
+        return server.rest_off
     return None
+
+
+def no_hit(answer):
+    return f"Mesa's shader cache gave no hit (compile {answer['cold']:.2f} s, again {answer['check']:.2f} s)"
 
 
 class Upgrade:
@@ -521,7 +531,7 @@ class RestInterpreter:
     def run(self):
         s = self.server
         opts = self.m.get("rest") or {}
-        if not opts.get("interpreter", INTERPRETER) or s.rest_fold_reason() is not None:
+        if not opts.get("interpreter", INTERPRETER) or (s.rest_fold_reason() or s.late_reason()) is not None:
             return
         r = s.renderer()
         try:
@@ -601,7 +611,7 @@ class RestFold:
         need = s.compile_estimate if self.min_work is None else float(self.min_work)
         if left is None or left <= need:
             return
-        reason = s.rest_fold_reason() or s.late_reason()
+        reason = s.rest_fold_reason()
         if reason is not None:
             self._say("off", reason=reason)
             return
@@ -612,6 +622,10 @@ class RestFold:
         # running mean, another variant for llvmpipe): through the helper all the same, so
         # the first draw's variant comes from the cache.
         if not s.renderer().slot_holds("rest", key):
+            reason = s.late_reason()
+            if reason is not None:
+                self._say("off", reason=reason)
+                return
             try:
                 s.warmer.request(key, self.m)
             except OSError as e:
@@ -623,7 +637,7 @@ class RestFold:
                 if s.warmer.key != key:  # another viewport's program took the helper
                     self._say("cancelled", key=key)
                     return
-                if s.clock() - rested > s.patience():  # starved: draw on unfolded
+                if s.warmer.ran() > s.patience():  # starved: draw on unfolded
                     self._say("off", reason=s.gave_up_on_helper())
                     return
                 yield WAIT
@@ -632,8 +646,7 @@ class RestFold:
                 self._say("off", reason=answer["error"])
                 return
             if not answer.get("cached"):
-                s.stop_folding(f"Mesa's shader cache gave no hit (compile {answer['cold']:.2f} s, "
-                               f"again {answer['check']:.2f} s)")
+                s.stop_folding(no_hit(answer))
                 self._say("off", reason=s.rest_off)
                 return
         t0 = time.perf_counter()

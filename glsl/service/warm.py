@@ -142,8 +142,11 @@ class Warmer:
 
     KEEP = 8   # answers kept, by key
 
-    def __init__(self, post):
+    def __init__(self, post, clock=time.monotonic):
         self._post = post
+        self._clock = clock
+        self._ran = 0.0          # seconds the helper ran (not stopped) before _running_since
+        self._running_since = None
         self._proc = None
         self.key = None          # the program the helper compiles (or did; None once killed)
         self.graph = None        # the graph text it compiles it for
@@ -172,6 +175,7 @@ class Warmer:
                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE)
         self._proc, self.key, self.graph = proc, key, message.get("graph")
         self.paused = False
+        self._ran, self._running_since = 0.0, self._clock()
         self.started += 1
         job = {k: message.get(k) for k in ("graph", "base_dir", "settings", "camera", "width", "height",
                                            "params", "interpreter_keys")}
@@ -216,6 +220,13 @@ class Warmer:
             self.cancel()
             self.cancelled += 1
 
+    def ran(self):
+        """Seconds the current helper has run, its stops left out: what a view's patience
+        with it is measured by (a helper stopped because another job draws is not late)."""
+        if self._running_since is None:
+            return self._ran
+        return self._ran + self._clock() - self._running_since
+
     def pause(self):
         """Stop the helper while the render process draws (a moved view's frame, another
         channel's job): its compile, even at the lowest priority, can take the cores from the
@@ -226,12 +237,14 @@ class Warmer:
         if not self.paused and self.busy and hasattr(signal, "SIGSTOP"):
             self._proc.send_signal(signal.SIGSTOP)
             self.paused = True
+            self._ran, self._running_since = self.ran(), None
 
     def resume(self):
         if self.paused:
             self.paused = False
             if self.busy:
                 self._proc.send_signal(signal.SIGCONT)
+                self._running_since = self._clock()
 
     def cancel(self):
         proc, self._proc = self._proc, None

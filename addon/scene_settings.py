@@ -10,6 +10,7 @@ import warnings
 import bpy
 from mathutils import Vector
 
+from ..glsl.render import progressive
 from ..sdf_nodes.settings import CAMERA_PARAMS, RENDER_PARAMS
 from . import ids
 from .node_tree import properties
@@ -63,11 +64,12 @@ def viewport_properties():
         "viewport_samples": bpy.props.IntProperty(
             name="Viewport Samples", default=4, min=1, max=64,
             description="Anti-aliasing samples the viewport refines to at rest (F12 uses Samples)"),
+        # Items in STRIDES' order, finest first: a file stores the item's index, so a coarser
+        # one is only ever added at the end.
         "viewport_lowest": bpy.props.EnumProperty(
-            name="Lowest Resolution", default="16",
-            items=[("1", "1/1", "Always full resolution"), ("2", "1/2", "Down to half resolution"),
-                   ("4", "1/4", "Down to a quarter"), ("8", "1/8", "Down to an eighth"),
-                   ("16", "1/16", "Down to a sixteenth")],
+            name="Lowest Resolution", default=str(progressive.LOWEST),
+            items=[(str(n), f"1/{n}", "Always full resolution" if n == 1 else f"Down to 1/{n} of the resolution")
+                   for n in progressive.STRIDES],
             description="The coarsest picture the viewport shows first when a scene is slow"),
         "viewport_pause": bpy.props.BoolProperty(
             name="Pause", default=False,

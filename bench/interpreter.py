@@ -52,7 +52,7 @@ def run(renderer, graph=None, edit_size=EDIT_SIZE, frame_size=FRAME_SIZE, repeat
 
         def first_picture(params):
             # the viewport's: a progressive frame's first pass, at its coarsest lattice
-            pf = progressive.ProgressiveFrame(renderer, edited, w, h, budget=0.1, lowest=16, params=params)
+            pf = progressive.ProgressiveFrame(renderer, edited, w, h, budget=0.1, lowest=progressive.LOWEST, params=params)
             try:
                 for pic in pf.steps():
                     if pic is not None:

@@ -12,7 +12,7 @@ from sdf_nodes import demos
 
 
 @pytest.mark.parametrize("size", [(1, 1), (7, 5), (64, 36), (97, 61), (130, 17)])
-@pytest.mark.parametrize("first", [1, 2, 4, 8, 16])
+@pytest.mark.parametrize("first", pg.STRIDES)
 def test_the_lattice_passes_draw_every_pixel_and_redraw_little(size, first):
     w, h = size
     seen = {}
@@ -41,7 +41,7 @@ def test_the_lattice_passes_draw_every_pixel_and_redraw_little(size, first):
     kinds = [p.kind for p in passes]
     assert kinds.count("sample") == 2 and kinds[-1] == "sample"
     assert [p.stride for p in passes if p.kind == "lattice"] == pg.levels(first)
-    assert pg.levels(16) == [16, 4, 1] and pg.levels(8) == [8, 2, 1] and pg.levels(1) == [1]
+    assert pg.levels(32) == [32, 8, 2, 1] and pg.levels(16) == [16, 4, 1] and pg.levels(8) == [8, 2, 1] and pg.levels(1) == [1]
 
 
 def test_the_canvas_scatters_and_gathers_lattices():
@@ -111,7 +111,8 @@ def test_upscale_repeats_every_pixel_in_a_block():
 
 def test_the_cost_model_fits_the_first_pass_and_the_regions_to_the_budget():
     m = pg.CostModel()
-    assert m.first_stride(1000, 700, 0.1, lowest=16) == 16   # nothing measured yet
+    assert m.first_stride(1000, 700, 0.1) == pg.LOWEST == 32  # nothing measured yet
+    assert m.first_stride(1000, 700, 0.1, lowest=16) == 16
     assert m.first_stride(1000, 700, 0.1, lowest=4) == 4
     assert m.tile(1000, 700, 0.1)[0] * m.tile(1000, 700, 0.1)[1] <= 1024  # a small first draw
     m.observe(0.002 + 1e-6 * 10000, 10000)                   # 1 us per pixel
@@ -129,7 +130,8 @@ def test_the_cost_model_fits_the_first_pass_and_the_regions_to_the_budget():
     for _ in range(3):
         m.observe(0.002 + 1e-4 * 1000, 1000)
     assert m.per_pixel > 0.75e-4
-    assert m.first_stride(1000, 700, 0.1) == 16
+    assert m.first_stride(1000, 700, 0.1) == 32               # a 16th too dear: a 32nd
+    assert m.first_stride(1000, 700, 0.1, lowest=16) == 16    # the viewport's Lowest Resolution
     tw, th = m.tile(1000, 700, 0.1)
     # Too dear for a strip: equal parts of one, whole llvmpipe bins wide.
     assert th == pg.BLOCK and tw % pg.BIN == 0 and tw * th * m.per_pixel <= pg.TILE_FRACTION * 0.1 + pg.BIN * 4 * m.per_pixel

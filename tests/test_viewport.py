@@ -612,7 +612,9 @@ def test_moving_the_view_while_it_refines_shows_the_newest_view_and_grows_nothin
                 across += 1
                 across_diff += differs
     assert inside_diff < 0.01 * inside, (inside_diff, inside)   # flat inside a block
-    assert across_diff > 0.1 * across, (across_diff, across)     # and a picture, not a flat colour
+    # and a picture, not a flat colour: blocks differ from their neighbours (less often the
+    # larger they are: at 1/32 of the resolution about 7 % of the building's block edges)
+    assert across_diff > 0.03 * across, (s, across_diff, across)
 
 
 QUIT = HELPERS + r'''

@@ -25,6 +25,7 @@ import gpu
 from gpu_extras.batch import batch_for_shader
 
 from ...glsl.render import camera as camera_mod
+from ...glsl.render import progressive
 from ...sdf_nodes import SceneError, fields
 from . import scene_camera, service
 
@@ -182,7 +183,7 @@ class ViewportState:
 def viewport_settings(scene):
     s = getattr(scene, "sdf_raymarch", None)
     if s is None:
-        return {"budget": 0.1, "samples": 4, "lowest": 16, "pause": False}
+        return {"budget": 0.1, "samples": 4, "lowest": progressive.LOWEST, "pause": False}
     return {"budget": max(1, s.viewport_budget) / 1000.0, "samples": s.viewport_samples,
             "lowest": int(s.viewport_lowest), "pause": s.viewport_pause}
 

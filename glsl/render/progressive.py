@@ -2,9 +2,10 @@
 
 A frame of W x H pixels is drawn as a sequence of passes:
 
-- the first pass draws the lattice of every S-th pixel (S = 1, 2, 4, 8 or 16: the largest
+- the first pass draws the lattice of every S-th pixel (S = 1, 2, 4, 8, 16 or 32: the largest
   resolution whose cost fits the time budget, CostModel.first_stride);
-- then levels of finer lattices, each a quarter of the stride before (16, 4, 1; 8, 2, 1), down
+- then levels of finer lattices, each a quarter of the stride before (32, 8, 2, 1; 16, 4, 1;
+  8, 2, 1), down
   to every pixel. A level one octave below the last (2 to 1) draws only the pixels that are
   new: the rows between the coarse rows, then the columns between the coarse columns. A level
   two octaves below draws its whole lattice again, the sixteenth it shares with the level
@@ -33,7 +34,13 @@ import time
 from array import array
 from dataclasses import dataclass, field
 
-STRIDES = (1, 2, 4, 8, 16)
+STRIDES = (1, 2, 4, 8, 16, 32)
+# The coarsest first picture unless the viewport asks otherwise (its Lowest Resolution): a
+# scene whose cost is not known yet starts there, and a slow one goes there to keep its first
+# picture within the budget. On llvmpipe the city's lattice of every 16th pixel at 1057 x 692
+# takes 0.14 s compiled and 0.66 s drawn by the interpreter after a shape edit (a real window);
+# a 32nd has a quarter of the pixels.
+LOWEST = 32
 TILE_FRACTION = 0.7      # one draw is estimated at this fraction of the budget
 DRAW_OVERHEAD = 0.002    # seconds a draw costs beyond its pixels (llvmpipe: about 1.8 ms)
 MAX_TILE = 1024          # the tallest region
@@ -124,7 +131,7 @@ class CostModel:
         else:
             self.costs[key] = 0.8 * old + 0.2 * c
 
-    def first_stride(self, width, height, budget, lowest=16):
+    def first_stride(self, width, height, budget, lowest=LOWEST):
         """The smallest stride (highest resolution) whose first pass fits the budget; the
         lowest resolution when the scene's cost is not known yet."""
         lowest = max(s for s in STRIDES if s <= max(1, lowest))
@@ -262,7 +269,7 @@ class ProgressiveFrame:
     of them by program (Frame.program_key), so another scene never inherits this one's."""
 
     def __init__(self, renderer, graph, width, height, camera=None, settings=None, root=None,
-                 samples=1, budget=0.1, lowest=16, cost=None, show_every=1.0, params="block"):
+                 samples=1, budget=0.1, lowest=LOWEST, cost=None, show_every=1.0, params="block"):
         self.renderer = renderer
         self.width, self.height = width, height
         self.samples = max(1, int(samples))

@@ -379,7 +379,7 @@ def view_job(server, m):
         pf = progressive.ProgressiveFrame(
             r, graph, int(m["width"]), int(m["height"]), camera=read_camera(m.get("camera")),
             settings=m.get("settings"), samples=int(m.get("samples", 1)),
-            budget=float(m.get("budget", 0.1)), lowest=int(m.get("lowest", 16)), cost=server.costs,
+            budget=float(m.get("budget", 0.1)), lowest=int(m.get("lowest", progressive.LOWEST)), cost=server.costs,
             show_every=float(m.get("show_every", SHOW_EVERY)), params=params)
     finally:
         r.on_compile = None

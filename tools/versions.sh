@@ -3,6 +3,7 @@
 #
 #   tools/versions.sh ensure VERSION...   create (or reuse) the environments
 #   tools/versions.sh suites VERSION...   ensure, then the suite in each: pytest -m "not gui and not versions"
+#                                         (-m blender alone where only bpy differs from the pinned .venv)
 #   tools/versions.sh test VERSION...     suites, then once the cross-version tests (-m versions)
 #   tools/versions.sh python VERSION      print the environment's python (after ensure)
 #
@@ -78,11 +79,35 @@ run_suite() {  # run_suite VERSION [pytest args...]
   return $rc
 }
 
+# Whether environment VERSION differs from the pinned .venv only in bpy: the same Python
+# (major.minor) and every other package at the version requirements.txt pins. There the tests
+# that never import bpy (not marked `blender`) would run on the very stack the pinned suite ran
+# them on, so only the bpy tests run (bpy 4.2 LTS: about 290 of 2000).
+only_bpy_differs() {
+  local v=$1 req pyver pinned
+  [ "$v" != 5.0 ] || return 1
+  req=$(reqs "$v")
+  pyver=$(sed -n 's/^# python: *\([0-9.]*\).*/\1/p' "$req" | head -1)
+  pinned=$(.venv/bin/python -c 'import sys; print("%d.%d" % sys.version_info[:2])')
+  [ "$pyver" = "$pinned" ] || return 1
+  local line
+  while read -r line; do
+    grep -qxF "$line" requirements.txt || return 1
+  done < <(grep -v '^#' "$req" | grep -v '^bpy==' | sed 's/[[:space:]]*$//' | grep -v '^$')
+}
+
 suites() {
   local v
   FAILED=()
   for v in "$@"; do ensure "$v"; done
-  for v in "$@"; do run_suite "$v" -m "not gui and not versions" || FAILED+=("$v"); done
+  for v in "$@"; do
+    if only_bpy_differs "$v"; then
+      echo "versions: bpy $v runs on the pinned suite's Python and packages but bpy: its bpy tests only (-m blender)"
+      run_suite "$v" -m "blender and not gui and not versions" || FAILED+=("$v")
+    else
+      run_suite "$v" -m "not gui and not versions" || FAILED+=("$v")
+    fi
+  done
 }
 
 report() {

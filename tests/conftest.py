@@ -55,3 +55,27 @@ def renderer():
         pytest.skip(str(e))
     yield r
     r.release()
+
+
+# bpy before 5.0, run as a module in the test process, may crash when the process ends (status
+# 139: Blender's static destructors free Python objects after the interpreter is gone), after
+# every test passed and the summary is printed. The add-on's own exit is tested in
+# tests/test_exit.py, in processes of their own, as a script runs it; what the test process
+# itself keeps alive (fixtures, test modules' bpy data) is not the add-on's exit. So this
+# process ends with pytest's status and without Blender's teardown: measured on bpy 4.2 with
+# single files of tests/test_addon_*.py (4 of 14 ended with 139; the whole suite with 0).
+_EXIT = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT["status"] = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    bpy = sys.modules.get("bpy")
+    if bpy is None or "status" not in _EXIT or tuple(bpy.app.version) >= (5, 0, 0):
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(_EXIT["status"])

@@ -435,18 +435,37 @@ def view_job(server, m):
 
 
 def compiled_by_helper(server, key, message, stable=False, patient=False):
-    """A generator step: has the helper compile program `key` (warm.Warmer.request) and waits,
-    drawing nothing, until Mesa's cache holds it. Returns None then, else why not: the
-    helper could not start or failed, another program took it, or (unless `patient`: nothing
-    on screen waits for it) it ran longer than the server's patience and was stopped; a cache
-    miss stops folding for the process, as RestFold's does."""
+    """A generator step: has the helper compile program `key` and waits for Mesa's cache to
+    hold it (ask_helper, then helper_answer). Returns None then, else why not."""
+    why = ask_helper(server, key, message, stable)
+    if why is None:
+        why = yield from helper_answer(server, key, patient)
+    return why
+
+
+def ask_helper(server, key, message, stable=False):
+    """Has the helper compile program `key` for a view message (warm.Warmer.request). Returns
+    None, or why it could not start (folding stops for the process then)."""
     try:
         server.warmer.request(key, message, stable=stable)
     except OSError as e:
-        return f"the compiling helper could not start: {e}"
+        server.stop_folding(f"the compiling helper could not start: {e}")
+        return server.rest_off
+    return None
+
+
+TAKEN = "another program took the compiling helper"
+
+
+def helper_answer(server, key, patient=False):
+    """A generator step: waits, drawing nothing, until Mesa's cache holds program `key`, which
+    the helper was asked for. Returns None then, else why not: the helper failed, another
+    program took it (TAKEN), the cache gave no hit (folding stops for the process), or, unless
+    `patient` (nothing on screen waits for it), it ran longer than the server's patience and
+    was stopped."""
     while key not in server.warmer.results:
         if server.warmer.key != key:
-            return "another program took the compiling helper"
+            return TAKEN
         if not patient and server.warmer.ran() > server.patience():
             return server.gave_up_on_helper()
         yield WAIT
@@ -622,32 +641,17 @@ class RestFold:
         # running mean, another variant for llvmpipe): through the helper all the same, so
         # the first draw's variant comes from the cache.
         if not s.renderer().slot_holds("rest", key):
-            reason = s.late_reason()
-            if reason is not None:
-                self._say("off", reason=reason)
-                return
-            try:
-                s.warmer.request(key, self.m)
-            except OSError as e:
-                s.stop_folding(f"the compiling helper could not start: {e}")
-                self._say("off", reason=s.rest_off)
+            why = s.late_reason() or ask_helper(s, key, self.m)
+            if why is not None:
+                self._say("off", reason=why)
                 return
             self._say("compiling", key=key, remaining=left)
-            while key not in s.warmer.results:
-                if s.warmer.key != key:  # another viewport's program took the helper
-                    self._say("cancelled", key=key)
-                    return
-                if s.warmer.ran() > s.patience():  # starved: draw on unfolded
-                    self._say("off", reason=s.gave_up_on_helper())
-                    return
-                yield WAIT
-            answer = s.warmer.results[key]
-            if answer.get("error"):  # this scene's folded program: not tried again
-                self._say("off", reason=answer["error"])
+            why = yield from helper_answer(s, key)
+            if why == TAKEN:  # another viewport's program took the helper
+                self._say("cancelled", key=key)
                 return
-            if not answer.get("cached"):
-                s.stop_folding(no_hit(answer))
-                self._say("off", reason=s.rest_off)
+            if why is not None:  # failed, no cache hit, or starved: draws on unfolded
+                self._say("off", reason=why)
                 return
         t0 = time.perf_counter()
         frame = pf.variant("constants", slot="rest")

@@ -17,6 +17,8 @@ cd "$(dirname "$0")/.."
 CACHE=.venv-versions
 
 reqs() { echo "tools/versions/bpy-$1.txt"; }
+# The Python X.Y an environment's requirements file names on its first line (`# python: 3.11`).
+wants_python() { sed -n 's/^# python: *\([0-9.]*\).*/\1/p' "$(reqs "$1")" | head -1; }
 venv() { if [ "$1" = 5.0 ]; then echo .venv; else echo "$CACHE/bpy-$1"; fi; }
 
 # A CPython X.Y that really runs: on PATH, or a pyenv build (pyenv's shims answer for versions
@@ -50,7 +52,7 @@ ensure() {
     return 0
   fi
   local pyver
-  pyver=$(sed -n 's/^# python: *\([0-9.]*\).*/\1/p' "$req" | head -1)
+  pyver=$(wants_python "$v")
   if ! py=$(find_python "$pyver"); then
     echo "versions: bpy $v needs Python $pyver and this machine has none" \
          "(on PATH as python$pyver, or a pyenv build under ~/.pyenv/versions)" >&2
@@ -84,16 +86,13 @@ run_suite() {  # run_suite VERSION [pytest args...]
 # that never import bpy (not marked `blender`) would run on the very stack the pinned suite ran
 # them on, so only the bpy tests run (bpy 4.2 LTS: about 290 of 2000).
 only_bpy_differs() {
-  local v=$1 req pyver pinned
+  local v=$1 pinned line
   [ "$v" != 5.0 ] || return 1
-  req=$(reqs "$v")
-  pyver=$(sed -n 's/^# python: *\([0-9.]*\).*/\1/p' "$req" | head -1)
   pinned=$(.venv/bin/python -c 'import sys; print("%d.%d" % sys.version_info[:2])')
-  [ "$pyver" = "$pinned" ] || return 1
-  local line
+  [ "$(wants_python "$v")" = "$pinned" ] || return 1
   while read -r line; do
     grep -qxF "$line" requirements.txt || return 1
-  done < <(grep -v '^#' "$req" | grep -v '^bpy==' | sed 's/[[:space:]]*$//' | grep -v '^$')
+  done < <(grep -v '^#' "$(reqs "$v")" | grep -v '^bpy==' | sed 's/[[:space:]]*$//' | grep -v '^$')
 }
 
 suites() {

@@ -5,9 +5,9 @@ A frame of W x H pixels is drawn as a sequence of passes:
 - the first pass draws the lattice of every S-th pixel (S = 1, 2, 4, 8, 16 or 32: the largest
   resolution whose cost fits the time budget, CostModel.first_stride);
 - then levels of finer lattices, each a quarter of the stride before (32, 8, 2, 1; 16, 4, 1;
-  8, 2, 1), down
-  to every pixel. A level one octave below the last (2 to 1) draws only the pixels that are
-  new: the rows between the coarse rows, then the columns between the coarse columns. A level
+  8, 2, 1), down to every pixel. A level one octave below the last (2 to 1) draws only the
+  pixels that are new: the rows between the coarse rows, then the columns between the coarse
+  columns. A level
   two octaves below draws its whole lattice again, the sixteenth it shares with the level
   before included: rays s pixels apart share little work in a GPU's pixel block, so a coarse
   lattice costs more per pixel than a fine one (the city on llvmpipe: stride 4 about 35 %

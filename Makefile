@@ -30,13 +30,13 @@ lint: setup  ## ruff (pyproject.toml says which checks) over the whole checkout
 # cannot run them says so and goes on (unless CI is set, see tests/gui_harness.py).
 # The version environments come first: the pinned suite's cross-version tests (marker
 # `versions`) open files of one Blender in another.
-test: setup lint  ## run every test: lint, the suite on the pinned, oldest and newest bpy, then test-gui
+test: setup lint  ## run every test: lint, the suite on the pinned and newest bpy, the bpy tests on the oldest, then test-gui
 	@bash tools/versions.sh ensure $(TEST_VERSIONS)
 	$(PY) -m pytest -q -m "not gui"
 	@bash tools/versions.sh suites $(TEST_VERSIONS)
 	@$(MAKE) --no-print-directory test-gui
 
-test-versions: setup  ## the non-GUI suite on bpy 4.2 LTS, 4.5 LTS, 5.0 and 5.3 (cached envs)
+test-versions: setup  ## the non-GUI suite on bpy 5.0 and 5.3, its bpy tests on 4.2 LTS and 4.5 LTS (cached envs)
 	@bash tools/versions.sh test $(VERSIONS)
 
 # chroot.sh runs first, outside pytest, so its one-time builds (about 1.5 and 3 minutes) show

@@ -148,7 +148,18 @@ primitive(
 # --- plane --------------------------------------------------------------------------------------
 
 def _plane_bounds(P, _):
-    return ((-UNBOUNDED,) * 3, (UNBOUNDED,) * 3)
+    """A plane whose normal is an axis bounds that axis on one side (the ground, z <= offset);
+    any other is unbounded every way."""
+    lo, hi = [-UNBOUNDED] * 3, [UNBOUNDED] * 3
+    n = P.unit_normal
+    axes = [i for i in range(3) if n[i] != 0.0]
+    if len(axes) == 1:
+        i = axes[0]
+        if n[i] > 0.0:
+            hi[i] = P.offset
+        else:
+            lo[i] = -P.offset
+    return tuple(lo), tuple(hi)
 
 
 primitive(

@@ -406,12 +406,12 @@ class Graph:
         root = self.output if root is None else root
         return self.node_bounds(root)[root]
 
-    def focus_bounds(self, root=None):
+    def focus_bounds(self, root=None, boxes=None):
         """What a camera should frame: the bounds of the output where they are finite, else
         the hull of the finite parts below it (a shape on an infinite ground plane frames the
-        shape). None when nothing is finite."""
+        shape). None when nothing is finite. boxes: node_bounds(root), where already made."""
         root = self.output if root is None else root
-        boxes = self.node_bounds(root)
+        boxes = boxes or self.node_bounds(root)
         found, stack, seen = [], [root], set()
         while stack:
             n = stack.pop()
@@ -427,6 +427,51 @@ class Graph:
             return None
         return (tuple(min(b[0][i] for b in found) for i in range(3)),
                 tuple(max(b[1][i] for b in found) for i in range(3)))
+
+
+    def occluders(self, root=None, most=4, boxes=None):
+        """At most `most` axis-aligned boxes (lo, hi, scale) that hold every surface of the
+        output between them, infinite where a part is unbounded: the output's own box, with the
+        Unions at the top of the tree split into their inputs' boxes while the count allows (the
+        city: its repeated blocks, a slab up to the tallest roof, and the ground, a half-space).
+        The boxes of a Union's inputs are inside its own, so each split can only tighten what a
+        ray learns from them: the sphere tracer stops a ray that moves away from every box
+        (glsl/render/raymarch.glsl, clearance). scale: what the distance of the box's part
+        may be multiplied by beneath it, the least product of step factors (a field's 1 / L,
+        fields.step_factor) along a path below: outside its box the part's distance is at least
+        scale times the box's, which is what a shadow feeler's penumbra reads there. boxes:
+        node_bounds(root), where already made."""
+        root = self.output if root is None else root
+        boxes = boxes or self.node_bounds(root)
+        analysis = self.fields()
+        scales = {}
+        for n in self.reachable(root):  # children before parents
+            below = [scales[c] for c in self.children(n)]
+            f = analysis.step_factor(n)
+            scales[n] = (1.0 if f is None else f) * min(below, default=1.0)
+
+        def size(n):  # the widest box first: unbounded axes, then volume
+            lo, hi = boxes[n]
+            spans = [b - a for a, b in zip(lo, hi)]
+            finite = [x for x in spans if math.isfinite(x)]
+            return (3 - len(finite), math.prod(finite))
+
+        items = [root]
+        while True:
+            split = [n for n in items if self.nodes[n].type == "union"
+                     and len(items) - 1 + len(set(self.children(n)) - set(items)) <= most]
+            if not split:
+                break
+            n = max(split, key=size)
+            items.remove(n)
+            items.extend(c for c in dict.fromkeys(self.children(n)) if c not in items)
+        found = [(*boxes[n], scales[n]) for n in items]
+
+        def within(a, b):
+            return all(b[0][i] <= a[0][i] and a[1][i] <= b[1][i] for i in range(3)) and b[2] <= a[2]
+        # A box inside another, scaled no less, adds nothing: it is never the nearer.
+        return [a for k, a in enumerate(found)
+                if not any(within(a, b) and (a != b or j < k) for j, b in enumerate(found) if j != k)]
 
 
 def dumps_json(value, indent=0):

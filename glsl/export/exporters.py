@@ -81,7 +81,8 @@ MAP_FORMATS = {"heights": ("R32F", 1), "cones": ("RG32F", 2), "reach": ("RGBA32F
 LOOP_COUNTS = ("uMaxSteps", "uAoSamples", "uSamples")
 SHADERTOY_LOOP_GUARD = "min(iFrame, 0)"
 
-_DECL = re.compile(r"^uniform\s+(int|float|vec2|vec3|mat3|mat4)\s+(\w+)\s*;(.*)$", re.M)
+# `uniform TYPE NAME;` or `uniform TYPE NAME[SIZE];` (SIZE a number or a #define), and the rest of the line
+_DECL = re.compile(r"^uniform\s+(int|float|vec2|vec3|mat3|mat4)\s+(\w+)\s*(\[\w+\])?\s*;(.*)$", re.M)
 _SAMPLER = re.compile(r"^uniform\s+sampler2D\s+(\w+)\s*;[^\n]*\n?", re.M)
 
 
@@ -217,18 +218,34 @@ def glsl_literal(glsl_type, value):
 
 
 def _declarations(text):
-    return [(m.group(2), m.group(1)) for m in _DECL.finditer(text)]
+    """(name, type, whether it is an array) of every uniform declaration of text."""
+    return [(m.group(2), m.group(1), bool(m.group(3))) for m in _DECL.finditer(text)]
+
+
+def _literal(glsl_type, value, is_array):
+    """glsl_literal, or for an array (value: one value per element) its constructor."""
+    if not is_array:
+        return glsl_literal(glsl_type, value)
+    return f"{glsl_type}[{len(value)}]({', '.join(glsl_literal(glsl_type, v) for v in value)})"
+
+
+def _flat(value, is_array):
+    """A uniform's value as the flat list of numbers WebGL's uniform*v calls take."""
+    items = value if is_array else [value]
+    return [x for v in items for x in (v if isinstance(v, (tuple, list)) else [v])]
 
 
 def _fold(text, values, loop_guard=None):
-    """Every `uniform TYPE NAME;` line of text as `const TYPE NAME = value;` (comments kept).
-    Names in LOOP_COUNTS become `#define NAME (value + loop_guard)` instead when a guard is
-    given: an expression the compiler cannot fold, so it keeps the loops they bound as loops."""
+    """Every `uniform TYPE NAME;` line of text as `const TYPE NAME = value;` (comments kept;
+    an array's as `const TYPE NAME[n] = TYPE[n](...);`). Names in LOOP_COUNTS become
+    `#define NAME (value + loop_guard)` instead when a guard is given: an expression the
+    compiler cannot fold, so it keeps the loops they bound as loops."""
     def sub(m):
-        gtype, name, rest = m.group(1), m.group(2), m.group(3)
+        gtype, name, is_array, rest = m.group(1), m.group(2), bool(m.group(3)), m.group(4)
         if loop_guard and name in LOOP_COUNTS:
             return f"#define {name} ({glsl_literal(gtype, values[name])} + {loop_guard}){rest}"
-        return f"const {gtype} {name} = {glsl_literal(gtype, values[name])};{rest}"
+        size = f"[{len(values[name])}]" if is_array else ""
+        return f"const {gtype} {name}{size} = {_literal(gtype, values[name], is_array)};{rest}"
     return _DECL.sub(sub, text)
 
 
@@ -664,8 +681,9 @@ def webgl_program(graph, params="uniforms", root=None, width=None, height=None):
     settings = renderer_mod.settings_source()
     cam = library.read("export/camera.glsl")
     head.append("// Settings and camera uniforms, with the scene's values:")
-    for name, gtype in _declarations(settings + cam):
-        head.append(f"//   {gtype} {name} = {glsl_literal(gtype, values[name])};")
+    for name, gtype, is_array in _declarations(settings + cam):
+        size = f"[{len(values[name])}]" if is_array else ""
+        head.append(f"//   {gtype} {name}{size} = {_literal(gtype, values[name], is_array)};")
     source = compiled.source
     grid_uniforms = {slots[role].name: value for _, grid, slots, _ in grids for role, value in grid.uniforms().items()}
     if params == "constants":
@@ -678,9 +696,8 @@ def webgl_program(graph, params="uniforms", root=None, width=None, height=None):
     if params == "uniforms":
         table += [(h.slots["hf"].name, "vec4", list(h.info)) for h in hfs]
         table += [(name, "vec4", [float(x) for x in value]) for name, value in grid_uniforms.items()]
-    for name, gtype in _declarations(settings + cam):
-        v = values[name]
-        table.append((name, gtype, list(v) if isinstance(v, tuple) else [v]))
+    for name, gtype, is_array in _declarations(settings + cam):
+        table.append((name, gtype, _flat(values[name], is_array)))
     return source, table, (compiled, hfs)
 
 

@@ -34,6 +34,42 @@ float hitEpsilon(float t) {
     return max(eps, t * 1e-6);
 }
 
+// A line above hitEpsilon: hitEpsilon(t) <= near + slope t for every t >= 0, as (near, slope).
+vec2 hitEpsilonLine() {
+    bool relative = uEpsilonRelative != 0;
+    float near = relative ? uEpsilon * (1e-3 + max(-rayEpsilonOrigin, 0.0)) : uEpsilon;
+    return vec2(near, (relative ? uEpsilon : 0.0) + 1e-6);
+}
+
+// Whether a ray, at t along dir from o, can still come near the scene, from the boxes that
+// hold its surfaces (uOccluderLo/Hi). Outside a box the distance f to it is convex along
+// the ray (the distance to a convex set is), so past t it never falls below the tangent
+// f + g (t' - t), g its slope now: a ray moving away from the box (g >= 0) gets no nearer,
+// and at every t' >= t it stays at least t' min(f / t, g) away. What map() reports for the
+// box's part is at least uOccluderScale times that (a field's step factor shortens it), so
+// it bounds the penumbra ratio map() / t' a shadow feeler would read on. Returns the least
+// that ratio can be over every box, where the ray moves away from each faster than `line`
+// (near, slope) grows and is farther than it now, so that no later sample can come within
+// the line; else -1 (something may be ahead).
+float clearance(vec3 o, vec3 dir, float t, vec2 line) {
+    if (uOccluders == 0) return -1.0;
+    vec3 p = o + dir * t;
+    float least = 1e30;
+    for (int i = 0; i < uOccluders; i++) {
+        vec3 below = uOccluderLo[i] - p;
+        vec3 above = p - uOccluderHi[i];
+        vec3 gap = max(max(below, above), 0.0);   // per axis, how far outside the box p is
+        float f = length(gap);
+        // f's gradient is gap / f, each axis signed by the side of the box p is on
+        float g = dot(dir, sign(above - below) * gap) / max(f, 1e-30);
+        f *= uOccluderScale[i];
+        g *= uOccluderScale[i];
+        if (f <= line.x + line.y * t || g < line.y) return -1.0;
+        least = min(least, min(f / max(t, 1e-30), g));
+    }
+    return least;
+}
+
 // The march stops within the hit epsilon of a surface: short of it by up to epsilon times the
 // distance (0.05 % by default), more on a slanted surface. Enough for shading, not for a Depth
 // pass or a world position that is Z-combined with another renderer's. Secant steps on
@@ -89,6 +125,7 @@ vec3 march(Ray r) {
     bool relax = uOverRelax > 1.0;
     int steps = 0;
     bool hit = false;
+    vec2 line = hitEpsilonLine();
     for (int i = 0; i < uMaxSteps; i++) {
         steps = i + 1;
         float raw = map(r.origin + r.dir * (t + d));
@@ -112,6 +149,8 @@ vec3 march(Ray r) {
             hit = true;
             break;
         }
+        // Past every box that holds the scene and leaving them all: the sky, at once.
+        if (clearance(r.origin, r.dir, t, line) >= 0.0) break;
         if (relax) omega = uRelaxation == RENDER_RELAXATION_FIXED ? uOverRelax : clamp(2.0 / (1.0 - slope), 1.0, uOverRelax);
         d = here * omega;
     }
@@ -181,6 +220,12 @@ float shadow(vec3 p, vec3 l, float tStart) {
     float t = tStart;
     float previous = -1.0;   // the step before was not the previous distance (or no sample yet)
     int steps = min(uMaxSteps, 256);
+    // clearance() below must see no sample ahead come within half the epsilon (a hit), and,
+    // for the soft penumbra, none within the longest step either: a sample that near the
+    // scene steps by its own distance, and the refinement after it can estimate a nearer
+    // miss than either distance shows, which no box can bound.
+    vec2 line = 0.5 * hitEpsilonLine();
+    if (uShadows == RENDER_SHADOWS_SOFT) line.x = max(line.x, uShadowMaxStep);
     for (int i = 0; i < steps; i++) {
         float h = map(p + l * t);
         if (h < hitEpsilon(t) * 0.5) return 0.0;
@@ -193,6 +238,12 @@ float shadow(vec3 p, vec3 l, float tStart) {
             }
             res = min(res, uShadowSoftness * d / max(t - y, 1e-6));
         }
+        // Once the feeler leaves the boxes that hold the scene nothing later can block it,
+        // nor darken the penumbra below k times the least ratio clearance() gives: most
+        // feelers end here, just above the roofs, instead of running their capped steps on
+        // (the same shadow: every later sample would have given a larger ratio).
+        float clear = clearance(p, l, t, line);
+        if (clear >= 0.0 && (uShadows != RENDER_SHADOWS_SOFT || uShadowSoftness * clear >= res)) break;
         // The penumbra is the closest miss along the ray, found only where the ray samples:
         // capping the step keeps the samples dense enough that the minimum does not band;
         // the floor keeps grazing rays from spending every step in one place.

@@ -24,3 +24,7 @@ uniform vec3 uSunDirection;    // toward the sun, normalised
 uniform vec3 uSunColor;        // colour times strength
 uniform vec3 uSkyColor;        // colour times strength
 uniform float uDepthRange;     // depth view: the depth shown black
+uniform int uOccluders;        // how many boxes below hold every surface of the scene (0: not known)
+uniform vec3 uOccluderLo[OCCLUDER_BOXES];  // their lower corners (+-1e30 where unbounded)
+uniform vec3 uOccluderHi[OCCLUDER_BOXES];  // and upper corners
+uniform float uOccluderScale[OCCLUDER_BOXES];  // outside its box, a part's distance is at least this times the box's

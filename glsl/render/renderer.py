@@ -27,10 +27,20 @@ GLSL_VERSION = "#version 330 core"
 SHADING_FILES = ("render/raymarch.glsl", "render/camera_models.glsl", "render/main_renderer.glsl")
 
 
+# How many boxes the sphere tracer is told hold the scene's surfaces (Graph.occluders): the
+# city needs two (its blocks and the ground), and every one costs each step a box distance.
+OCCLUDER_BOXES = 4
+# GLSL's stand-in for an unbounded side of an occluder box: a uniform cannot be infinite in
+# every language the shading is exported to.
+FAR = 1e30
+
+
 def settings_source():
     """render_settings.glsl, after a #define for every enum code the settings declare
-    (sdf_nodes.settings.enum_defines), so the shaders compare against names, not numbers."""
-    defines = "".join(f"#define {k} {v}\n" for k, v in settings_mod.enum_defines().items())
+    (sdf_nodes.settings.enum_defines), so the shaders compare against names, not numbers,
+    and for the number of occluder boxes."""
+    defines = "".join(f"#define {k} {v}\n" for k, v in
+                      {**settings_mod.enum_defines(), "OCCLUDER_BOXES": OCCLUDER_BOXES}.items())
     return defines + library.read("render/render_settings.glsl")
 
 
@@ -181,13 +191,30 @@ def scene_camera(graph, width, height):
     return camera_mod.from_section(section, width, height, graph.focus_bounds())
 
 
-def shading_uniforms(s, graph, cam):
+def occluder_uniforms(graph, boxes=None, clearance=True):
+    """uOccluders, uOccluderLo and uOccluderHi: the boxes that hold the scene's surfaces
+    (Graph.occluders), which let the sphere tracer stop a ray that moves away from all of them
+    (raymarch.glsl, clearance). clearance=False tells it none (every ray runs its course)."""
+    found = graph.occluders(most=OCCLUDER_BOXES, boxes=boxes) if clearance else []
+    pad = [((-FAR,) * 3, (FAR,) * 3, 0.0)] * (OCCLUDER_BOXES - len(found))
+
+    def side(v):
+        return tuple(float(min(max(x, -FAR), FAR)) for x in v)
+    return {"uOccluders": len(found),
+            "uOccluderLo": tuple(side(lo) for lo, _, _ in found + pad),
+            "uOccluderHi": tuple(side(hi) for _, hi, _ in found + pad),
+            "uOccluderScale": tuple(float(scale) for _, _, scale in found + pad)}
+
+
+def shading_uniforms(s, graph, cam, clearance=True):
     """The values of render_settings.glsl's uniforms for resolved settings s, a graph and the
     camera whose depth the depth view shows: the renderer sets them as uniforms, the exports
-    as uniforms or constants, so every view shades from the same numbers."""
+    as uniforms or constants, so every view shades from the same numbers. clearance: whether
+    the sphere tracer is told the boxes that hold the scene (occluder_uniforms)."""
     sun = s["sun_direction"]
     sun_len = math.sqrt(sum(x * x for x in sun)) or 1.0
-    lo, hi = camera_mod.finite_bounds(graph.focus_bounds())
+    boxes = graph.node_bounds()
+    lo, hi = camera_mod.finite_bounds(graph.focus_bounds(boxes=boxes))
     corners = [(a, b, c) for a in (lo[0], hi[0]) for b in (lo[1], hi[1]) for c in (lo[2], hi[2])]
     depth_range = max(-camera_mod.transform_point(cam.view, c)[2] for c in corners)
     # The shadow feelers' longest step, 1/96 of the scene's diagonal: long steps past a rim
@@ -215,6 +242,7 @@ def shading_uniforms(s, graph, cam):
         "uSunColor": tuple(float(c) * s["sun_strength"] for c in s["sun_color"]),
         "uSkyColor": tuple(float(c) * s["sky_strength"] for c in s["sky_color"]),
         "uDepthRange": float(max(depth_range, 1e-3)),
+        **occluder_uniforms(graph, boxes, clearance),
     }
 
 
@@ -263,12 +291,14 @@ def draw_tiles(frame, tile=DEFAULT_TILE):
 
 
 class Renderer:
-    def __init__(self, ctx=None, backend="egl", bounds="auto", fold="auto", copies="lazy"):
+    def __init__(self, ctx=None, backend="egl", bounds="auto", fold="auto", copies="lazy", clearance=True):
         """bounds: bounding-volume tests in the generated code (sdf_nodes.program.BOUNDS: False,
         "boxes", "unions", True); "auto": "unions" on a GPU, none on software rasterisers. fold:
         parameters as constants for final renders of FOLD_MIN_PIXELS or more; "auto" folds on
         software rasterisers only. copies: how repetitions evaluate their neighbouring copies
-        (codegen.generate): "lazy"; "all" or "previous" to compare against."""
+        (codegen.generate): "lazy"; "all" or "previous" to compare against. clearance: rays
+        (camera rays and shadow feelers) stop where they move away from every box that holds
+        the scene (occluder_uniforms); False runs each to its end, to compare against."""
         try:
             import moderngl
         except ImportError as e:
@@ -313,6 +343,7 @@ class Renderer:
         # (about 2 s) on any frame that size or larger. Interactive renders never recompile.
         self.fold = software if fold == "auto" else bool(fold)
         self.copies = copies
+        self.clearance = bool(clearance)
         # Opcodes the interpreter variant of any graph carries beyond the graph's own (params
         # "interpreted"): the server sets them to those of the variant it has loaded, so a
         # later graph that needs no other finds that program (interpreter.py).
@@ -537,7 +568,7 @@ class Renderer:
         return image
 
     def _set_uniforms(self, prog, s, cam, width, height, graph):
-        values = shading_uniforms(s, graph, cam)
+        values = shading_uniforms(s, graph, cam, self.clearance)
         values.update({
             "uInvProj": camera_mod.flat_column_major(camera_mod.invert(cam.projection)),
             "uCamToWorld": camera_mod.flat_column_major(camera_mod.invert(cam.view)),

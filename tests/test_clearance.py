@@ -1,0 +1,271 @@
+"""Rays that leave the scene stop (glsl/render/raymarch.glsl, clearance): the sphere tracer is
+told boxes that hold every surface (Graph.occluders, renderer.occluder_uniforms), and a camera
+ray or a shadow feeler that moves away from all of them ends there instead of running its
+steps to the far limit.
+
+What must hold: the boxes hold the surfaces (each part of the output is in one); clearance()
+never claims more than the boxes give (at every later point of the ray the scaled distance to
+the nearest box is at least the ratio it returns times t', and above the hit line); and the
+pictures are the ones the full rays give (every demo, with and without it)."""
+import glob
+import math
+import os
+import random
+from array import array
+
+import pytest
+
+from sdf_nodes import Graph
+from sdf_nodes.evaluate import Evaluator
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+INF = math.inf
+
+
+def demo(name):
+    g = Graph.load(os.path.join(ROOT, "demos", name))
+    g.check()
+    return g
+
+
+# --- the boxes ----------------------------------------------------------------------------------
+
+def test_the_plane_bounds_the_axis_its_normal_is_on():
+    for normal, offset, lo, hi in [((0, 0, 1), 0.5, (-INF, -INF, -INF), (INF, INF, 0.5)),
+                                   ((0, 0, -2), 0.5, (-INF, -INF, -0.5), (INF, INF, INF)),
+                                   ((3, 0, 0), -1.0, (-INF, -INF, -INF), (-1.0, INF, INF)),
+                                   ((0, 1, 1), 0.0, (-INF,) * 3, (INF,) * 3)]:
+        g = Graph()
+        g.output = g.add("p", "plane", normal=list(normal), offset=offset)
+        assert g.bounds() == (lo, hi), normal
+        # the solid (distance <= 0) is inside the box: points outside it are outside the solid
+        ev = Evaluator(g)
+        rng = random.Random(1)
+        for _ in range(200):
+            p = tuple(rng.uniform(-3, 3) for _ in range(3))
+            inside = all(a <= x <= b for x, a, b in zip(p, lo, hi))
+            assert inside or ev.distance(p) > 0.0, (normal, p)
+
+
+def test_the_city_is_its_blocks_up_to_the_tallest_roof_and_the_ground():
+    g = demo("city.json")
+    boxes = g.occluders()
+    assert len(boxes) == 2
+    slab = next(b for b in boxes if b[0][2] == 0.0)
+    ground = next(b for b in boxes if b is not slab)
+    assert slab[0][:2] == (-INF, -INF) and slab[1][:2] == (INF, INF)
+    assert slab[1][2] == pytest.approx(g.node_bounds()["block"][1][2])
+    assert ground == ((-INF, -INF, -INF), (INF, INF, 0.0), 1.0)
+    assert slab[2] == 1.0
+
+
+def spheres(n, smooth=False):
+    g = Graph()
+    ids = [g.add(f"s{i}", "sphere", center=[3.0 * i, (i % 2) * 2.0, 0.5 * i], radius=0.4 + 0.1 * i) for i in range(n)]
+    while len(ids) > 1:
+        a, b = ids.pop(0), ids.pop(0)
+        ids.append(g.add(f"u{a}{b}", "smooth_union" if smooth else "union", a=a, b=b, **({"k": 0.5} if smooth else {})))
+    g.output = ids[0]
+    return g
+
+
+@pytest.mark.parametrize("most", [1, 2, 3, 4, 8])
+def test_a_union_splits_into_no_more_boxes_than_asked_and_they_hold_every_part(most):
+    g = spheres(7)
+    boxes = g.occluders(most=most)
+    assert 1 <= len(boxes) <= most
+    if most >= 7:
+        assert len(boxes) == 7  # every sphere its own box
+    ev = Evaluator(g)
+    rng = random.Random(most)
+    for i in range(7):
+        c, r = g.nodes[f"s{i}"].params["center"], g.nodes[f"s{i}"].params["radius"]
+        for _ in range(40):  # points on the sphere: in some box
+            v = [rng.gauss(0, 1) for _ in range(3)]
+            n = math.sqrt(sum(x * x for x in v))
+            p = [c[k] + r * v[k] / n for k in range(3)]
+            assert abs(ev.distance(p)) < 1e-5 or ev.distance(p) < 0
+            assert any(all(lo[k] - 1e-9 <= p[k] <= hi[k] + 1e-9 for k in range(3)) for lo, hi, _ in boxes), p
+
+
+def test_a_smooth_union_stays_one_box_its_blend_is_in():
+    g = spheres(4, smooth=True)
+    assert g.occluders() == [(*g.bounds(), 1.0)]
+
+
+def test_a_field_that_shortens_the_distance_scales_its_box():
+    g = demo("fields/rock.json")
+    boxes = g.occluders()
+    factor = g.fields().step_factor("rock")
+    assert 0.0 < factor < 1.0
+    rock = next(b for b in boxes if all(math.isfinite(x) for x in b[0] + b[1]))
+    assert rock[2] == pytest.approx(factor)
+    # the rock's distance outside its box is at least the scale times the box's
+    ev = Evaluator(g, root="rock")
+    rng = random.Random(3)
+    lo, hi, scale = rock
+    for _ in range(300):
+        p = [rng.uniform(a - 3.0, b + 3.0) for a, b in zip(lo, hi)]
+        box = math.sqrt(sum(max(a - x, 0.0, x - b) ** 2 for x, a, b in zip(p, lo, hi)))
+        if box > 0.0:
+            assert ev.distance(p) >= scale * box - 1e-6, p
+
+
+# --- clearance() on the GPU against what the boxes give --------------------------------------
+
+PROBE_MAIN = """
+float map(vec3 p) { return 1.0; }
+vec4 mapMaterial(vec3 p) { return vec4(1.0); }
+"""
+
+PROBE_AFTER = """
+Ray cameraRay(vec2 pixel) { return Ray(vec3(0.0), vec3(0.0, 0.0, 1.0), 1.0); }
+float viewDepth(vec3 p) { return 0.0; }
+uniform sampler2D uRays;   // per texel pair: origin.xyz, t; dir.xyz, 0
+out vec4 fragColor;
+void main() {
+    int i = int(gl_FragCoord.x);
+    vec4 a = texelFetch(uRays, ivec2(2 * i, 0), 0);
+    vec4 b = texelFetch(uRays, ivec2(2 * i + 1, 0), 0);
+    fragColor = vec4(clearance(a.xyz, b.xyz, a.w, hitEpsilonLine()), 0.0, 0.0, 1.0);
+}
+"""
+
+
+def gpu_clearance(renderer, uniforms, rays):
+    from glsl.render import renderer as rmod
+    ctx = renderer.ctx
+    source = "\n".join([rmod.GLSL_VERSION, PROBE_MAIN, rmod.settings_source(),
+                        open(os.path.join(ROOT, "glsl", "render", "raymarch.glsl")).read(), PROBE_AFTER])
+    prog = ctx.program(vertex_shader=rmod.VERTEX_SHADER, fragment_shader=source)
+    n = len(rays)
+    data = array("f")
+    for o, d, t in rays:
+        data.extend([*o, t, *d, 0.0])
+    tex = ctx.texture((2 * n, 1), 4, data=data.tobytes(), dtype="f4")
+    fbo = ctx.framebuffer(color_attachments=[ctx.texture((n, 1), 4, dtype="f4")])
+    vao = ctx.vertex_array(prog, [])
+    try:
+        for name, value in uniforms.items():
+            if name in prog:
+                prog[name].value = value
+        tex.use(location=0)
+        prog["uRays"].value = 0
+        fbo.use()
+        ctx.viewport = (0, 0, n, 1)
+        vao.render(vertices=3)
+        out = array("f")
+        out.frombytes(fbo.read(components=4, dtype="f4"))
+        return [out[4 * i] for i in range(n)]
+    finally:
+        for o in (vao, fbo, tex, prog):
+            o.release()
+
+
+def box_distance(p, lo, hi):
+    return math.sqrt(sum(max(a - x, 0.0, x - b) ** 2 for x, a, b in zip(p, lo, hi)))
+
+
+def random_boxes(rng):
+    boxes = []
+    for _ in range(rng.randint(1, 4)):
+        lo, hi = [], []
+        for _ in range(3):
+            a = rng.uniform(-2, 2)
+            b = a + rng.uniform(0.1, 3)
+            r = rng.random()
+            lo.append(-INF if r < 0.2 else a)
+            hi.append(INF if 0.2 <= r < 0.4 else b)
+        boxes.append((tuple(lo), tuple(hi), rng.choice([1.0, 1.0, 0.5, 0.2])))
+    return boxes
+
+
+def test_clearance_never_claims_more_than_the_boxes_give(renderer):
+    """For random boxes and rays: where clearance() answers c >= 0, at every later point of
+    the ray (sampled densely out to 200) the nearest scaled box distance D(t') is at least
+    c t' and above the hit line; and it does answer for rays that plainly leave."""
+    from glsl.render.renderer import FAR, OCCLUDER_BOXES
+    rng = random.Random(17)
+    eps = 0.0005
+    answered = leaving = 0
+    for trial in range(12):
+        boxes = random_boxes(rng)
+        pad = [((-FAR,) * 3, (FAR,) * 3, 0.0)] * (OCCLUDER_BOXES - len(boxes))
+
+        def side(v):
+            return tuple(max(-FAR, min(FAR, x)) for x in v)
+        uniforms = {"uOccluders": len(boxes), "uEpsilon": eps, "uEpsilonRelative": 1,
+                    "uOccluderLo": tuple(side(b[0]) for b in boxes + pad),
+                    "uOccluderHi": tuple(side(b[1]) for b in boxes + pad),
+                    "uOccluderScale": tuple(b[2] for b in boxes + pad)}
+        rays = []
+        for _ in range(400):
+            o = [rng.uniform(-6, 6) for _ in range(3)]
+            d = [rng.gauss(0, 1) for _ in range(3)]
+            n = math.sqrt(sum(x * x for x in d))
+            rays.append((o, [x / n for x in d], rng.uniform(0.01, 5.0)))
+        got = gpu_clearance(renderer, uniforms, rays)
+        for (o, d, t), c in zip(rays, got):
+            def D(s):
+                p = [o[k] + d[k] * s for k in range(3)]
+                return min(scale * box_distance(p, lo, hi) for lo, hi, scale in boxes)
+            if c < 0.0:
+                continue
+            answered += 1
+            for k in range(400):
+                s = t + (200.0 - t) * (k / 399.0) ** 2
+                assert D(s) >= c * s * (1 - 1e-4) - 1e-6, (trial, o, d, t, c, s)
+                assert D(s) >= eps * (s + 1e-3) + 1e-6 * s - 1e-6
+        # a ray from above every box straight up leaves them all
+        top = max(hi[2] for _, hi, _ in boxes)
+        if math.isfinite(top):
+            got = gpu_clearance(renderer, uniforms, [([0.0, 0.0, top + 1.0], [0.0, 0.0, 1.0], 1.0)])
+            leaving += 1
+            assert got[0] > 0.0, boxes
+    assert answered > 100 and leaving > 3
+
+
+# --- the pictures ------------------------------------------------------------------------------
+
+DEMOS = sorted(os.path.relpath(p, os.path.join(ROOT, "demos"))
+               for p in glob.glob(os.path.join(ROOT, "demos", "*.json")) + glob.glob(os.path.join(ROOT, "demos", "*", "*.json")))
+
+
+@pytest.fixture(scope="module")
+def full_rays(renderer):
+    from glsl.render.renderer import Renderer
+    r = Renderer(ctx=renderer.ctx, clearance=False)
+    yield r
+    r.release()
+
+
+@pytest.mark.parametrize("name", DEMOS)
+def test_every_demo_looks_as_with_rays_run_to_their_end(renderer, full_rays, name):
+    from glsl.render.renderer import Renderer
+    g = demo(name)
+    cut = Renderer(ctx=renderer.ctx) if not renderer.clearance else renderer
+    a = full_rays.render(g, 96, 54)
+    b = cut.render(g, 96, 54)
+    diff = [abs(x - y) for i, (x, y) in enumerate(zip(a.color, b.color)) if i % 4 != 3]
+    assert 255.0 * sum(diff) / len(diff) < 0.02, name
+    # a heightfield's own distance is shorter than its box's by its slope factor: a few grey
+    # levels on a grazing shadow's edge, no more
+    assert 255.0 * max(diff) < 3.0, name
+    assert b.mean_steps() <= a.mean_steps() + 1e-9
+
+
+def test_a_ray_into_the_sky_stops_when_it_has_left_the_scene(renderer, full_rays):
+    """01-union: two shapes in front of the background. A miss used to march to the far
+    limit; now it ends when it leaves the shapes' boxes."""
+    g = demo("seed/01-union.json")
+    a = full_rays.render(g, 64, 36, shadows="off", ao=False)
+    b = renderer.render(g, 64, 36, shadows="off", ao=False)
+    assert list(a.color) == list(b.color)
+    misses = [i for i in range(64 * 36) if a.stats[4 * i + 2] < 0.5]
+    assert len(misses) > 100
+    before = sorted(a.stats[4 * i] for i in misses)
+    after = sorted(b.stats[4 * i] for i in misses)
+    # a ray that passes near a shape still steps past it; the rest leave at once
+    assert after[len(after) // 2] <= 0.5 * before[len(before) // 2]
+    assert sum(after) < 0.5 * sum(before)
+    assert all(b.stats[4 * i] <= a.stats[4 * i] for i in misses)

@@ -150,6 +150,7 @@ def test_city_speed_bench_compares_the_same_city(renderer):
     rows = {(r["path"], r["variant"]): r for r in res["rows"]}
     assert set(rows) == {(p, v) for p, vs in city_speed.configs(renderer).items() for v in vs}
     assert rows["live", "today"]["copies"] == "previous" and rows["live", "today"]["params"] == "block"
+    assert not rows["live", "today"]["clearance"] and rows["live", "clearance"]["clearance"]
     assert rows["live", "new_rest"]["params"] == "constants" and rows["live", "new_rest"]["copies"] == renderer.copies
     assert res["same_image"] and all(r["steps"] > 0 for r in res["rows"])
-    assert all(res[f"{p}_{t}"] > 0 for p in ("live", "final") for t in ("repetition", "bounds"))
+    assert all(res[f"{p}_{t}"] > 0 for p in ("live", "final") for t in ("repetition", "bounds", "clearance"))

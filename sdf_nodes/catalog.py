@@ -236,6 +236,11 @@ class NodeType:
     # sensitivities read the dict's numbers as attributes of P; beyond it, the distance to the
     # ball of `radius` about the origin, which holds the shape for every value of the fields.
     field_region: Optional[Callable] = None
+    # P -> the least ratio, outside the node's bounds, of its distance to the true distance of
+    # its shape, for a node that shortens it by a known factor whatever its input (Transform's
+    # non-uniform scale: the smallest factor over the largest). Unset: it never shortens it, or
+    # ("approx") cannot say. Rays stop by the bounds only as far as this says (Graph.occluders).
+    shortening: Optional[Callable] = None
 
     def param(self, name):
         for p in self.params:
@@ -295,13 +300,13 @@ def declare(**kw):
 
 def primitive(name, label, doc, exactness, params, distance, glsl, bounds, derived=(),
               category="Primitives", check=None, material=None, glsl_material="", cost=None,
-              unbounded=None, field_bounds=None, mirror=None):
+              unbounded=None, field_bounds=None, mirror=None, shortening=None):
     assert (material is None) == (not glsl_material), name  # both twins or neither
     return declare(name=name, label=label, category=category, role="primitive", doc=doc,
                    exactness=exactness, params=tuple(params) + (COLOR,), distance=distance,
                    glsl=glsl, bounds=bounds, derived=tuple(derived), check=check,
                    material=material, glsl_material=glsl_material, cost=cost, unbounded=unbounded,
-                   field_bounds=field_bounds, mirror=mirror)
+                   field_bounds=field_bounds, mirror=mirror, shortening=shortening)
 
 
 def profile(name, label, doc, exactness, params, distance, glsl, bounds, check=None, cost=None):
@@ -322,12 +327,13 @@ def combine(name, label, doc, exactness, params, distance, material, glsl, glsl_
 
 def domain(name, label, doc, exactness, params, bounds, point=None, post=None, glsl_point="",
            glsl_post="", derived=(), copies=None, category="Domain", check=None, unbounded=None,
-           input_dims=None, dims=None, field_bounds=None, field_region=None):
+           input_dims=None, dims=None, field_bounds=None, field_region=None, shortening=None):
     return declare(name=name, label=label, category=category, role="domain", doc=doc,
                    exactness=exactness, params=tuple(params), inputs=("shape",), point=point,
                    post=post, glsl_point=glsl_point, glsl_post=glsl_post, derived=tuple(derived),
                    copies=copies, bounds=bounds, check=check, unbounded=unbounded,
-                   input_dims=input_dims, dims=dims, field_bounds=field_bounds, field_region=field_region)
+                   input_dims=input_dims, dims=dims, field_bounds=field_bounds, field_region=field_region,
+                   shortening=shortening)
 
 
 def value_node(name, label, doc, params, outputs, value, glsl_value, interval=None, varying=False):

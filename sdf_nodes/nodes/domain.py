@@ -160,7 +160,9 @@ domain("transform", "Transform",
        point=_transform_point, post=lambda d, p, P: d * P.min_scale,
        glsl_point="({inverse} * ({p} - {location})) / {scale}", glsl_post="{d} * {min_scale}",
        derived=[Derived("inverse", "mat3", lambda P: mat3_transpose(euler_xyz_matrix(*P.rotation))),
-                Derived("min_scale", "float", lambda P: min(P.scale))])
+                Derived("min_scale", "float", lambda P: min(P.scale))],
+       # d * min_scale, where the true distance is at most d * max_scale
+       shortening=lambda P: min(P.scale) / max(P.scale))
 
 
 # --- repetition ---------------------------------------------------------------------------------

@@ -277,7 +277,10 @@ primitive(
     # a max of planes: radius enters as -radius/2, half_height as -half_height
     [MOVING_CENTER, Param("radius", "float", 0.5, 0.0, None, subtype="DISTANCE", sensitivity=0.5),
      Param("half_height", "float", 0.5, 0.0, None, subtype="DISTANCE", sensitivity=1.0)],
-    _tri_prism, "fTriPrism({p} - {center}, {radius}, {half_height})", _tri_bounds)
+    _tri_prism, "fTriPrism({p} - {center}, {radius}, {half_height})", _tri_bounds,
+    # the largest of the face planes' distances against the distance to the bounding box: as
+    # little as 0.45 of it outside the box's corners beside the apex (sampled, tests/test_clearance.py)
+    shortening=lambda P: 0.4)
 
 
 # --- box frame ----------------------------------------------------------------------------------

@@ -274,7 +274,10 @@ domain("revolve", "Revolve",
         Param("angle", "float", TAU, 0.0, TAU, doc="how far round it turns", subtype="ANGLE")],
        _revolve_bounds, point=revolve_point, post=revolve_post,
        glsl_point="pRevolve({p}, {offset})", glsl_post="fOpRevolve({d}, {p}, {angle})",
-       category="Profiles", input_dims=2)
+       category="Profiles", input_dims=2,
+       # the wedge's planes meet at the axis at any angle: off that edge their larger one can be
+       # as little of the distance as the angle makes it
+       shortening=lambda P: 1.0 if P.angle >= FULL_TURN else 0.0)
 
 
 # --- outlines of any shape: Blender curves and text -----------------------------------------

@@ -429,6 +429,77 @@ class Graph:
                 tuple(max(b[1][i] for b in found) for i in range(3)))
 
 
+    # Nodes through which a distance that is 1-Lipschitz below some value stays so below the
+    # same value (booleans of min and max, moves and turns) or below it times the factor the
+    # node multiplies distances by (NodeType.post: Scale's factor, Transform's smallest one).
+    _KEEP_BELOW = {"union": None, "subtraction": None, "intersection": None, "translate": None,
+                   "rotate": None, "mirror": None, "scale": lambda P: P.factor,
+                   "transform": lambda P: min(P.scale)}
+
+    def lipschitz_below(self, root=None):
+        """A distance below which the output's distance is 1-Lipschitz: a sample h there bounds
+        the distance at every point within h of it (raymarch.glsl's shadow feeler passes over
+        samples so). The repetitions are what jump: theirs is min(beyond, the copies searched),
+        beyond a bound of the copies past the search window that changes from cell to cell but
+        is at least half the shortest period (sdf_nodes/repetition.py), so below that, scaled by
+        what the nodes above multiply distances by, it is the union's own. 0 where that cannot
+        be said: an "approx" node, a field's step factor, any node other than _KEEP_BELOW's
+        above a repetition, a polar repetition; inf with no repetition."""
+        root = self.output if root is None else root
+        if root not in self.nodes:
+            return 0.0
+        analysis = self.fields()
+        order = self.reachable(root)
+        boxes = self.node_bounds(root, analysis)
+        for n in order:
+            t = CATALOG[self.nodes[n].type]
+            if t.exactness == "approx" or analysis.step_factor(n) is not None:
+                return 0.0
+        # top down: the factor each node's distance is multiplied by on its way to the output
+        # (None where a node on the way keeps nothing)
+        above = {root: 1.0}
+        for n in reversed(order):  # parents before children
+            scale = above.get(n)
+            kind = self.nodes[n].type
+            if scale is not None and kind in self._KEEP_BELOW:
+                f = self._KEEP_BELOW[kind]
+                scale *= f(self.resolved(n, analysis)) if f else 1.0
+            elif kind not in ("repeat", "repeat_neighbors", "repeat_limited"):
+                scale = None
+            for c in self.children(n):
+                above[c] = None if scale is None or (c in above and above[c] is None) else min(
+                    scale, above.get(c, scale))
+        below = math.inf
+        for n in order:
+            kind = self.nodes[n].type
+            if CATALOG[kind].copies is None:
+                continue
+            if kind not in ("repeat", "repeat_neighbors", "repeat_limited") or above.get(n) is None:
+                return 0.0
+            P = self.resolved(n, analysis)
+            period = [abs(x) for x in P.period if x != 0.0]
+            if not period:
+                continue
+            lo, hi = boxes[self.children(n)[0]] if self.children(n) else ((0.0,) * 3, (0.0,) * 3)
+            if any(x != 0.0 and not (math.isfinite(lo[i]) and math.isfinite(hi[i])) for i, x in enumerate(P.period)):
+                return 0.0  # copies of a shape unbounded along the rows: no window holds them
+            below = min(below, 0.5 * min(period) * above[n])
+        return below
+
+    def _overlaps(self, node_id, boxes):
+        """Whether a boolean's box is less than the hull of its inputs' (those it does not
+        negate): an intersection's is their overlap, but its distance, max(a, b), is small
+        wherever both inputs are near, however far from where they meet. Outside such a box
+        the distance is bounded by nothing the box says."""
+        node = self.nodes[node_id]
+        t = CATALOG[node.type]
+        if t.role != "combine":
+            return False
+        kids = [boxes[node.inputs[k]] for k in t.inputs if k not in t.negated_inputs and node.inputs.get(k) in boxes]
+        lo, hi = boxes[node_id]
+        return any(lo[i] > min(b[0][i] for b in kids) or hi[i] < max(b[1][i] for b in kids)
+                   for i in range(3)) if kids else False
+
     def occluders(self, root=None, most=4, boxes=None):
         """At most `most` axis-aligned boxes (lo, hi, scale) that hold every surface of the
         output between them, infinite where a part is unbounded: the output's own box, with the
@@ -437,18 +508,27 @@ class Graph:
         The boxes of a Union's inputs are inside its own, so each split can only tighten what a
         ray learns from them: the sphere tracer stops a ray that moves away from every box
         (glsl/render/raymarch.glsl, clearance). scale: what the distance of the box's part
-        may be multiplied by beneath it, the least product of step factors (a field's 1 / L,
-        fields.step_factor) along a path below: outside its box the part's distance is at least
-        scale times the box's, which is what a shadow feeler's penumbra reads there. boxes:
-        node_bounds(root), where already made."""
+        may be multiplied by beneath it, the least product along a path below of step factors
+        (a field's 1 / L, fields.step_factor) and of what nodes shorten (NodeType.shortening;
+        0 under an "approx" node, which may say anything): outside its box the part's distance
+        is at least scale times the box's, which is what a shadow feeler's penumbra reads
+        there. boxes: node_bounds(root), where already made."""
         root = self.output if root is None else root
         boxes = boxes or self.node_bounds(root)
         analysis = self.fields()
         scales = {}
         for n in self.reachable(root):  # children before parents
-            below = [scales[c] for c in self.children(n)]
+            t = CATALOG[self.nodes[n].type]
             f = analysis.step_factor(n)
-            scales[n] = (1.0 if f is None else f) * min(below, default=1.0)
+            own = 1.0 if f is None else f
+            if t.exactness == "approx" or self._overlaps(n, boxes):
+                own = 0.0
+            elif t.shortening is not None:
+                own *= max(0.0, min(1.0, t.shortening(self.resolved(n, analysis))))
+            # max(a, -b) is at least a: what a cutter's distance does outside does not matter
+            node = self.nodes[n]
+            kept = [node.inputs[k] for k in t.inputs if k not in t.negated_inputs and node.inputs.get(k) in scales]
+            scales[n] = own * min((scales[c] for c in kept), default=1.0)
 
         def size(n):  # the widest box first: unbounded axes, then volume
             lo, hi = boxes[n]

@@ -249,6 +249,23 @@ float shadow(vec3 p, vec3 l, float tStart) {
         // the floor keeps grazing rays from spending every step in one place.
         float step = clamp(h, 0.002 * (1.0 + t), uShadowMaxStep);
         previous = step == h ? h : -1.0;
+        // Far from everything the steps are capped, and the samples they take next, at
+        // t + j step, each read at least h - j step where the scene's distance is 1-Lipschitz
+        // (below uLipschitzBelow; a repetition's may jump above it). While that stays above a
+        // step (so their steps stay capped, none hits, none refines) and their penumbra ratio
+        // no lower than res, they cannot change the result: they are passed over, and counted
+        // as the steps they are.
+        float reach = min(h, uLipschitzBelow);
+        if (step == uShadowMaxStep && reach > 2.0 * step) {
+            float skip = floor(reach / step) - 1.0;
+            if (uShadows == RENDER_SHADOWS_SOFT)
+                skip = min(skip, floor((uShadowSoftness * reach - res * t) / (step * (uShadowSoftness + res))));
+            skip = min(skip, float(steps - 1 - i));
+            if (skip >= 1.0) {
+                t += skip * step;
+                i += int(skip);
+            }
+        }
         t += step;
         if (t > uMaxDistance) break;
     }

@@ -24,6 +24,7 @@ uniform vec3 uSunDirection;    // toward the sun, normalised
 uniform vec3 uSunColor;        // colour times strength
 uniform vec3 uSkyColor;        // colour times strength
 uniform float uDepthRange;     // depth view: the depth shown black
+uniform float uLipschitzBelow; // below this the scene's distance is 1-Lipschitz: a sample bounds its neighbours (0: nowhere known)
 uniform int uOccluders;        // how many boxes below hold every surface of the scene (0: not known)
 uniform vec3 uOccluderLo[OCCLUDER_BOXES];  // their lower corners (+-1e30 where unbounded)
 uniform vec3 uOccluderHi[OCCLUDER_BOXES];  // and upper corners

@@ -111,6 +111,98 @@ def test_a_field_that_shortens_the_distance_scales_its_box():
             assert ev.distance(p) >= scale * box - 1e-6, p
 
 
+def test_a_non_uniform_scale_shortens_by_its_smallest_over_largest_factor():
+    g = Graph()
+    g.add("b", "box", half_size=[1.0, 1.0, 1.0])
+    g.output = g.add("t", "transform", shape="b", scale=[2.0, 0.5, 1.0], rotation=[0.3, 0.2, 0.1])
+    [(lo, hi, scale)] = g.occluders()
+    assert scale == pytest.approx(0.25)
+    ev = Evaluator(g)
+    rng = random.Random(5)
+    worst = 1.0
+    for _ in range(2000):
+        p = [rng.uniform(a - 4.0, b + 4.0) for a, b in zip(lo, hi)]
+        box = box_distance(p, lo, hi)
+        if box > 1e-3:
+            worst = min(worst, ev.distance(p) / box)
+    assert scale - 1e-9 <= worst < 0.5  # the bound holds, and a scale of 1 would not
+
+
+def test_under_an_approximate_node_rays_never_stop_by_its_box():
+    g = Graph()
+    g.add("b", "box", half_size=[1.0, 1.0, 1.0])
+    g.output = g.add("t", "twist", shape="b", rate=2.0)
+    assert [s for _, _, s in g.occluders()] == [0.0]
+
+
+@pytest.mark.parametrize("radius, half_height", [(0.6, 0.4), (1.0, 0.05), (0.05, 1.0)])
+def test_a_triangle_prism_shortens_by_no_more_than_it_says(radius, half_height):
+    g = Graph()
+    g.output = g.add("t", "tri_prism", radius=radius, half_height=half_height)
+    [(lo, hi, scale)] = g.occluders()
+    assert scale < 1.0
+    ev = Evaluator(g)
+    rng = random.Random(8)
+    reach = 3.0 * max(radius, half_height)
+    for _ in range(5000):
+        p = [rng.uniform(a - reach, b + reach) for a, b in zip(lo, hi)]
+        box = box_distance(p, lo, hi)
+        if box > 0.0:
+            assert ev.distance(p) >= scale * box - 1e-9, p
+
+
+def test_a_partial_turn_cannot_say():
+    g = Graph()
+    g.add("c", "circle", radius=0.2)
+    g.output = g.add("r", "revolve", shape="c", angle=2.0)
+    assert [s for _, _, s in g.occluders()] == [0.0]
+    g.nodes["r"].params["angle"] = 2 * math.pi
+    assert [s for _, _, s in g.occluders()] == [1.0]
+
+
+# --- where a sample bounds its neighbours (the shadow feeler passes over samples) --------------
+
+def test_the_city_is_1_lipschitz_below_half_its_period():
+    g = demo("city.json")
+    period = g.nodes["city"].params["period"]
+    assert g.lipschitz_below() == pytest.approx(0.5 * min(x for x in period if x))
+    ev = Evaluator(g)
+    rng = random.Random(11)
+    below = g.lipschitz_below()
+    checked = 0
+    for _ in range(3000):
+        p = [rng.uniform(-60, 60), rng.uniform(-60, 60), rng.uniform(0, 45)]
+        h = ev.distance(p)
+        if not 0.0 < h < below:
+            continue
+        # a point within h: its distance is at least h - |p - q|
+        v = [rng.gauss(0, 1) for _ in range(3)]
+        n = math.sqrt(sum(x * x for x in v))
+        r = rng.uniform(0, h)
+        q = [p[k] + r * v[k] / n for k in range(3)]
+        assert ev.distance(q) >= h - r - 1e-6, (p, q)
+        checked += 1
+    assert checked > 1000
+
+
+def test_what_can_jump_says_so():
+    g = Graph()
+    g.add("s", "sphere", radius=0.3)
+    g.output = g.add("r", "repeat", shape="s", period=[2.0, 3.0, 0.0])
+    assert g.lipschitz_below() == pytest.approx(1.0)
+    g.output = g.add("k", "scale", shape="r", factor=2.0)
+    assert g.lipschitz_below() == pytest.approx(2.0)  # distances doubled, the floor too
+    g.output = g.add("o", "onion", shape="r", thickness=0.05)
+    assert g.lipschitz_below() == 0.0  # no rule for what is above the repetition
+    g.output = g.add("tw", "twist", shape="s", rate=1.0)
+    assert g.lipschitz_below() == 0.0  # approx
+    g.output = g.add("plain", "union", a="s", b=g.add("b", "box"))
+    assert g.lipschitz_below() == math.inf
+    g.add("pl", "plane", normal=[0.1, 0.2, 1.0])
+    g.output = g.add("rp", "repeat", shape="pl", period=[2.0, 2.0, 0.0])
+    assert g.lipschitz_below() == 0.0  # no window holds copies of an unbounded shape
+
+
 # --- clearance() on the GPU against what the boxes give --------------------------------------
 
 PROBE_MAIN = """
@@ -269,3 +361,29 @@ def test_a_ray_into_the_sky_stops_when_it_has_left_the_scene(renderer, full_rays
     assert after[len(after) // 2] <= 0.5 * before[len(before) // 2]
     assert sum(after) < 0.5 * sum(before)
     assert all(b.stats[4 * i] <= a.stats[4 * i] for i in misses)
+
+
+def test_random_graphs_of_every_node_type_look_as_with_rays_run_to_their_end(renderer, full_rays):
+    """Seeded random trees over a ground plane, soft shadows and AO: the rays that stop and
+    the feelers that pass over samples change no picture beyond float noise."""
+    from scenes import random_graph
+    from glsl.render.renderer import RenderError
+    worst = []
+    for seed in range(24):
+        rng = random.Random(1000 + seed)
+        g = random_graph(rng, size=rng.randint(2, 10))
+        try:
+            g.check()
+        except Exception:
+            continue
+        g.output = g.add("top", "union", a=g.output, b=g.add("ground", "plane", offset=-1.5))
+        try:
+            a = full_rays.render(g, 48, 27, shadows="soft", ao=True, max_steps=256)
+        except RenderError:
+            continue
+        b = renderer.render(g, 48, 27, shadows="soft", ao=True, max_steps=256)
+        diff = [abs(x - y) for i, (x, y) in enumerate(zip(a.color, b.color)) if i % 4 != 3]
+        worst.append((255.0 * sum(diff) / len(diff), 255.0 * max(diff), seed))
+    assert len(worst) > 12
+    assert max(w[0] for w in worst) < 0.05, sorted(worst)[-3:]
+    assert max(w[1] for w in worst) < 8.0, sorted(worst, key=lambda w: w[1])[-3:]

@@ -486,6 +486,42 @@ class Graph:
             below = min(below, 0.5 * min(period) * above[n])
         return below
 
+    def _jump_floors(self, order, boxes, analysis):
+        """{node: a distance below which nothing beneath it jumps}: a repetition's distance is
+        min(beyond, the copies searched), and beyond, the bound of the copies past its search
+        window, is at least half its shortest period but may be less than the distance to its
+        box (it measures along the rows only). So a part's distance outside its box is at least
+        min(scale times the box's distance, this floor). inf with no repetition beneath; through
+        the nodes of _KEEP_BELOW it is carried (times what they multiply distances by), through
+        any other, or a repetition that cannot say, 0."""
+        floors = {}
+        for n in order:
+            node = self.nodes[n]
+            t = CATALOG[node.type]
+            kept = [node.inputs[k] for k in t.inputs if k not in t.negated_inputs and node.inputs.get(k) in floors]
+            below = min((floors[c] for c in kept), default=math.inf)
+            if t.copies is not None:
+                P = self.resolved(n, analysis)
+                period = getattr(P, "period", None)
+                lo, hi = boxes[kept[0]] if kept else ((0.0,) * 3, (0.0,) * 3)
+                if node.type not in ("repeat", "repeat_neighbors", "repeat_limited") or any(
+                        x != 0.0 and not (math.isfinite(lo[i]) and math.isfinite(hi[i])) for i, x in enumerate(period)):
+                    own = 0.0
+                else:
+                    own = 0.5 * min((abs(x) for x in period if x != 0.0), default=math.inf)
+                floors[n] = min(own, below)
+            elif not math.isfinite(below):
+                floors[n] = below
+            elif node.type in self._KEEP_BELOW:
+                f = self._KEEP_BELOW[node.type]
+                floors[n] = below * (f(self.resolved(n, analysis)) if f else 1.0)
+            else:
+                floors[n] = 0.0
+            step = analysis.step_factor(n)
+            if step is not None and floors[n] != math.inf:
+                floors[n] *= step
+        return floors
+
     def _overlaps(self, node_id, boxes):
         """Whether a boolean's box is less than the hull of its inputs' (those it does not
         negate): an intersection's is their overlap, but its distance, max(a, b), is small
@@ -501,7 +537,7 @@ class Graph:
                    for i in range(3)) if kids else False
 
     def occluders(self, root=None, most=4, boxes=None):
-        """At most `most` axis-aligned boxes (lo, hi, scale) that hold every surface of the
+        """At most `most` axis-aligned boxes (lo, hi, scale, floor) that hold every surface of the
         output between them, infinite where a part is unbounded: the output's own box, with the
         Unions at the top of the tree split into their inputs' boxes while the count allows (the
         city: its repeated blocks, a slab up to the tallest roof, and the ground, a half-space).
@@ -511,11 +547,13 @@ class Graph:
         may be multiplied by beneath it, the least product along a path below of step factors
         (a field's 1 / L, fields.step_factor) and of what nodes shorten (NodeType.shortening;
         0 under an "approx" node, which may say anything): outside its box the part's distance
-        is at least scale times the box's, which is what a shadow feeler's penumbra reads
-        there. boxes: node_bounds(root), where already made."""
+        is at least scale times the box's, or floor where a repetition's bound jumps
+        (_jump_floors), which is what a shadow feeler's penumbra reads there. boxes:
+        node_bounds(root), where already made."""
         root = self.output if root is None else root
         boxes = boxes or self.node_bounds(root)
         analysis = self.fields()
+        floors = self._jump_floors(self.reachable(root), boxes, analysis)
         scales = {}
         for n in self.reachable(root):  # children before parents
             t = CATALOG[self.nodes[n].type]
@@ -545,11 +583,12 @@ class Graph:
             n = max(split, key=size)
             items.remove(n)
             items.extend(c for c in dict.fromkeys(self.children(n)) if c not in items)
-        found = [(*boxes[n], scales[n]) for n in items]
+        found = [(*boxes[n], scales[n], floors[n]) for n in items]
 
         def within(a, b):
-            return all(b[0][i] <= a[0][i] and a[1][i] <= b[1][i] for i in range(3)) and b[2] <= a[2]
-        # A box inside another, scaled no less, adds nothing: it is never the nearer.
+            return (all(b[0][i] <= a[0][i] and a[1][i] <= b[1][i] for i in range(3))
+                    and b[2] <= a[2] and b[3] <= a[3])
+        # A box inside another, scaled and floored no less, adds nothing: it is never the nearer.
         return [a for k, a in enumerate(found)
                 if not any(within(a, b) and (a != b or j < k) for j, b in enumerate(found) if j != k)]
 

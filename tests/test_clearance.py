@@ -55,8 +55,9 @@ def test_the_city_is_its_blocks_up_to_the_tallest_roof_and_the_ground():
     ground = next(b for b in boxes if b is not slab)
     assert slab[0][:2] == (-INF, -INF) and slab[1][:2] == (INF, INF)
     assert slab[1][2] == pytest.approx(g.node_bounds()["block"][1][2])
-    assert ground == ((-INF, -INF, -INF), (INF, INF, 0.0), 1.0)
-    assert slab[2] == 1.0
+    assert ground == ((-INF, -INF, -INF), (INF, INF, 0.0), 1.0, INF)
+    # the blocks' repetition: its bound of the far copies is half a period, whatever the height
+    assert slab[2] == 1.0 and slab[3] == pytest.approx(0.5 * min(x for x in g.nodes["city"].params["period"] if x))
 
 
 def spheres(n, smooth=False):
@@ -85,12 +86,12 @@ def test_a_union_splits_into_no_more_boxes_than_asked_and_they_hold_every_part(m
             n = math.sqrt(sum(x * x for x in v))
             p = [c[k] + r * v[k] / n for k in range(3)]
             assert abs(ev.distance(p)) < 1e-5 or ev.distance(p) < 0
-            assert any(all(lo[k] - 1e-9 <= p[k] <= hi[k] + 1e-9 for k in range(3)) for lo, hi, _ in boxes), p
+            assert any(all(lo[k] - 1e-9 <= p[k] <= hi[k] + 1e-9 for k in range(3)) for lo, hi, _, _ in boxes), p
 
 
 def test_a_smooth_union_stays_one_box_its_blend_is_in():
     g = spheres(4, smooth=True)
-    assert g.occluders() == [(*g.bounds(), 1.0)]
+    assert g.occluders() == [(*g.bounds(), 1.0, INF)]
 
 
 def test_a_field_that_shortens_the_distance_scales_its_box():
@@ -103,7 +104,7 @@ def test_a_field_that_shortens_the_distance_scales_its_box():
     # the rock's distance outside its box is at least the scale times the box's
     ev = Evaluator(g, root="rock")
     rng = random.Random(3)
-    lo, hi, scale = rock
+    lo, hi, scale, _ = rock
     for _ in range(300):
         p = [rng.uniform(a - 3.0, b + 3.0) for a, b in zip(lo, hi)]
         box = math.sqrt(sum(max(a - x, 0.0, x - b) ** 2 for x, a, b in zip(p, lo, hi)))
@@ -115,7 +116,7 @@ def test_a_non_uniform_scale_shortens_by_its_smallest_over_largest_factor():
     g = Graph()
     g.add("b", "box", half_size=[1.0, 1.0, 1.0])
     g.output = g.add("t", "transform", shape="b", scale=[2.0, 0.5, 1.0], rotation=[0.3, 0.2, 0.1])
-    [(lo, hi, scale)] = g.occluders()
+    [(lo, hi, scale, _)] = g.occluders()
     assert scale == pytest.approx(0.25)
     ev = Evaluator(g)
     rng = random.Random(5)
@@ -132,14 +133,14 @@ def test_under_an_approximate_node_rays_never_stop_by_its_box():
     g = Graph()
     g.add("b", "box", half_size=[1.0, 1.0, 1.0])
     g.output = g.add("t", "twist", shape="b", rate=2.0)
-    assert [s for _, _, s in g.occluders()] == [0.0]
+    assert [b[2] for b in g.occluders()] == [0.0]
 
 
 @pytest.mark.parametrize("radius, half_height", [(0.6, 0.4), (1.0, 0.05), (0.05, 1.0)])
 def test_a_triangle_prism_shortens_by_no_more_than_it_says(radius, half_height):
     g = Graph()
     g.output = g.add("t", "tri_prism", radius=radius, half_height=half_height)
-    [(lo, hi, scale)] = g.occluders()
+    [(lo, hi, scale, _)] = g.occluders()
     assert scale < 1.0
     ev = Evaluator(g)
     rng = random.Random(8)
@@ -155,9 +156,9 @@ def test_a_partial_turn_cannot_say():
     g = Graph()
     g.add("c", "circle", radius=0.2)
     g.output = g.add("r", "revolve", shape="c", angle=2.0)
-    assert [s for _, _, s in g.occluders()] == [0.0]
+    assert [b[2] for b in g.occluders()] == [0.0]
     g.nodes["r"].params["angle"] = 2 * math.pi
-    assert [s for _, _, s in g.occluders()] == [1.0]
+    assert [b[2] for b in g.occluders()] == [1.0]
 
 
 # --- where a sample bounds its neighbours (the shadow feeler passes over samples) --------------
@@ -213,13 +214,13 @@ vec4 mapMaterial(vec3 p) { return vec4(1.0); }
 PROBE_AFTER = """
 Ray cameraRay(vec2 pixel) { return Ray(vec3(0.0), vec3(0.0, 0.0, 1.0), 1.0); }
 float viewDepth(vec3 p) { return 0.0; }
-uniform sampler2D uRays;   // per texel pair: origin.xyz, t; dir.xyz, 0
+uniform sampler2D uRays;   // per texel pair: origin.xyz, t; dir.xyz, tEnd
 out vec4 fragColor;
 void main() {
     int i = int(gl_FragCoord.x);
     vec4 a = texelFetch(uRays, ivec2(2 * i, 0), 0);
     vec4 b = texelFetch(uRays, ivec2(2 * i + 1, 0), 0);
-    fragColor = vec4(clearance(a.xyz, b.xyz, a.w, hitEpsilonLine()), 0.0, 0.0, 1.0);
+    fragColor = vec4(clearance(a.xyz, b.xyz, a.w, b.w, hitEpsilonLine()), 0.0, 0.0, 1.0);
 }
 """
 
@@ -232,8 +233,8 @@ def gpu_clearance(renderer, uniforms, rays):
     prog = ctx.program(vertex_shader=rmod.VERTEX_SHADER, fragment_shader=source)
     n = len(rays)
     data = array("f")
-    for o, d, t in rays:
-        data.extend([*o, t, *d, 0.0])
+    for o, d, t, t_end in rays:
+        data.extend([*o, t, *d, t_end])
     tex = ctx.texture((2 * n, 1), 4, data=data.tobytes(), dtype="f4")
     fbo = ctx.framebuffer(color_attachments=[ctx.texture((n, 1), 4, dtype="f4")])
     vao = ctx.vertex_array(prog, [])
@@ -268,50 +269,53 @@ def random_boxes(rng):
             r = rng.random()
             lo.append(-INF if r < 0.2 else a)
             hi.append(INF if 0.2 <= r < 0.4 else b)
-        boxes.append((tuple(lo), tuple(hi), rng.choice([1.0, 1.0, 0.5, 0.2])))
+        boxes.append((tuple(lo), tuple(hi), rng.choice([1.0, 1.0, 0.5, 0.2]), rng.choice([INF, INF, 3.0, 0.5])))
     return boxes
 
 
 def test_clearance_never_claims_more_than_the_boxes_give(renderer):
-    """For random boxes and rays: where clearance() answers c >= 0, at every later point of
-    the ray (sampled densely out to 200) the nearest scaled box distance D(t') is at least
-    c t' and above the hit line; and it does answer for rays that plainly leave."""
+    """For random boxes (scaled, some floored) and rays: where clearance() answers c >= 0, at
+    every later point of the ray up to its end (sampled densely) the least a part's distance
+    can be, min(scale times the box's distance, floor), is at least c t' and above the hit
+    line; and it does answer for rays that plainly leave."""
     from glsl.render.renderer import FAR, OCCLUDER_BOXES
     rng = random.Random(17)
     eps = 0.0005
     answered = leaving = 0
     for trial in range(12):
         boxes = random_boxes(rng)
-        pad = [((-FAR,) * 3, (FAR,) * 3, 0.0)] * (OCCLUDER_BOXES - len(boxes))
+        pad = [((-FAR,) * 3, (FAR,) * 3, 0.0, 0.0)] * (OCCLUDER_BOXES - len(boxes))
 
         def side(v):
             return tuple(max(-FAR, min(FAR, x)) for x in v)
         uniforms = {"uOccluders": len(boxes), "uEpsilon": eps, "uEpsilonRelative": 1,
                     "uOccluderLo": tuple(side(b[0]) for b in boxes + pad),
                     "uOccluderHi": tuple(side(b[1]) for b in boxes + pad),
-                    "uOccluderScale": tuple(b[2] for b in boxes + pad)}
+                    "uOccluderScale": tuple(b[2] for b in boxes + pad),
+                    "uOccluderFloor": tuple(min(b[3], FAR) for b in boxes + pad)}
         rays = []
         for _ in range(400):
             o = [rng.uniform(-6, 6) for _ in range(3)]
             d = [rng.gauss(0, 1) for _ in range(3)]
             n = math.sqrt(sum(x * x for x in d))
-            rays.append((o, [x / n for x in d], rng.uniform(0.01, 5.0)))
+            t = rng.uniform(0.01, 5.0)
+            rays.append((o, [x / n for x in d], t, t + rng.choice([5.0, 50.0, 200.0])))
         got = gpu_clearance(renderer, uniforms, rays)
-        for (o, d, t), c in zip(rays, got):
+        for (o, d, t, t_end), c in zip(rays, got):
             def D(s):
                 p = [o[k] + d[k] * s for k in range(3)]
-                return min(scale * box_distance(p, lo, hi) for lo, hi, scale in boxes)
+                return min(min(scale * box_distance(p, lo, hi), floor) for lo, hi, scale, floor in boxes)
             if c < 0.0:
                 continue
             answered += 1
             for k in range(400):
-                s = t + (200.0 - t) * (k / 399.0) ** 2
+                s = t + (t_end - t) * (k / 399.0) ** 2
                 assert D(s) >= c * s * (1 - 1e-4) - 1e-6, (trial, o, d, t, c, s)
                 assert D(s) >= eps * (s + 1e-3) + 1e-6 * s - 1e-6
         # a ray from above every box straight up leaves them all
-        top = max(hi[2] for _, hi, _ in boxes)
+        top = max(b[1][2] for b in boxes)
         if math.isfinite(top):
-            got = gpu_clearance(renderer, uniforms, [([0.0, 0.0, top + 1.0], [0.0, 0.0, 1.0], 1.0)])
+            got = gpu_clearance(renderer, uniforms, [([0.0, 0.0, top + 1.0], [0.0, 0.0, 1.0], 1.0, 20.0)])
             leaving += 1
             assert got[0] > 0.0, boxes
     assert answered > 100 and leaving > 3

@@ -46,12 +46,13 @@ vec2 hitEpsilonLine() {
 // the ray (the distance to a convex set is), so past t it never falls below the tangent
 // f + g (t' - t), g its slope now: a ray moving away from the box (g >= 0) gets no nearer,
 // and at every t' >= t it stays at least t' min(f / t, g) away. What map() reports for the
-// box's part is at least uOccluderScale times that (a field's step factor shortens it), so
-// it bounds the penumbra ratio map() / t' a shadow feeler would read on. Returns the least
-// that ratio can be over every box, where the ray moves away from each faster than `line`
-// (near, slope) grows and is farther than it now, so that no later sample can come within
-// the line; else -1 (something may be ahead).
-float clearance(vec3 o, vec3 dir, float t, vec2 line) {
+// box's part is at least uOccluderScale times that (a field's step factor shortens it), or
+// uOccluderFloor (a repetition's bound of its far copies), the smaller, so with no sample
+// past tEnd it bounds the penumbra ratio map() / t' a shadow feeler would read on. Returns
+// the least that ratio can be over every box, where the ray moves away from each faster than
+// `line` (near, slope) grows and is farther than it now, and each floor is above the line at
+// tEnd, so that no later sample can come within the line; else -1 (something may be ahead).
+float clearance(vec3 o, vec3 dir, float t, float tEnd, vec2 line) {
     if (uOccluders == 0) return -1.0;
     vec3 p = o + dir * t;
     float least = 1e30;
@@ -64,8 +65,9 @@ float clearance(vec3 o, vec3 dir, float t, vec2 line) {
         float g = dot(dir, sign(above - below) * gap) / max(f, 1e-30);
         f *= uOccluderScale[i];
         g *= uOccluderScale[i];
-        if (f <= line.x + line.y * t || g < line.y) return -1.0;
-        least = min(least, min(f / max(t, 1e-30), g));
+        float floorHere = uOccluderFloor[i];
+        if (f <= line.x + line.y * t || g < line.y || floorHere <= line.x + line.y * tEnd) return -1.0;
+        least = min(least, min(min(f / max(t, 1e-30), g), floorHere / max(tEnd, 1e-30)));
     }
     return least;
 }
@@ -150,7 +152,7 @@ vec3 march(Ray r) {
             break;
         }
         // Past every box that holds the scene and leaving them all: the sky, at once.
-        if (clearance(r.origin, r.dir, t, line) >= 0.0) break;
+        if (clearance(r.origin, r.dir, t, r.tMax, line) >= 0.0) break;
         if (relax) omega = uRelaxation == RENDER_RELAXATION_FIXED ? uOverRelax : clamp(2.0 / (1.0 - slope), 1.0, uOverRelax);
         d = here * omega;
     }
@@ -242,7 +244,9 @@ float shadow(vec3 p, vec3 l, float tStart) {
         // nor darken the penumbra below k times the least ratio clearance() gives: most
         // feelers end here, just above the roofs, instead of running their capped steps on
         // (the same shadow: every later sample would have given a larger ratio).
-        float clear = clearance(p, l, t, line);
+        // no sample comes past the far limit, nor past the capped steps left
+        float tEnd = min(uMaxDistance, t + float(steps - i) * uShadowMaxStep);
+        float clear = clearance(p, l, t, tEnd, line);
         if (clear >= 0.0 && (uShadows != RENDER_SHADOWS_SOFT || uShadowSoftness * clear >= res)) break;
         // The penumbra is the closest miss along the ray, found only where the ray samples:
         // capping the step keeps the samples dense enough that the minimum does not band;

@@ -28,4 +28,5 @@ uniform float uLipschitzBelow; // below this the scene's distance is 1-Lipschitz
 uniform int uOccluders;        // how many boxes below hold every surface of the scene (0: not known)
 uniform vec3 uOccluderLo[OCCLUDER_BOXES];  // their lower corners (+-1e30 where unbounded)
 uniform vec3 uOccluderHi[OCCLUDER_BOXES];  // and upper corners
-uniform float uOccluderScale[OCCLUDER_BOXES];  // outside its box, a part's distance is at least this times the box's
+uniform float uOccluderScale[OCCLUDER_BOXES];  // outside its box, a part's distance is at least this times the box's,
+uniform float uOccluderFloor[OCCLUDER_BOXES];  // or this (a repetition's bound of its far copies), the smaller

@@ -192,21 +192,22 @@ def scene_camera(graph, width, height):
 
 
 def occluder_uniforms(graph, boxes=None, clearance=True):
-    """uOccluders, uOccluderLo, uOccluderHi and uOccluderScale: the boxes that hold the scene's
+    """uOccluders, uOccluderLo, uOccluderHi, uOccluderScale, uOccluderFloor: the boxes that hold the scene's
     surfaces (Graph.occluders), which let the sphere tracer stop a ray that moves away from all
     of them (raymarch.glsl, clearance); uLipschitzBelow: below what distance the scene's is
     1-Lipschitz (Graph.lipschitz_below), which lets a shadow feeler pass over samples its last
     one bounds. clearance=False tells it neither (every ray runs its course, sample by sample)."""
     found = graph.occluders(most=OCCLUDER_BOXES, boxes=boxes) if clearance else []
-    pad = [((-FAR,) * 3, (FAR,) * 3, 0.0)] * (OCCLUDER_BOXES - len(found))
+    pad = [((-FAR,) * 3, (FAR,) * 3, 0.0, 0.0)] * (OCCLUDER_BOXES - len(found))
 
     def side(v):
         return tuple(float(min(max(x, -FAR), FAR)) for x in v)
     return {"uLipschitzBelow": float(min(graph.lipschitz_below(), FAR)) if clearance else 0.0,
             "uOccluders": len(found),
-            "uOccluderLo": tuple(side(lo) for lo, _, _ in found + pad),
-            "uOccluderHi": tuple(side(hi) for _, hi, _ in found + pad),
-            "uOccluderScale": tuple(float(scale) for _, _, scale in found + pad)}
+            "uOccluderLo": tuple(side(b[0]) for b in found + pad),
+            "uOccluderHi": tuple(side(b[1]) for b in found + pad),
+            "uOccluderScale": tuple(float(b[2]) for b in found + pad),
+            "uOccluderFloor": tuple(float(min(b[3], FAR)) for b in found + pad)}
 
 
 def shading_uniforms(s, graph, cam, clearance=True):

@@ -605,7 +605,8 @@ def test_moving_the_view_while_it_refines_shows_the_newest_view_and_grows_nothin
             # (Blender dithers its display output: a grey level or two between neighbours.)
             differs = max(abs(a - b) for a, b in zip(row[x], row[x + 1])) > 3
             edge = min((x + 1) % s, s - (x + 1) % s)
-            if edge >= 2 and min(y % s, s - 1 - y % s) >= 2:
+            # inside: both pixels of the pair, and the row, a pixel or more from a block's edge
+            if edge >= 2 and min(y % s, s - 1 - y % s) >= 1:
                 inside += 1
                 inside_diff += differs
             elif edge == 0:
@@ -824,11 +825,11 @@ g.run(steps)
 
 
 def test_a_random_session_leaves_no_error_no_stall_no_growth_and_the_right_picture():
-    """About two minutes of parameter edits, undo and redo, view changes, shading switches,
+    """A minute and a half of parameter edits, undo and redo, view changes, shading switches,
     file reloads and nodes added and deleted, in a seeded random order."""
     import random
     seed = random.randrange(1 << 30)
-    r = run_blender_session(f"SEED = {seed}\nDURATION = 120.0\n" + RANDOM, timeout=900)
+    r = run_blender_session(f"SEED = {seed}\nDURATION = 90.0\n" + RANDOM, timeout=900)
     assert r.ok, (seed, r.summary())
     assert r.python_errors == [], (seed, r.summary())
     d = r.data

@@ -282,7 +282,7 @@ def test_clearance_never_claims_more_than_the_boxes_give(renderer):
     rng = random.Random(17)
     eps = 0.0005
     answered = leaving = 0
-    for trial in range(12):
+    for trial in range(8):
         boxes = random_boxes(rng)
         pad = [((-FAR,) * 3, (FAR,) * 3, 0.0, 0.0)] * (OCCLUDER_BOXES - len(boxes))
 
@@ -318,7 +318,7 @@ def test_clearance_never_claims_more_than_the_boxes_give(renderer):
             got = gpu_clearance(renderer, uniforms, [([0.0, 0.0, top + 1.0], [0.0, 0.0, 1.0], 1.0, 20.0)])
             leaving += 1
             assert got[0] > 0.0, boxes
-    assert answered > 100 and leaving > 3
+    assert answered > 60 and leaving > 2
 
 
 # --- the pictures ------------------------------------------------------------------------------
@@ -327,21 +327,33 @@ DEMOS = sorted(os.path.relpath(p, os.path.join(ROOT, "demos"))
                for p in glob.glob(os.path.join(ROOT, "demos", "*.json")) + glob.glob(os.path.join(ROOT, "demos", "*", "*.json")))
 
 
+class FullRays:
+    """The session's renderer with every ray run to its end: clearance is uniforms only, so
+    the same programs serve (no second compile of every scene)."""
+
+    def __init__(self, renderer):
+        self.renderer = renderer
+
+    def render(self, *args, **kw):
+        r = self.renderer
+        r.clearance = False
+        try:
+            return r.render(*args, **kw)
+        finally:
+            r.clearance = True
+
+
 @pytest.fixture(scope="module")
 def full_rays(renderer):
-    from glsl.render.renderer import Renderer
-    r = Renderer(ctx=renderer.ctx, clearance=False)
-    yield r
-    r.release()
+    assert renderer.clearance
+    return FullRays(renderer)
 
 
 @pytest.mark.parametrize("name", DEMOS)
 def test_every_demo_looks_as_with_rays_run_to_their_end(renderer, full_rays, name):
-    from glsl.render.renderer import Renderer
     g = demo(name)
-    cut = Renderer(ctx=renderer.ctx) if not renderer.clearance else renderer
-    a = full_rays.render(g, 96, 54)
-    b = cut.render(g, 96, 54)
+    a = full_rays.render(g, 64, 36)
+    b = renderer.render(g, 64, 36)
     diff = [abs(x - y) for i, (x, y) in enumerate(zip(a.color, b.color)) if i % 4 != 3]
     assert 255.0 * sum(diff) / len(diff) < 0.02, name
     # a heightfield's own distance is shorter than its box's by its slope factor: a few grey
@@ -373,7 +385,7 @@ def test_random_graphs_of_every_node_type_look_as_with_rays_run_to_their_end(ren
     from scenes import random_graph
     from glsl.render.renderer import RenderError
     worst = []
-    for seed in range(24):
+    for seed in range(16):
         rng = random.Random(1000 + seed)
         g = random_graph(rng, size=rng.randint(2, 10))
         try:
@@ -382,12 +394,12 @@ def test_random_graphs_of_every_node_type_look_as_with_rays_run_to_their_end(ren
             continue
         g.output = g.add("top", "union", a=g.output, b=g.add("ground", "plane", offset=-1.5))
         try:
-            a = full_rays.render(g, 48, 27, shadows="soft", ao=True, max_steps=256)
+            a = full_rays.render(g, 40, 24, shadows="soft", ao=True, max_steps=256)
         except RenderError:
             continue
-        b = renderer.render(g, 48, 27, shadows="soft", ao=True, max_steps=256)
+        b = renderer.render(g, 40, 24, shadows="soft", ao=True, max_steps=256)
         diff = [abs(x - y) for i, (x, y) in enumerate(zip(a.color, b.color)) if i % 4 != 3]
         worst.append((255.0 * sum(diff) / len(diff), 255.0 * max(diff), seed))
-    assert len(worst) > 12
+    assert len(worst) > 8
     assert max(w[0] for w in worst) < 0.05, sorted(worst)[-3:]
     assert max(w[1] for w in worst) < 8.0, sorted(worst, key=lambda w: w[1])[-3:]

@@ -435,80 +435,59 @@ class Graph:
     _KEEP_BELOW = {"union": None, "subtraction": None, "intersection": None, "translate": None,
                    "rotate": None, "mirror": None, "scale": lambda P: P.factor,
                    "transform": lambda P: min(P.scale)}
+    # The repetitions whose bound of their far copies is known (sdf_nodes/repetition.py)
+    _LATTICES = ("repeat", "repeat_neighbors", "repeat_limited")
 
-    def lipschitz_below(self, root=None):
+    def _kept_inputs(self, node_id):
+        """The inputs whose distance a node's keeps: all but those it negates (max(a, -b) is
+        at least a, so what a cutter's distance does outside does not matter)."""
+        node = self.nodes[node_id]
+        t = CATALOG[node.type]
+        return [node.inputs[k] for k in t.inputs if k not in t.negated_inputs
+                and isinstance(node.inputs.get(k), str) and node.inputs[k] in self.nodes]
+
+    def lipschitz_below(self, root=None, boxes=None, analysis=None):
         """A distance below which the output's distance is 1-Lipschitz: a sample h there bounds
         the distance at every point within h of it (raymarch.glsl's shadow feeler passes over
-        samples so). The repetitions are what jump: theirs is min(beyond, the copies searched),
-        beyond a bound of the copies past the search window that changes from cell to cell but
-        is at least half the shortest period (sdf_nodes/repetition.py), so below that, scaled by
-        what the nodes above multiply distances by, it is the union's own. 0 where that cannot
-        be said: an "approx" node, a field's step factor, any node other than _KEEP_BELOW's
-        above a repetition, a polar repetition; inf with no repetition."""
+        samples so). The repetitions are what jump (_jump_floors), cutters among them; 0 where
+        no such distance can be said: an "approx" node, a field's step factor. boxes and
+        analysis: node_bounds(root) and fields(), where already made."""
         root = self.output if root is None else root
         if root not in self.nodes:
             return 0.0
-        analysis = self.fields()
+        analysis = analysis or self.fields()
         order = self.reachable(root)
-        boxes = self.node_bounds(root, analysis)
         for n in order:
-            t = CATALOG[self.nodes[n].type]
-            if t.exactness == "approx" or analysis.step_factor(n) is not None:
+            if CATALOG[self.nodes[n].type].exactness == "approx" or analysis.step_factor(n) is not None:
                 return 0.0
-        # top down: the factor each node's distance is multiplied by on its way to the output
-        # (None where a node on the way keeps nothing)
-        above = {root: 1.0}
-        for n in reversed(order):  # parents before children
-            scale = above.get(n)
-            kind = self.nodes[n].type
-            if scale is not None and kind in self._KEEP_BELOW:
-                f = self._KEEP_BELOW[kind]
-                scale *= f(self.resolved(n, analysis)) if f else 1.0
-            elif kind not in ("repeat", "repeat_neighbors", "repeat_limited"):
-                scale = None
-            for c in self.children(n):
-                above[c] = None if scale is None or (c in above and above[c] is None) else min(
-                    scale, above.get(c, scale))
-        below = math.inf
-        for n in order:
-            kind = self.nodes[n].type
-            if CATALOG[kind].copies is None:
-                continue
-            if kind not in ("repeat", "repeat_neighbors", "repeat_limited") or above.get(n) is None:
-                return 0.0
-            P = self.resolved(n, analysis)
-            period = [abs(x) for x in P.period if x != 0.0]
-            if not period:
-                continue
-            lo, hi = boxes[self.children(n)[0]] if self.children(n) else ((0.0,) * 3, (0.0,) * 3)
-            if any(x != 0.0 and not (math.isfinite(lo[i]) and math.isfinite(hi[i])) for i, x in enumerate(P.period)):
-                return 0.0  # copies of a shape unbounded along the rows: no window holds them
-            below = min(below, 0.5 * min(period) * above[n])
-        return below
+        boxes = boxes or self.node_bounds(root, analysis)
+        return self._jump_floors(order, boxes, analysis, cutters=True)[root]
 
-    def _jump_floors(self, order, boxes, analysis):
+    def _jump_floors(self, order, boxes, analysis, cutters=False):
         """{node: a distance below which nothing beneath it jumps}: a repetition's distance is
         min(beyond, the copies searched), and beyond, the bound of the copies past its search
-        window, is at least half its shortest period but may be less than the distance to its
-        box (it measures along the rows only). So a part's distance outside its box is at least
-        min(scale times the box's distance, this floor). inf with no repetition beneath; through
-        the nodes of _KEEP_BELOW it is carried (times what they multiply distances by), through
-        any other, or a repetition that cannot say, 0."""
+        window, changes from cell to cell; it is at least half the shortest period, but may be
+        less than the distance to the repetition's box (it measures along the rows only). So a
+        part's distance outside its box is at least min(scale times the box's distance, this
+        floor). inf with no repetition beneath; through the nodes of _KEEP_BELOW it is carried
+        (times what they multiply distances by), through any other, or a repetition that cannot
+        say (a polar one, copies of a shape unbounded along the rows), 0. cutters: whether the
+        jumps of what a node negates count (the distance's own smoothness), or only of what its
+        distance keeps (its least value outside the box)."""
         floors = {}
         for n in order:
             node = self.nodes[n]
             t = CATALOG[node.type]
-            kept = [node.inputs[k] for k in t.inputs if k not in t.negated_inputs and node.inputs.get(k) in floors]
-            below = min((floors[c] for c in kept), default=math.inf)
+            inputs = self.children(n) if cutters else self._kept_inputs(n)
+            below = min((floors[c] for c in inputs), default=math.inf)
             if t.copies is not None:
                 P = self.resolved(n, analysis)
-                period = getattr(P, "period", None)
-                lo, hi = boxes[kept[0]] if kept else ((0.0,) * 3, (0.0,) * 3)
-                if node.type not in ("repeat", "repeat_neighbors", "repeat_limited") or any(
-                        x != 0.0 and not (math.isfinite(lo[i]) and math.isfinite(hi[i])) for i, x in enumerate(period)):
+                lo, hi = boxes[inputs[0]] if inputs else ((0.0,) * 3, (0.0,) * 3)
+                if node.type not in self._LATTICES or any(
+                        x != 0.0 and not (math.isfinite(lo[i]) and math.isfinite(hi[i])) for i, x in enumerate(P.period)):
                     own = 0.0
                 else:
-                    own = 0.5 * min((abs(x) for x in period if x != 0.0), default=math.inf)
+                    own = 0.5 * min((abs(x) for x in P.period if x != 0.0), default=math.inf)
                 floors[n] = min(own, below)
             elif not math.isfinite(below):
                 floors[n] = below
@@ -527,16 +506,14 @@ class Graph:
         negate): an intersection's is their overlap, but its distance, max(a, b), is small
         wherever both inputs are near, however far from where they meet. Outside such a box
         the distance is bounded by nothing the box says."""
-        node = self.nodes[node_id]
-        t = CATALOG[node.type]
-        if t.role != "combine":
+        if CATALOG[self.nodes[node_id].type].role != "combine":
             return False
-        kids = [boxes[node.inputs[k]] for k in t.inputs if k not in t.negated_inputs and node.inputs.get(k) in boxes]
+        kids = [boxes[c] for c in self._kept_inputs(node_id)]
         lo, hi = boxes[node_id]
         return any(lo[i] > min(b[0][i] for b in kids) or hi[i] < max(b[1][i] for b in kids)
                    for i in range(3)) if kids else False
 
-    def occluders(self, root=None, most=4, boxes=None):
+    def occluders(self, root=None, most=4, boxes=None, analysis=None):
         """At most `most` axis-aligned boxes (lo, hi, scale, floor) that hold every surface of the
         output between them, infinite where a part is unbounded: the output's own box, with the
         Unions at the top of the tree split into their inputs' boxes while the count allows (the
@@ -548,14 +525,15 @@ class Graph:
         (a field's 1 / L, fields.step_factor) and of what nodes shorten (NodeType.shortening;
         0 under an "approx" node, which may say anything): outside its box the part's distance
         is at least scale times the box's, or floor where a repetition's bound jumps
-        (_jump_floors), which is what a shadow feeler's penumbra reads there. boxes:
-        node_bounds(root), where already made."""
+        (_jump_floors), which is what a shadow feeler's penumbra reads there. boxes and
+        analysis: node_bounds(root) and fields(), where already made."""
         root = self.output if root is None else root
-        boxes = boxes or self.node_bounds(root)
-        analysis = self.fields()
-        floors = self._jump_floors(self.reachable(root), boxes, analysis)
+        analysis = analysis or self.fields()
+        boxes = boxes or self.node_bounds(root, analysis)
+        order = self.reachable(root)  # children before parents
+        floors = self._jump_floors(order, boxes, analysis)
         scales = {}
-        for n in self.reachable(root):  # children before parents
+        for n in order:
             t = CATALOG[self.nodes[n].type]
             f = analysis.step_factor(n)
             own = 1.0 if f is None else f
@@ -563,10 +541,7 @@ class Graph:
                 own = 0.0
             elif t.shortening is not None:
                 own *= max(0.0, min(1.0, t.shortening(self.resolved(n, analysis))))
-            # max(a, -b) is at least a: what a cutter's distance does outside does not matter
-            node = self.nodes[n]
-            kept = [node.inputs[k] for k in t.inputs if k not in t.negated_inputs and node.inputs.get(k) in scales]
-            scales[n] = own * min((scales[c] for c in kept), default=1.0)
+            scales[n] = own * min((scales[c] for c in self._kept_inputs(n)), default=1.0)
 
         def size(n):  # the widest box first: unbounded axes, then volume
             lo, hi = boxes[n]

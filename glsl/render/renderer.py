@@ -191,18 +191,23 @@ def scene_camera(graph, width, height):
     return camera_mod.from_section(section, width, height, graph.focus_bounds())
 
 
-def occluder_uniforms(graph, boxes=None, clearance=True):
+def occluder_uniforms(graph, boxes=None, analysis=None, clearance=True):
     """uOccluders, uOccluderLo, uOccluderHi, uOccluderScale, uOccluderFloor: the boxes that hold the scene's
     surfaces (Graph.occluders), which let the sphere tracer stop a ray that moves away from all
     of them (raymarch.glsl, clearance); uLipschitzBelow: below what distance the scene's is
     1-Lipschitz (Graph.lipschitz_below), which lets a shadow feeler pass over samples its last
-    one bounds. clearance=False tells it neither (every ray runs its course, sample by sample)."""
-    found = graph.occluders(most=OCCLUDER_BOXES, boxes=boxes) if clearance else []
+    one bounds. clearance=False tells it neither (every ray runs its course, sample by sample).
+    boxes and analysis: graph.node_bounds() and graph.fields(), where already made."""
+    if clearance:
+        analysis = analysis or graph.fields()
+        boxes = boxes or graph.node_bounds(analysis=analysis)
+    found = graph.occluders(most=OCCLUDER_BOXES, boxes=boxes, analysis=analysis) if clearance else []
     pad = [((-FAR,) * 3, (FAR,) * 3, 0.0, 0.0)] * (OCCLUDER_BOXES - len(found))
 
     def side(v):
         return tuple(float(min(max(x, -FAR), FAR)) for x in v)
-    return {"uLipschitzBelow": float(min(graph.lipschitz_below(), FAR)) if clearance else 0.0,
+    below = graph.lipschitz_below(boxes=boxes, analysis=analysis) if clearance else 0.0
+    return {"uLipschitzBelow": float(min(below, FAR)),
             "uOccluders": len(found),
             "uOccluderLo": tuple(side(b[0]) for b in found + pad),
             "uOccluderHi": tuple(side(b[1]) for b in found + pad),
@@ -217,7 +222,8 @@ def shading_uniforms(s, graph, cam, clearance=True):
     the sphere tracer is told the boxes that hold the scene (occluder_uniforms)."""
     sun = s["sun_direction"]
     sun_len = math.sqrt(sum(x * x for x in sun)) or 1.0
-    boxes = graph.node_bounds()
+    analysis = graph.fields()
+    boxes = graph.node_bounds(analysis=analysis)
     lo, hi = camera_mod.finite_bounds(graph.focus_bounds(boxes=boxes))
     corners = [(a, b, c) for a in (lo[0], hi[0]) for b in (lo[1], hi[1]) for c in (lo[2], hi[2])]
     depth_range = max(-camera_mod.transform_point(cam.view, c)[2] for c in corners)
@@ -246,7 +252,7 @@ def shading_uniforms(s, graph, cam, clearance=True):
         "uSunColor": tuple(float(c) * s["sun_strength"] for c in s["sun_color"]),
         "uSkyColor": tuple(float(c) * s["sky_strength"] for c in s["sky_color"]),
         "uDepthRange": float(max(depth_range, 1e-3)),
-        **occluder_uniforms(graph, boxes, clearance),
+        **occluder_uniforms(graph, boxes, analysis, clearance),
     }
 
 

@@ -222,11 +222,13 @@ def _declarations(text):
     return [(m.group(2), m.group(1), bool(m.group(3))) for m in _DECL.finditer(text)]
 
 
-def _literal(glsl_type, value, is_array):
-    """glsl_literal, or for an array (value: one value per element) its constructor."""
+def _declared(glsl_type, name, value, is_array):
+    """`TYPE NAME = value` for a constant's declaration, or for an array (value: one value per
+    element) `TYPE NAME[n] = TYPE[n](...)`."""
     if not is_array:
-        return glsl_literal(glsl_type, value)
-    return f"{glsl_type}[{len(value)}]({', '.join(glsl_literal(glsl_type, v) for v in value)})"
+        return f"{glsl_type} {name} = {glsl_literal(glsl_type, value)}"
+    n = len(value)
+    return f"{glsl_type} {name}[{n}] = {glsl_type}[{n}]({', '.join(glsl_literal(glsl_type, v) for v in value)})"
 
 
 def _flat(value, is_array):
@@ -244,8 +246,7 @@ def _fold(text, values, loop_guard=None):
         gtype, name, is_array, rest = m.group(1), m.group(2), bool(m.group(3)), m.group(4)
         if loop_guard and name in LOOP_COUNTS:
             return f"#define {name} ({glsl_literal(gtype, values[name])} + {loop_guard}){rest}"
-        size = f"[{len(values[name])}]" if is_array else ""
-        return f"const {gtype} {name}{size} = {_literal(gtype, values[name], is_array)};{rest}"
+        return f"const {_declared(gtype, name, values[name], is_array)};{rest}"
     return _DECL.sub(sub, text)
 
 
@@ -682,8 +683,7 @@ def webgl_program(graph, params="uniforms", root=None, width=None, height=None):
     cam = library.read("export/camera.glsl")
     head.append("// Settings and camera uniforms, with the scene's values:")
     for name, gtype, is_array in _declarations(settings + cam):
-        size = f"[{len(values[name])}]" if is_array else ""
-        head.append(f"//   {gtype} {name}{size} = {_literal(gtype, values[name], is_array)};")
+        head.append(f"//   {_declared(gtype, name, values[name], is_array)};")
     source = compiled.source
     grid_uniforms = {slots[role].name: value for _, grid, slots, _ in grids for role, value in grid.uniforms().items()}
     if params == "constants":

@@ -243,8 +243,8 @@ float shadow(vec3 p, vec3 l, float tStart) {
         // Once the feeler leaves the boxes that hold the scene nothing later can block it,
         // nor darken the penumbra below k times the least ratio clearance() gives: most
         // feelers end here, just above the roofs, instead of running their capped steps on
-        // (the same shadow: every later sample would have given a larger ratio).
-        // no sample comes past the far limit, nor past the capped steps left
+        // (the same shadow: every later sample would have given a larger ratio). No later
+        // sample lies past the far limit, nor past the capped steps left.
         float tEnd = min(uMaxDistance, t + float(steps - i) * uShadowMaxStep);
         float clear = clearance(p, l, t, tEnd, line);
         if (clear >= 0.0 && (uShadows != RENDER_SHADOWS_SOFT || uShadowSoftness * clear >= res)) break;
